@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.22)
+project(lcdr VERSION 0.1.0 LANGUAGES CXX)
+
+# LCDR cable robot control stack. See README.md for the layout and
+# ../shared/design/ (architecture.md) for the process contract.
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Every executable lands in build/bin and is named lcdr-*.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(LcdrDependencies)
+include(LcdrHelpers)
+
+enable_testing()
+
+# Absolute path of the default config, compiled into tools and tests so they
+# run from any working directory.
+set(LCDR_DEFAULT_CONFIG ${CMAKE_CURRENT_SOURCE_DIR}/config/lcdr.yaml)
+
+add_subdirectory(lcmtypes)
+add_subdirectory(libs)
+add_subdirectory(tools)
+add_subdirectory(tests)

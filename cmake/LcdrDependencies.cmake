@@ -1,0 +1,27 @@
+# Finds every third-party dependency once, as imported targets.
+# All of them come from Debian bookworm packages (scripts/setup installs them).
+
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+
+# LCM 1.3.1 ships no CMake package: pkg-config it (needs libglib2.0-dev).
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
+find_file(LCM_JAR lcm.jar PATHS /usr/share/java NO_DEFAULT_PATH)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+# Benchmark baseline only (SLSQP, the fmincon analogue). Debian ships the C and
+# the C++ flavours; either provides the C API we use.
+find_package(NLopt REQUIRED)
+if(TARGET NLopt::nlopt_cxx)
+  set(LCDR_NLOPT_TARGET NLopt::nlopt_cxx)
+else()
+  set(LCDR_NLOPT_TARGET NLopt::nlopt)
+endif()
+
+# Java is optional: without a JDK the lcm-spy jar is not built.
+find_package(Java COMPONENTS Development)

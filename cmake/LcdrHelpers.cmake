@@ -1,0 +1,48 @@
+# Small helpers so that each library, tool and test is one line in CMake.
+
+set(LCDR_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+
+# lcdr_add_library(<name> SOURCES ... [DEPS ...])
+#   Library target lcdr_<name> with alias lcdr::<name>; public headers in
+#   libs/<name>/include/lcdr/<name>/.
+function(lcdr_add_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(lcdr_${name} STATIC ${ARG_SOURCES})
+  add_library(lcdr::${name} ALIAS lcdr_${name})
+  target_include_directories(lcdr_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(lcdr_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  target_compile_options(lcdr_${name} PRIVATE ${LCDR_WARNINGS})
+  set_target_properties(lcdr_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# lcdr_add_executable(<name> SOURCES ... [DEPS ...]): build/bin/lcdr-<name>.
+function(lcdr_add_executable name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(lcdr-${name} ${ARG_SOURCES})
+  target_link_libraries(lcdr-${name} PRIVATE ${ARG_DEPS})
+  target_compile_options(lcdr-${name} PRIVATE ${LCDR_WARNINGS})
+  target_compile_definitions(lcdr-${name} PRIVATE
+    LCDR_DEFAULT_CONFIG="${LCDR_DEFAULT_CONFIG}")
+endfunction()
+
+# lcdr_add_test(<name> SOURCES ... [DEPS ...] [LABELS ...] [TIMEOUT s])
+#   A GoogleTest binary build/bin/lcdr-test-<name>, registered with ctest as
+#   one test named <name> (so ctest -j runs whole binaries in parallel).
+function(lcdr_add_test name)
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(lcdr-test-${name} ${ARG_SOURCES})
+  target_link_libraries(lcdr-test-${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
+  target_compile_options(lcdr-test-${name} PRIVATE ${LCDR_WARNINGS})
+  target_compile_definitions(lcdr-test-${name} PRIVATE
+    LCDR_DEFAULT_CONFIG="${LCDR_DEFAULT_CONFIG}"
+    LCDR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    LCDR_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_test(NAME ${name} COMMAND lcdr-test-${name})
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 300)
+  endif()
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+  if(ARG_LABELS)
+    set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
+  endif()
+endfunction()

@@ -1,0 +1,78 @@
+# LCDR cable robot: the one configuration every process reads.
+#
+# Units are SI unless a key says otherwise (_ms, _hz, _us ...).
+# Frame {O}: origin at the centre of the top plate, z up (lcdr-model.md §2).
+# Frame {m}: the platform centre M, same orientation as {O} (the platform only translates).
+#
+# Geometry derived from Table 1 of the LCDR paper with the documented choices
+# (lcdr-model.md §2):
+#   vertex i at angle theta_i = 180, 300, 60 deg about z; e_i = (cos, sin, 0),
+#   tangent tau_i = (-sin, cos, 0);
+#   upper pair i: anchors r*e_i +- d*tau_i (z = 0), platform points c*e_i +- d*tau_i,
+#     r = 0.365, c = 0.103, d = sqrt(0.107^2 - 0.103^2) = 0.0289827534923789 m
+#     (each pair an exact parallelogram, |c'_i| = 0.107 m);
+#   lower cable j: anchor R*e_j + (0, 0, -0.990), platform point c*e_j, R = 0.705.
+# Numbering: cables 1,2 = pair of vertex 1 (+tau, -tau); 3,4 = vertex 2; 5,6 = vertex 3;
+#   7,8,9 = lower cables of vertices 1,2,3. Winches: 1-3 upper drums (one pair each),
+#   4-6 lower drums. Indices in this file (winch:) are 1-based like the paper.
+
+robot:
+  name: LCDR
+  mass_kg: 2.0                              # platform plus tool (Table 1)
+  inertia_kgm2: [5.0e-4, 20.0e-4, 8.0e-4]   # Ixx, Iyy, Izz about the centre of mass (Table 1)
+  com_offset_m: [0.0, 0.0, 0.0]             # r_g: centre of mass relative to M, in {m}
+  gravity_mps2: [0.0, 0.0, -9.81]
+
+  # Each cable: its base anchor a_k (in {O}), its platform attachment point b_k
+  # (relative to M, in {m}), and the winch that winds it.
+  cables:
+    - {name: upper_1a, winch: 1, anchor_m: [-0.365, -0.0289827534923789, 0.0],            attachment_m: [-0.103, -0.0289827534923789, 0.0]}
+    - {name: upper_1b, winch: 1, anchor_m: [-0.365, 0.0289827534923789, 0.0],             attachment_m: [-0.103, 0.0289827534923789, 0.0]}
+    - {name: upper_2a, winch: 2, anchor_m: [0.207599800796022, -0.301607895635131, 0.0],  attachment_m: [0.0765998007960223, -0.0747092398436077, 0.0]}
+    - {name: upper_2b, winch: 2, anchor_m: [0.157400199203978, -0.33059064912751, 0.0],   attachment_m: [0.0264001992039777, -0.103691993335987, 0.0]}
+    - {name: upper_3a, winch: 3, anchor_m: [0.157400199203978, 0.33059064912751, 0.0],    attachment_m: [0.0264001992039777, 0.103691993335987, 0.0]}
+    - {name: upper_3b, winch: 3, anchor_m: [0.207599800796022, 0.301607895635131, 0.0],   attachment_m: [0.0765998007960223, 0.0747092398436077, 0.0]}
+    - {name: lower_1,  winch: 4, anchor_m: [-0.705, 0.0, -0.99],                           attachment_m: [-0.103, 0.0, 0.0]}
+    - {name: lower_2,  winch: 5, anchor_m: [0.3525, -0.610547909668029, -0.99],            attachment_m: [0.0515, -0.0892006165897972, 0.0]}
+    - {name: lower_3,  winch: 6, anchor_m: [0.3525, 0.610547909668029, -0.99],             attachment_m: [0.0515, 0.0892006165897972, 0.0]}
+
+  # Drums (Table 1 gives inertia and damping; radius and encoder are [choice]s).
+  winches:
+    - {name: upper_1, drum_radius_m: 0.02, drum_inertia_kgm2: 0.58e-4, drum_damping_nms: 0.01, encoder_counts_per_rev: 16384}
+    - {name: upper_2, drum_radius_m: 0.02, drum_inertia_kgm2: 0.58e-4, drum_damping_nms: 0.01, encoder_counts_per_rev: 16384}
+    - {name: upper_3, drum_radius_m: 0.02, drum_inertia_kgm2: 0.58e-4, drum_damping_nms: 0.01, encoder_counts_per_rev: 16384}
+    - {name: lower_1, drum_radius_m: 0.02, drum_inertia_kgm2: 0.58e-4, drum_damping_nms: 0.01, encoder_counts_per_rev: 16384}
+    - {name: lower_2, drum_radius_m: 0.02, drum_inertia_kgm2: 0.58e-4, drum_damping_nms: 0.01, encoder_counts_per_rev: 16384}
+    - {name: lower_3, drum_radius_m: 0.02, drum_inertia_kgm2: 0.58e-4, drum_damping_nms: 0.01, encoder_counts_per_rev: 16384}
+
+  # The three winches whose lengths give the closed-form forward kinematics
+  # (trilateration, Eq. 10-11): the upper drums.
+  fk_winches: [1, 2, 3]
+
+  cable_axial_stiffness_n: 1.0e5      # EA; a cable of length L has stiffness EA/L [choice]
+  cable_damping_ratio: 0.02           # fraction of critical damping [choice]
+
+limits:
+  t_min_n: 20.0                       # minimum cable tension (Table 1)
+  t_max_n: 2000.0                     # maximum cable tension [choice]
+  # Axis-aligned box the platform centre must stay in, in {O}.
+  workspace_min_m: [-0.30, -0.30, -0.80]
+  workspace_max_m: [0.30, 0.30, -0.15]
+  max_speed_mps: 1.0                  # planner limit on path speed
+  max_accel_mps2: 10.0                # planner limit on path acceleration
+  tension_margin_n: 1.0               # planner: tensions must be feasible within [t_min + m, t_max - m]
+
+control:
+  # Eq. 19: a = Xdd_d + Kd*Ed + Kp*E + Ki*int(E). Triple pole at -omega, omega = 40 rad/s
+  # (lcdr-model.md §6): Kd = 3*omega, Kp = 3*omega^2, Ki = omega^3, per axis x, y, z.
+  kp: [4800.0, 4800.0, 4800.0]        # 1/s^2
+  kd: [120.0, 120.0, 120.0]           # 1/s
+  ki: [64000.0, 64000.0, 64000.0]     # 1/s^3
+  integrator_limit_ms: 0.01           # |int(E) dt| clamp per axis [m s] (anti-windup backstop)
+
+rates:
+  control_rate_hz: 1000.0             # CABLE_STATE / CABLE_CMD rate
+  physics_rate_hz: 10000.0            # simulator sub-step rate
+  heartbeat_rate_hz: 10.0
+  estimate_stale_ms: 5.0              # controller goes to HOLD on an older estimate
+  command_watchdog_ms: 50.0           # actuator layer brakes without a valid CABLE_CMD

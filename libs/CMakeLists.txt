@@ -1,0 +1,5 @@
+# One folder and one target (lcdr::<name>) per library.
+add_subdirectory(config)
+add_subdirectory(model)
+add_subdirectory(tension)
+add_subdirectory(trajectory)

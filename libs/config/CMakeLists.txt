@@ -1,0 +1,9 @@
+lcdr_add_library(config
+  SOURCES
+    src/config.cpp
+  DEPS
+    Eigen3::Eigen
+  PRIVATE_DEPS
+    yaml-cpp)
+
+lcdr_add_test(config SOURCES test/config_test.cpp DEPS lcdr::config)

@@ -1,0 +1,93 @@
+// The LCDR configuration: one YAML file (config/lcdr.yaml) that every process reads.
+//
+// Loading validates everything: a missing, malformed or out-of-range value, or an
+// unknown key, throws ConfigError with a message naming the key path, the value and
+// what would be valid, e.g. "robot.mass_kg must be > 0, got -2".
+//
+// Indices: the YAML file counts cables and winches from 1 like the paper; in C++
+// everything is 0-based (CableConfig::winch is 0-based).
+#pragma once
+
+#include <array>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace lcdr::config {
+
+/// A set-up error in a configuration file (bad key, value or structure).
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct CableConfig {
+  std::string name;
+  Eigen::Vector3d p_OA;   ///< base anchor a_k, measured from O, in {O} [m]
+  Eigen::Vector3d p_MB;   ///< platform attachment b_k, measured from M, in {m} [m]
+  int winch = 0;          ///< 0-based index of the winch that winds this cable
+};
+
+struct WinchConfig {
+  std::string name;
+  double drum_radius_m = 0.0;
+  double drum_inertia_kgm2 = 0.0;   ///< motor shaft + drum
+  double drum_damping_nms = 0.0;    ///< viscous damping [N m s / rad]
+  int encoder_counts_per_rev = 0;   ///< counts per drum revolution
+};
+
+struct RobotConfig {
+  std::string name;
+  double mass_kg = 0.0;
+  Eigen::Vector3d inertia_kgm2 = Eigen::Vector3d::Zero();   ///< Ixx, Iyy, Izz about the CoM, in {m}
+  Eigen::Vector3d p_MG = Eigen::Vector3d::Zero();           ///< r_g: centre of mass from M, in {m} [m]
+  Eigen::Vector3d gravity_mps2 = Eigen::Vector3d::Zero();   ///< g in {O}
+  std::vector<CableConfig> cables;
+  std::vector<WinchConfig> winches;
+  std::array<int, 3> fk_winches{};   ///< 0-based winches used by the closed-form FK
+  double cable_axial_stiffness_n = 0.0;   ///< EA [N]; stiffness of a cable of length L is EA/L
+  double cable_damping_ratio = 0.0;       ///< fraction of critical damping
+};
+
+struct LimitsConfig {
+  double t_min_n = 0.0;
+  double t_max_n = 0.0;
+  Eigen::Vector3d workspace_min_m = Eigen::Vector3d::Zero();   ///< box for M, in {O}
+  Eigen::Vector3d workspace_max_m = Eigen::Vector3d::Zero();
+  double max_speed_mps = 0.0;
+  double max_accel_mps2 = 0.0;
+  double tension_margin_n = 0.0;
+};
+
+struct ControlConfig {
+  Eigen::Vector3d kp = Eigen::Vector3d::Zero();   ///< [1/s^2], Eq. 19
+  Eigen::Vector3d kd = Eigen::Vector3d::Zero();   ///< [1/s]
+  Eigen::Vector3d ki = Eigen::Vector3d::Zero();   ///< [1/s^3]
+  double integrator_limit_ms = 0.0;               ///< clamp of |int E dt| per axis [m s]
+};
+
+struct RatesConfig {
+  double control_rate_hz = 0.0;
+  double physics_rate_hz = 0.0;
+  double heartbeat_rate_hz = 0.0;
+  double estimate_stale_ms = 0.0;
+  double command_watchdog_ms = 0.0;
+};
+
+struct LcdrConfig {
+  std::string source;   ///< where it was loaded from (file path or "<string>")
+  RobotConfig robot;
+  LimitsConfig limits;
+  ControlConfig control;
+  RatesConfig rates;
+};
+
+/// Loads and validates a config file. Throws ConfigError (also for an unreadable file).
+LcdrConfig loadConfig(const std::string& path);
+
+/// Parses and validates YAML text; `source` names it in error messages.
+LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source = "<string>");
+
+}  // namespace lcdr::config

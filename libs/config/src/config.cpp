@@ -1,0 +1,358 @@
+#include "lcdr/config/config.h"
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+namespace lcdr::config {
+namespace {
+
+std::string describe(const YAML::Node& node) {
+  if (!node.IsDefined()) return "nothing";
+  if (node.IsNull()) return "null";
+  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  if (node.IsSequence()) return "a list of " + std::to_string(node.size());
+  return "a map";
+}
+
+[[noreturn]] void fail(const std::string& key, const std::string& what) {
+  throw ConfigError(key + " " + what);
+}
+
+std::string fmt(double v) {
+  std::ostringstream os;
+  os.precision(12);
+  os << v;
+  return os.str();
+}
+
+// A map node with the path it was reached by; it remembers which keys were read
+// so that unknown (misspelt) keys are reported instead of silently ignored.
+class MapReader {
+ public:
+  MapReader(const YAML::Node& node, std::string path) : node_(node), path_(std::move(path)) {
+    const std::string where = path_.empty() ? "the top level" : path_;
+    if (!node_.IsDefined()) fail(where, "is missing (expected a map)");
+    if (!node_.IsMap()) fail(where, "must be a map, got " + describe(node_));
+  }
+
+  std::string key(const std::string& name) const {
+    return path_.empty() ? name : path_ + "." + name;
+  }
+
+  YAML::Node child(const std::string& name) {
+    read_.insert(name);
+    return node_[name];
+  }
+
+  YAML::Node required(const std::string& name) {
+    YAML::Node n = child(name);
+    if (!n.IsDefined() || n.IsNull()) fail(key(name), "is missing");
+    return n;
+  }
+
+  double number(const std::string& name) { return toNumber(required(name), key(name)); }
+
+  // A number checked by `ok`; `valid` says what is valid, for the message.
+  double number(const std::string& name, const std::function<bool(double)>& ok,
+                const std::string& valid) {
+    const double v = number(name);
+    if (!ok(v)) fail(key(name), "must be " + valid + ", got " + fmt(v));
+    return v;
+  }
+
+  double positive(const std::string& name) {
+    return number(name, [](double v) { return v > 0.0; }, "> 0");
+  }
+
+  double nonNegative(const std::string& name) {
+    return number(name, [](double v) { return v >= 0.0; }, ">= 0");
+  }
+
+  int integer(const std::string& name, int min_value) {
+    const YAML::Node n = required(name);
+    const double v = toNumber(n, key(name));
+    if (v != std::floor(v) || std::abs(v) > 1e9) {
+      fail(key(name), "must be an integer, got " + describe(n));
+    }
+    if (v < min_value) {
+      fail(key(name), "must be >= " + std::to_string(min_value) + ", got " + fmt(v));
+    }
+    return static_cast<int>(v);
+  }
+
+  std::string string(const std::string& name) {
+    const YAML::Node n = required(name);
+    if (!n.IsScalar() || n.Scalar().empty()) {
+      fail(key(name), "must be a non-empty string, got " + describe(n));
+    }
+    return n.Scalar();
+  }
+
+  Eigen::Vector3d vector3(const std::string& name) {
+    const YAML::Node n = required(name);
+    if (!n.IsSequence() || n.size() != 3) {
+      fail(key(name), "must be a list of 3 numbers [x, y, z], got " + describe(n));
+    }
+    Eigen::Vector3d v;
+    for (int i = 0; i < 3; ++i) v[i] = toNumber(n[i], key(name) + "[" + std::to_string(i) + "]");
+    return v;
+  }
+
+  Eigen::Vector3d positiveVector3(const std::string& name) {
+    const Eigen::Vector3d v = vector3(name);
+    for (int i = 0; i < 3; ++i) {
+      if (!(v[i] > 0.0)) {
+        fail(key(name) + "[" + std::to_string(i) + "]", "must be > 0, got " + fmt(v[i]));
+      }
+    }
+    return v;
+  }
+
+  // Throws on any key of the map that no reader asked for.
+  void rejectUnknownKeys() const {
+    for (const auto& kv : node_) {
+      const std::string name = kv.first.as<std::string>();
+      if (read_.count(name) == 0) {
+        std::string known;
+        for (const auto& k : read_) known += (known.empty() ? "" : ", ") + k;
+        fail(key(name), "is not a known key (known here: " + known + ")");
+      }
+    }
+  }
+
+  const YAML::Node& node() const { return node_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  static double toNumber(const YAML::Node& n, const std::string& key) {
+    if (!n.IsScalar()) fail(key, "must be a number, got " + describe(n));
+    double v = 0.0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(key, "must be a number, got " + describe(n));
+    }
+    if (!std::isfinite(v)) fail(key, "must be a finite number, got " + describe(n));
+    return v;
+  }
+
+  YAML::Node node_;
+  std::string path_;
+  std::set<std::string> read_;
+};
+
+// A list of maps, e.g. robot.cables; calls `each(reader)` for every element.
+void forEachMap(const YAML::Node& list, const std::string& key,
+                const std::function<void(MapReader&)>& each) {
+  if (!list.IsDefined() || list.IsNull()) fail(key, "is missing (expected a list)");
+  if (!list.IsSequence() || list.size() == 0) {
+    fail(key, "must be a non-empty list, got " + describe(list));
+  }
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    MapReader r(list[i], key + "[" + std::to_string(i) + "]");
+    each(r);
+    r.rejectUnknownKeys();
+  }
+}
+
+RobotConfig parseRobot(MapReader& r) {
+  RobotConfig robot;
+  robot.name = r.string("name");
+  robot.mass_kg = r.positive("mass_kg");
+  robot.inertia_kgm2 = r.positiveVector3("inertia_kgm2");
+  robot.p_MG = r.vector3("com_offset_m");
+  robot.gravity_mps2 = r.vector3("gravity_mps2");
+
+  forEachMap(r.child("winches"), r.key("winches"), [&](MapReader& w) {
+    WinchConfig winch;
+    winch.name = w.string("name");
+    winch.drum_radius_m = w.positive("drum_radius_m");
+    winch.drum_inertia_kgm2 = w.positive("drum_inertia_kgm2");
+    winch.drum_damping_nms = w.nonNegative("drum_damping_nms");
+    winch.encoder_counts_per_rev = w.integer("encoder_counts_per_rev", 1);
+    robot.winches.push_back(winch);
+  });
+  const int num_winches = static_cast<int>(robot.winches.size());
+
+  forEachMap(r.child("cables"), r.key("cables"), [&](MapReader& c) {
+    CableConfig cable;
+    cable.name = c.string("name");
+    const int winch_1based = c.integer("winch", 1);
+    if (winch_1based > num_winches) {
+      fail(c.key("winch"), "must name a winch 1.." + std::to_string(num_winches) + " of " +
+                               r.key("winches") + ", got " + std::to_string(winch_1based));
+    }
+    cable.winch = winch_1based - 1;
+    cable.p_OA = c.vector3("anchor_m");
+    cable.p_MB = c.vector3("attachment_m");
+    robot.cables.push_back(cable);
+  });
+  const int num_cables = static_cast<int>(robot.cables.size());
+  if (num_cables < 6) {
+    fail(r.key("cables"), "must list at least 6 cables for a wrench-closure robot, got " +
+                              std::to_string(num_cables));
+  }
+
+  // Every winch winds at least one cable. Cables on one drum have one length, so in a
+  // translating platform they must have the same offset a_k - b_k (a parallelogram).
+  for (int w = 0; w < num_winches; ++w) {
+    const CableConfig* first = nullptr;
+    for (const auto& cable : robot.cables) {
+      if (cable.winch != w) continue;
+      if (first == nullptr) {
+        first = &cable;
+        continue;
+      }
+      const Eigen::Vector3d d = (cable.p_OA - cable.p_MB) - (first->p_OA - first->p_MB);
+      constexpr double kParallelogramTol = 1e-9;   // m; coordinates are written to ~1e-16
+      if (d.norm() > kParallelogramTol) {
+        fail(r.key("cables"), "'" + cable.name + "' and '" + first->name + "' share winch " +
+                                  std::to_string(w + 1) +
+                                  " but anchor - attachment differs by " + fmt(d.norm()) +
+                                  " m: cables on one drum must form a parallelogram");
+      }
+    }
+    if (first == nullptr) {
+      fail(r.key("winches") + "[" + std::to_string(w) + "]",
+           "('" + robot.winches[w].name + "') winds no cable of " + r.key("cables"));
+    }
+  }
+
+  const YAML::Node fk = r.required("fk_winches");
+  if (!fk.IsSequence() || fk.size() != 3) {
+    fail(r.key("fk_winches"), "must be a list of 3 winch numbers, got " + describe(fk));
+  }
+  for (int i = 0; i < 3; ++i) {
+    const std::string k = r.key("fk_winches") + "[" + std::to_string(i) + "]";
+    int v = 0;
+    try {
+      v = fk[i].as<int>();
+    } catch (const YAML::Exception&) {
+      fail(k, "must be a winch number, got " + describe(fk[i]));
+    }
+    if (v < 1 || v > num_winches) {
+      fail(k, "must be a winch 1.." + std::to_string(num_winches) + ", got " + std::to_string(v));
+    }
+    robot.fk_winches[i] = v - 1;
+  }
+  if (robot.fk_winches[0] == robot.fk_winches[1] || robot.fk_winches[0] == robot.fk_winches[2] ||
+      robot.fk_winches[1] == robot.fk_winches[2]) {
+    fail(r.key("fk_winches"), "must name 3 different winches");
+  }
+
+  robot.cable_axial_stiffness_n = r.positive("cable_axial_stiffness_n");
+  robot.cable_damping_ratio = r.nonNegative("cable_damping_ratio");
+  return robot;
+}
+
+LimitsConfig parseLimits(MapReader& r) {
+  LimitsConfig limits;
+  limits.t_min_n = r.nonNegative("t_min_n");
+  limits.t_max_n = r.number(
+      "t_max_n", [&](double v) { return v > limits.t_min_n; },
+      "> limits.t_min_n (" + fmt(limits.t_min_n) + ")");
+  limits.workspace_min_m = r.vector3("workspace_min_m");
+  limits.workspace_max_m = r.vector3("workspace_max_m");
+  for (int i = 0; i < 3; ++i) {
+    if (!(limits.workspace_max_m[i] > limits.workspace_min_m[i])) {
+      fail(r.key("workspace_max_m") + "[" + std::to_string(i) + "]",
+           "must be > workspace_min_m[" + std::to_string(i) + "] (" +
+               fmt(limits.workspace_min_m[i]) + "), got " + fmt(limits.workspace_max_m[i]));
+    }
+  }
+  limits.max_speed_mps = r.positive("max_speed_mps");
+  limits.max_accel_mps2 = r.positive("max_accel_mps2");
+  limits.tension_margin_n = r.number(
+      "tension_margin_n",
+      [&](double v) { return v >= 0.0 && 2.0 * v < limits.t_max_n - limits.t_min_n; },
+      ">= 0 and < (t_max_n - t_min_n) / 2");
+  return limits;
+}
+
+ControlConfig parseControl(MapReader& r) {
+  ControlConfig c;
+  c.kp = r.positiveVector3("kp");
+  c.kd = r.positiveVector3("kd");
+  c.ki = r.positiveVector3("ki");
+  // Eq. 21: s^3 + kd s^2 + kp s + ki is Hurwitz iff all > 0 and kd * kp > ki (Routh).
+  for (int i = 0; i < 3; ++i) {
+    if (!(c.kd[i] * c.kp[i] > c.ki[i])) {
+      fail(r.key("ki") + "[" + std::to_string(i) + "]",
+           "must be < kd * kp = " + fmt(c.kd[i] * c.kp[i]) +
+               " for a stable closed loop (Eq. 21, Routh-Hurwitz), got " + fmt(c.ki[i]));
+    }
+  }
+  c.integrator_limit_ms = r.positive("integrator_limit_ms");
+  return c;
+}
+
+RatesConfig parseRates(MapReader& r) {
+  RatesConfig rates;
+  rates.control_rate_hz = r.positive("control_rate_hz");
+  rates.physics_rate_hz = r.number(
+      "physics_rate_hz",
+      [&](double v) {
+        const double ratio = v / rates.control_rate_hz;
+        return v > 0.0 && ratio >= 1.0 && std::abs(ratio - std::round(ratio)) < 1e-9;
+      },
+      "a whole multiple of rates.control_rate_hz (" + fmt(rates.control_rate_hz) + ")");
+  rates.heartbeat_rate_hz = r.positive("heartbeat_rate_hz");
+  rates.estimate_stale_ms = r.positive("estimate_stale_ms");
+  rates.command_watchdog_ms = r.positive("command_watchdog_ms");
+  return rates;
+}
+
+}  // namespace
+
+LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source + ": not valid YAML: " + e.what());
+  }
+  try {
+    LcdrConfig config;
+    config.source = source;
+    MapReader top(root, "");
+    {
+      MapReader r(top.child("robot"), "robot");
+      config.robot = parseRobot(r);
+      r.rejectUnknownKeys();
+    }
+    {
+      MapReader r(top.child("limits"), "limits");
+      config.limits = parseLimits(r);
+      r.rejectUnknownKeys();
+    }
+    {
+      MapReader r(top.child("control"), "control");
+      config.control = parseControl(r);
+      r.rejectUnknownKeys();
+    }
+    {
+      MapReader r(top.child("rates"), "rates");
+      config.rates = parseRates(r);
+      r.rejectUnknownKeys();
+    }
+    top.rejectUnknownKeys();
+    return config;
+  } catch (const ConfigError& e) {
+    throw ConfigError(source + ": " + e.what());
+  }
+}
+
+LcdrConfig loadConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open config file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parseConfig(buffer.str(), path);
+}
+
+}  // namespace lcdr::config

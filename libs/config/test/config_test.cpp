@@ -1,0 +1,145 @@
+#include "lcdr/config/config.h"
+
+#include <fstream>
+#include <regex>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace lcdr::config {
+namespace {
+
+std::string defaultText() {
+  std::ifstream in(LCDR_DEFAULT_CONFIG);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// Replaces the first match of `pattern` in the default config and expects the
+// loader to fail with a message containing every one of `expected`.
+void expectError(const std::string& pattern, const std::string& replacement,
+                 const std::vector<std::string>& expected) {
+  const std::string text = defaultText();
+  const std::string changed =
+      std::regex_replace(text, std::regex(pattern), replacement, std::regex_constants::format_first_only);
+  ASSERT_NE(changed, text) << "pattern did not match: " << pattern;
+  try {
+    parseConfig(changed, "test.yaml");
+    FAIL() << "no error for " << replacement;
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    for (const auto& part : expected) {
+      EXPECT_NE(what.find(part), std::string::npos) << "message '" << what << "' lacks '" << part << "'";
+    }
+    EXPECT_EQ(what.rfind("test.yaml: ", 0), 0u) << what;
+  }
+}
+
+TEST(Config, DefaultLoadsWithTheDocumentedGeometry) {
+  const LcdrConfig c = loadConfig(LCDR_DEFAULT_CONFIG);
+  EXPECT_EQ(c.robot.name, "LCDR");
+  EXPECT_DOUBLE_EQ(c.robot.mass_kg, 2.0);
+  ASSERT_EQ(c.robot.cables.size(), 9u);
+  ASSERT_EQ(c.robot.winches.size(), 6u);
+  EXPECT_EQ(c.robot.cables[0].winch, 0);
+  EXPECT_EQ(c.robot.cables[1].winch, 0);
+  EXPECT_EQ(c.robot.cables[8].winch, 5);
+  EXPECT_EQ(c.robot.fk_winches, (std::array<int, 3>{0, 1, 2}));
+  // Table 1: |c'_i| = 107 mm (upper), 103 mm (lower); r = 365 mm midpoints; R = 705 mm.
+  constexpr double kDigitsTol = 1e-13;   // coordinates are written with 15 digits
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_NEAR(c.robot.cables[k].p_MB.norm(), 0.107, kDigitsTol) << k;
+  }
+  for (int k = 6; k < 9; ++k) {
+    EXPECT_NEAR(c.robot.cables[k].p_MB.norm(), 0.103, kDigitsTol) << k;
+    EXPECT_NEAR(c.robot.cables[k].p_OA.head<2>().norm(), 0.705, kDigitsTol) << k;
+    EXPECT_DOUBLE_EQ(c.robot.cables[k].p_OA.z(), -0.99) << k;
+  }
+  for (int pair = 0; pair < 3; ++pair) {
+    const Eigen::Vector3d mid = 0.5 * (c.robot.cables[2 * pair].p_OA + c.robot.cables[2 * pair + 1].p_OA);
+    EXPECT_NEAR(mid.norm(), 0.365, kDigitsTol) << pair;
+  }
+  EXPECT_DOUBLE_EQ(c.limits.t_min_n, 20.0);
+  EXPECT_DOUBLE_EQ(c.control.kp.x(), 4800.0);
+}
+
+TEST(Config, MissingFileNamesThePath) {
+  try {
+    loadConfig("/nonexistent/lcdr.yaml");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/lcdr.yaml: cannot open"), std::string::npos);
+  }
+}
+
+TEST(Config, InvalidYamlIsReported) {
+  EXPECT_THROW(parseConfig("robot: [unclosed", "bad.yaml"), ConfigError);
+}
+
+TEST(Config, NegativeMass) {
+  expectError("mass_kg: 2.0", "mass_kg: -2", {"robot.mass_kg must be > 0, got -2"});
+}
+
+TEST(Config, NonNumericValue) {
+  expectError("mass_kg: 2.0", "mass_kg: heavy", {"robot.mass_kg must be a number, got 'heavy'"});
+}
+
+TEST(Config, NonFiniteValue) {
+  expectError("t_min_n: 20.0", "t_min_n: .nan", {"limits.t_min_n must be a finite number"});
+}
+
+TEST(Config, MissingKey) {
+  expectError("  t_max_n: 2000.0[^\n]*\n", "", {"limits.t_max_n is missing"});
+}
+
+TEST(Config, UnknownKeyIsAMisspelling) {
+  expectError("mass_kg: 2.0", "mass_kg: 2.0\n  mas_kg: 2.0", {"robot.mas_kg is not a known key"});
+}
+
+TEST(Config, VectorOfWrongLength) {
+  expectError("com_offset_m: \\[0.0, 0.0, 0.0\\]", "com_offset_m: [0.0, 0.0]",
+              {"robot.com_offset_m must be a list of 3 numbers", "got a list of 2"});
+}
+
+TEST(Config, WinchOutOfRange) {
+  expectError("winch: 4,", "winch: 7,", {"robot.cables[6].winch must name a winch 1..6", "got 7"});
+}
+
+TEST(Config, CablesOnOneDrumMustFormAParallelogram) {
+  expectError("attachment_m: \\[-0.103, 0.0289827534923789, 0.0\\]",
+              "attachment_m: [-0.103, 0.03, 0.0]", {"share winch 1", "parallelogram"});
+}
+
+TEST(Config, TensionBoundsOrdered) {
+  expectError("t_max_n: 2000.0", "t_max_n: 10", {"limits.t_max_n must be > limits.t_min_n (20)", "got 10"});
+}
+
+TEST(Config, UnstableGainsRejected) {
+  expectError("ki: \\[64000.0", "ki: [900000.0",
+              {"control.ki[0] must be < kd * kp = 576000", "Routh-Hurwitz", "got 900000"});
+}
+
+TEST(Config, WorkspaceBoxOrdered) {
+  expectError("workspace_max_m: \\[0.30", "workspace_max_m: [-0.50",
+              {"limits.workspace_max_m[0] must be > workspace_min_m[0]"});
+}
+
+TEST(Config, PhysicsRateIsAMultipleOfControlRate) {
+  expectError("physics_rate_hz: 10000.0", "physics_rate_hz: 1500",
+              {"rates.physics_rate_hz must be a whole multiple of rates.control_rate_hz (1000)"});
+}
+
+TEST(Config, NonIntegerEncoder) {
+  expectError("encoder_counts_per_rev: 16384", "encoder_counts_per_rev: 1.5",
+              {"robot.winches[0].encoder_counts_per_rev must be an integer"});
+}
+
+TEST(Config, FkWinchesDistinct) {
+  expectError("fk_winches: \\[1, 2, 3\\]", "fk_winches: [1, 1, 3]", {"robot.fk_winches must name 3 different"});
+}
+
+TEST(Config, MissingSection) {
+  expectError("\nrates:(.|\n)*", "\n", {"rates is missing"});
+}
+
+}  // namespace
+}  // namespace lcdr::config

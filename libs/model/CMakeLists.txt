@@ -1,0 +1,8 @@
+lcdr_add_library(model
+  SOURCES
+    src/robot_model.cpp
+  DEPS
+    lcdr::config
+    Eigen3::Eigen)
+
+lcdr_add_test(model SOURCES test/robot_model_test.cpp DEPS lcdr::model)

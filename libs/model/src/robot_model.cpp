@@ -1,0 +1,250 @@
+#include "lcdr/model/robot_model.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <Eigen/Geometry>
+
+namespace lcdr::model {
+namespace {
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d S;
+  S << 0.0, -v.z(), v.y(),  //
+      v.z(), 0.0, -v.x(),   //
+      -v.y(), v.x(), 0.0;
+  return S;
+}
+
+}  // namespace
+
+const char* toString(FkStatus status) {
+  switch (status) {
+    case FkStatus::kOk: return "ok";
+    case FkStatus::kInvalidInput: return "invalid_input";
+    case FkStatus::kInconsistent: return "inconsistent";
+    case FkStatus::kDegenerate: return "degenerate";
+  }
+  return "unknown";
+}
+
+RobotModel::RobotModel(const config::RobotConfig& robot)
+    : config_(robot),
+      mass_kg_(robot.mass_kg),
+      g_(robot.gravity_mps2),
+      p_MG_(robot.p_MG),
+      p_OA_(3, static_cast<Eigen::Index>(robot.cables.size())),
+      p_MB_(3, static_cast<Eigen::Index>(robot.cables.size())),
+      winch_cables_(robot.winches.size()),
+      fk_winches_(robot.fk_winches) {
+  for (std::size_t k = 0; k < robot.cables.size(); ++k) {
+    const auto& c = robot.cables[k];
+    if (c.winch < 0 || c.winch >= static_cast<int>(robot.winches.size())) {
+      throw std::invalid_argument("RobotModel: cable '" + c.name + "' has no valid winch");
+    }
+    p_OA_.col(static_cast<Eigen::Index>(k)) = c.p_OA;
+    p_MB_.col(static_cast<Eigen::Index>(k)) = c.p_MB;
+    cable_winch_.push_back(c.winch);
+    winch_cables_[static_cast<std::size_t>(c.winch)].push_back(static_cast<int>(k));
+  }
+  for (std::size_t w = 0; w < winch_cables_.size(); ++w) {
+    if (winch_cables_[w].empty()) {
+      throw std::invalid_argument("RobotModel: winch " + std::to_string(w + 1) + " winds no cable");
+    }
+  }
+
+  // Eq. 10-11: sphere centres S_i = a_k - b_k (the upper anchor shifted by the
+  // platform offset), and the trilateration frame of their plane.
+  for (int i = 0; i < 3; ++i) {
+    const int k = winch_cables_[static_cast<std::size_t>(fk_winches_[i])].front();
+    fk_centre_[i] = p_OA_.col(k) - p_MB_.col(k);
+  }
+  const Eigen::Vector3d d12 = fk_centre_[1] - fk_centre_[0];
+  const Eigen::Vector3d d13 = fk_centre_[2] - fk_centre_[0];
+  fk_d_ = d12.norm();
+  fk_ex_ = d12 / fk_d_;
+  fk_i_ = fk_ex_.dot(d13);
+  const Eigen::Vector3d ey = d13 - fk_i_ * fk_ex_;
+  fk_j_ = ey.norm();
+  constexpr double kCollinearTol = 1e-9;   // m; anchors are ~0.3 m apart
+  fk_degenerate_ = !(fk_d_ > kCollinearTol) || !(fk_j_ > kCollinearTol);
+  fk_ey_ = fk_degenerate_ ? Eigen::Vector3d::UnitY() : Eigen::Vector3d(ey / fk_j_);
+  fk_ez_ = fk_ex_.cross(fk_ey_);
+}
+
+// ---- Inverse kinematics ----------------------------------------------------------
+
+void RobotModel::inverseKinematics(const Eigen::Vector3d& p_OM, InverseKinematics& out) const {
+  const Eigen::Index m = p_OA_.cols();
+  out.cable_lengths_m.resize(m);
+  out.unit_vectors.resize(3, m);
+  for (Eigen::Index k = 0; k < m; ++k) {
+    // Eq. 3 and 7: L_k = P_m + c_k - r_k (upper) or O'O + P_m + c_k - R_k (lower):
+    // both are p_OM + b_k - a_k with the anchors written in {O}.
+    const Eigen::Vector3d l = p_OM + p_MB_.col(k) - p_OA_.col(k);
+    const double L = l.norm();   // Eq. 4 (plain norm: the paper's ||.||^1/2 is a typo)
+    out.cable_lengths_m[k] = L;
+    out.unit_vectors.col(k) = l / L;   // Eq. 5
+  }
+  out.winch_lengths_m.resize(numWinches());
+  for (int w = 0; w < numWinches(); ++w) {
+    double sum = 0.0;
+    for (int k : winch_cables_[static_cast<std::size_t>(w)]) sum += out.cable_lengths_m[k];
+    out.winch_lengths_m[w] = sum / static_cast<double>(winch_cables_[static_cast<std::size_t>(w)].size());
+  }
+}
+
+InverseKinematics RobotModel::inverseKinematics(const Eigen::Vector3d& p_OM) const {
+  InverseKinematics out;
+  inverseKinematics(p_OM, out);
+  return out;
+}
+
+void RobotModel::winchLengths(const Eigen::Vector3d& p_OM, Eigen::VectorXd& winch_lengths_m) const {
+  winch_lengths_m.resize(numWinches());
+  for (int w = 0; w < numWinches(); ++w) {
+    const auto& cables = winch_cables_[static_cast<std::size_t>(w)];
+    double sum = 0.0;
+    for (int k : cables) sum += (p_OM + p_MB_.col(k) - p_OA_.col(k)).norm();
+    winch_lengths_m[w] = sum / static_cast<double>(cables.size());
+  }
+}
+
+void RobotModel::cableVectors(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R_OM,
+                              Eigen::Matrix3Xd& l) const {
+  l.resize(3, p_OA_.cols());
+  for (Eigen::Index k = 0; k < p_OA_.cols(); ++k) {
+    l.col(k) = p_OM + R_OM * p_MB_.col(k) - p_OA_.col(k);
+  }
+}
+
+void RobotModel::winchLengthJacobian(const Eigen::Vector3d& p_OM, Eigen::MatrixX3d& J) const {
+  J.resize(numWinches(), 3);
+  for (int w = 0; w < numWinches(); ++w) {
+    const auto& cables = winch_cables_[static_cast<std::size_t>(w)];
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int k : cables) sum += (p_OM + p_MB_.col(k) - p_OA_.col(k)).normalized();   // E_k
+    J.row(w) = (sum / static_cast<double>(cables.size())).transpose();
+  }
+}
+
+// ---- Forward kinematics ------------------------------------------------------------
+
+ForwardKinematics RobotModel::forwardKinematics(const Eigen::VectorXd& winch_lengths_m,
+                                                const Eigen::Vector3d* p_near) const {
+  ForwardKinematics fk;
+  if (winch_lengths_m.size() != numWinches()) return fk;   // kInvalidInput
+  for (Eigen::Index w = 0; w < winch_lengths_m.size(); ++w) {
+    if (!std::isfinite(winch_lengths_m[w]) || !(winch_lengths_m[w] > 0.0)) return fk;
+  }
+  if (p_near != nullptr && !p_near->allFinite()) return fk;
+  if (fk_degenerate_) {
+    fk.status = FkStatus::kDegenerate;
+    return fk;
+  }
+
+  // Trilateration (Eq. 11) in the frame (ex, ey, ez) of the sphere centres S_1..S_3.
+  const double L1 = winch_lengths_m[fk_winches_[0]];
+  const double L2 = winch_lengths_m[fk_winches_[1]];
+  const double L3 = winch_lengths_m[fk_winches_[2]];
+  const double x = (L1 * L1 - L2 * L2 + fk_d_ * fk_d_) / (2.0 * fk_d_);
+  const double y = (L1 * L1 - L3 * L3 + fk_i_ * fk_i_ + fk_j_ * fk_j_) / (2.0 * fk_j_) -
+                   (fk_i_ / fk_j_) * x;
+  const double z2 = L1 * L1 - x * x - y * y;
+  // The spheres may just miss each other through rounding when the platform is in
+  // the plane of the S_i; a miss larger than this is a real inconsistency.
+  constexpr double kTangentTol = 1e-12;   // m^2 (lengths ~1 m, a few flops of rounding)
+  if (z2 < -kTangentTol) {
+    fk.status = FkStatus::kInconsistent;
+    fk.inconsistency_m2 = -z2;
+    return fk;
+  }
+  const double z = std::sqrt(std::max(0.0, z2));
+  const Eigen::Vector3d base = fk_centre_[0] + x * fk_ex_ + y * fk_ey_;
+  const Eigen::Vector3d p_a = base + z * fk_ez_;
+  const Eigen::Vector3d p_b = base - z * fk_ez_;
+  if (p_near != nullptr) {
+    fk.p_OM = ((p_a - *p_near).squaredNorm() <= (p_b - *p_near).squaredNorm()) ? p_a : p_b;
+  } else {
+    fk.p_OM = (p_a.z() <= p_b.z()) ? p_a : p_b;
+  }
+
+  Eigen::VectorXd predicted(numWinches());
+  winchLengths(fk.p_OM, predicted);
+  fk.residual_rms_m = std::sqrt((winch_lengths_m - predicted).squaredNorm() /
+                                static_cast<double>(numWinches()));
+  fk.status = FkStatus::kOk;
+  return fk;
+}
+
+// ---- Statics -------------------------------------------------------------------------
+
+void RobotModel::wrenchMatrix(const Eigen::Vector3d& p_OM, Matrix6Xd& W) const {
+  W.resize(6, p_OA_.cols());
+  for (Eigen::Index k = 0; k < p_OA_.cols(); ++k) {
+    const Eigen::Vector3d u = -(p_OM + p_MB_.col(k) - p_OA_.col(k)).normalized();   // u_k = -E_k
+    W.col(k).head<3>() = u;
+    W.col(k).tail<3>() = p_MB_.col(k).cross(u);
+  }
+}
+
+Matrix6Xd RobotModel::wrenchMatrix(const Eigen::Vector3d& p_OM) const {
+  Matrix6Xd W;
+  wrenchMatrix(p_OM, W);
+  return W;
+}
+
+Vector6d RobotModel::requiredWrench(const Eigen::Vector3d& a_OM, const Eigen::Vector3d& f_ext,
+                                    const Eigen::Vector3d& tau_ext) const {
+  // Newton-Euler with omega = alpha = 0 (Eq. 14-15), rearranged as Eq. 16:
+  //   m a = W t + m g + f_ext,   0 = (moments of W t) + r_g x m g + tau_ext.
+  Vector6d w;
+  w.head<3>() = mass_kg_ * (a_OM - g_) - f_ext;
+  w.tail<3>() = -p_MG_.cross(mass_kg_ * g_) - tau_ext;
+  return w;
+}
+
+Vector6d RobotModel::cableWrench(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R_OM,
+                                 const Eigen::VectorXd& t) const {
+  Vector6d w = Vector6d::Zero();
+  for (Eigen::Index k = 0; k < p_OA_.cols(); ++k) {
+    const Eigen::Vector3d b = R_OM * p_MB_.col(k);   // attachment from M, in {O}
+    const Eigen::Vector3d f = -t[k] * (p_OM + b - p_OA_.col(k)).normalized();
+    w.head<3>() += f;
+    w.tail<3>() += b.cross(f);
+  }
+  return w;
+}
+
+Matrix6d RobotModel::cableWrenchDerivative(const Eigen::Vector3d& p_OM,
+                                           const Eigen::VectorXd& t) const {
+  // For cable k with l = p + R b - a, L = |l|, u = -l/L, f = t u, moment m = (R b) x f:
+  //   du/dl = -P/L with P = I - u u^T;  dl/dp = I;  dl/dphi = -[b]x  (R = I);
+  //   df/dp = -t P/L,   df/dphi = t P [b]x / L,
+  //   dm/dp = [b]x df/dp,   dm/dphi = [f]x [b]x + [b]x df/dphi.
+  Matrix6d D = Matrix6d::Zero();
+  for (Eigen::Index k = 0; k < p_OA_.cols(); ++k) {
+    const Eigen::Vector3d b = p_MB_.col(k);
+    const Eigen::Vector3d l = p_OM + b - p_OA_.col(k);
+    const double L = l.norm();
+    const Eigen::Vector3d u = -l / L;
+    const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - u * u.transpose();
+    const Eigen::Matrix3d Sb = skew(b);
+    const Eigen::Matrix3d df_dp = -t[k] * P / L;
+    const Eigen::Matrix3d df_dphi = t[k] * P * Sb / L;
+    D.block<3, 3>(0, 0) += df_dp;
+    D.block<3, 3>(0, 3) += df_dphi;
+    D.block<3, 3>(3, 0) += Sb * df_dp;
+    D.block<3, 3>(3, 3) += skew(t[k] * u) * Sb + Sb * df_dphi;
+  }
+  return D;
+}
+
+void RobotModel::winchTensions(const Eigen::VectorXd& t, Eigen::VectorXd& winch_tensions_n) const {
+  winch_tensions_n.setZero(numWinches());
+  for (Eigen::Index k = 0; k < t.size() && k < p_OA_.cols(); ++k) {
+    winch_tensions_n[cable_winch_[static_cast<std::size_t>(k)]] += t[k];
+  }
+}
+
+}  // namespace lcdr::model
