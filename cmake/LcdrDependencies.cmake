@@ -9,6 +9,9 @@ pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
 find_file(LCM_JAR lcm.jar PATHS /usr/share/java NO_DEFAULT_PATH)
 
+# ODE (double precision in Debian: ode/precision.h defines dDOUBLE) has no CMake package.
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)

@@ -76,3 +76,12 @@ rates:
   heartbeat_rate_hz: 10.0
   estimate_stale_ms: 5.0              # controller goes to HOLD on an older estimate
   command_watchdog_ms: 50.0           # actuator layer brakes without a valid CABLE_CMD
+
+sim:
+  cable_model: ideal                  # ideal (the paper's ADAMS set-up) or elastic (the physical robot)
+  quantize_encoders: true             # encoder lengths in whole counts of robot.winches[*].encoder_counts_per_rev
+  encoder_noise_counts: 0.0           # std dev of Gaussian encoder noise [counts]
+  speed_noise_mps: 0.0                # std dev of the cable speed measurement
+  tension_noise_n: 0.0                # std dev of the winch tension measurement
+  seed: 1                             # noise seed: same seed and inputs, same run
+  lockstep_timeout_ms: 1000.0         # lockstep: wait this long for step k's CABLE_CMD, then count a miss

@@ -307,7 +307,35 @@ RatesConfig parseRates(MapReader& r) {
   return rates;
 }
 
+SimConfig parseSim(MapReader& r) {
+  SimConfig sim;
+  const std::string model = r.string("cable_model");
+  if (model == "ideal") {
+    sim.cable_model = CableModel::kIdeal;
+  } else if (model == "elastic") {
+    sim.cable_model = CableModel::kElastic;
+  } else {
+    fail(r.key("cable_model"), "must be 'ideal' or 'elastic', got '" + model + "'");
+  }
+  const YAML::Node q = r.required("quantize_encoders");
+  try {
+    sim.quantize_encoders = q.as<bool>();
+  } catch (const YAML::Exception&) {
+    fail(r.key("quantize_encoders"), "must be true or false, got " + describe(q));
+  }
+  sim.encoder_noise_counts = r.nonNegative("encoder_noise_counts");
+  sim.speed_noise_mps = r.nonNegative("speed_noise_mps");
+  sim.tension_noise_n = r.nonNegative("tension_noise_n");
+  sim.seed = r.integer("seed", 0);
+  sim.lockstep_timeout_ms = r.positive("lockstep_timeout_ms");
+  return sim;
+}
+
 }  // namespace
+
+const char* toString(CableModel model) {
+  return model == CableModel::kElastic ? "elastic" : "ideal";
+}
 
 LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) {
   YAML::Node root;
@@ -338,6 +366,11 @@ LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) 
     {
       MapReader r(top.child("rates"), "rates");
       config.rates = parseRates(r);
+      r.rejectUnknownKeys();
+    }
+    {
+      MapReader r(top.child("sim"), "sim");
+      config.sim = parseSim(r);
       r.rejectUnknownKeys();
     }
     top.rejectUnknownKeys();

@@ -137,8 +137,13 @@ TEST(Config, FkWinchesDistinct) {
   expectError("fk_winches: \\[1, 2, 3\\]", "fk_winches: [1, 1, 3]", {"robot.fk_winches must name 3 different"});
 }
 
+TEST(Config, UnknownCableModel) {
+  expectError("cable_model: ideal", "cable_model: rubber", {"sim.cable_model must be 'ideal' or 'elastic', got 'rubber'"});
+}
+
 TEST(Config, MissingSection) {
   expectError("\nrates:(.|\n)*", "\n", {"rates is missing"});
+  expectError("\nsim:(.|\n)*", "\n", {"sim is missing"});
 }
 
 }  // namespace

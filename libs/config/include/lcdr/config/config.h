@@ -76,12 +76,28 @@ struct RatesConfig {
   double command_watchdog_ms = 0.0;
 };
 
+enum class CableModel { kIdeal, kElastic };
+
+/// Physics simulator settings (sim/): cable model and sensor imperfections.
+struct SimConfig {
+  CableModel cable_model = CableModel::kIdeal;
+  bool quantize_encoders = true;        ///< encoder lengths in whole counts
+  double encoder_noise_counts = 0.0;    ///< std dev of Gaussian encoder noise [counts]
+  double speed_noise_mps = 0.0;         ///< std dev of the cable speed measurement
+  double tension_noise_n = 0.0;         ///< std dev of the winch tension measurement
+  int seed = 1;                         ///< noise generator seed
+  double lockstep_timeout_ms = 0.0;     ///< lockstep: wait this long for step k's CABLE_CMD
+};
+
+const char* toString(CableModel model);
+
 struct LcdrConfig {
   std::string source;   ///< where it was loaded from (file path or "<string>")
   RobotConfig robot;
   LimitsConfig limits;
   ControlConfig control;
   RatesConfig rates;
+  SimConfig sim;
 };
 
 /// Loads and validates a config file. Throws ConfigError (also for an unreadable file).

@@ -1,0 +1,291 @@
+#include "lcdr/physics/platform_sim.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <ode/ode.h>
+
+#include "lcdr/tension/tension_solver.h"
+
+namespace lcdr::physics {
+namespace {
+
+// ODE's global state, initialised once per process.
+struct OdeLibrary {
+  OdeLibrary() { dInitODE2(0); }
+  ~OdeLibrary() { dCloseODE(); }
+};
+
+void ensureOde() { static OdeLibrary library; }
+
+Eigen::Vector3d toEigen(const dReal* v) { return {v[0], v[1], v[2]}; }
+
+}  // namespace
+
+struct PlatformSim::Ode {
+  dWorldID world = nullptr;
+  dBodyID body = nullptr;
+  ~Ode() {
+    if (world != nullptr) dWorldDestroy(world);   // also destroys the body
+  }
+};
+
+PlatformSim::PlatformSim(const config::LcdrConfig& config, config::CableModel cable_model)
+    : config_(config),
+      model_(config.robot),
+      cable_model_(cable_model),
+      m_(model_.numCables()),
+      n_w_(model_.numWinches()),
+      ode_(std::make_unique<Ode>()),
+      rng_(static_cast<std::uint64_t>(config.sim.seed)) {
+  control_dt_ = 1.0 / config.rates.control_rate_hz;
+  substeps_ = static_cast<int>(std::lround(config.rates.physics_rate_hz / config.rates.control_rate_hz));
+  if (substeps_ < 1) throw std::invalid_argument("PlatformSim: physics rate below control rate");
+
+  radius_m_.resize(n_w_);
+  inertia_.resize(n_w_);
+  damping_.resize(n_w_);
+  for (int w = 0; w < n_w_; ++w) {
+    const auto& winch = config.robot.winches[static_cast<std::size_t>(w)];
+    radius_m_[w] = winch.drum_radius_m;
+    inertia_[w] = winch.drum_inertia_kgm2;
+    damping_[w] = winch.drum_damping_nms;
+  }
+  ea_n_ = config.robot.cable_axial_stiffness_n;
+  zeta_ = config.robot.cable_damping_ratio;
+
+  ensureOde();
+  ode_->world = dWorldCreate();
+  const Eigen::Vector3d& g = model_.gravity();
+  dWorldSetGravity(ode_->world, g.x(), g.y(), g.z());
+  ode_->body = dBodyCreate(ode_->world);
+  dMass mass;
+  const Eigen::Vector3d& I = config.robot.inertia_kgm2;
+  // Inertia about the centre of mass; ODE's body frame origin is the CoM, so a CoM
+  // offset r_g would need a shifted body frame: the LCDR config has r_g = 0.
+  if (config.robot.p_MG.norm() > 0.0) {
+    throw std::invalid_argument("PlatformSim: robot.com_offset_m must be 0 for the simulator");
+  }
+  dMassSetParameters(&mass, config.robot.mass_kg, 0, 0, 0, I.x(), I.y(), I.z(), 0, 0, 0);
+  dBodySetMass(ode_->body, &mass);
+
+  theta_.setZero(n_w_);
+  theta_dot_.setZero(n_w_);
+  free_offset_m_.setZero(m_);
+  enc_ref_m_.setZero(n_w_);
+  command_.cable_tension_n.setZero(m_);
+  command_.winch_tension_n.setZero(n_w_);
+  command_.winch_speed_ff_mps.setZero(n_w_);
+  command_.winch_accel_ff_mps2.setZero(n_w_);
+  l_.resize(3, m_);
+  b_O_.resize(3, m_);
+  tension_.setZero(m_);
+  truth_.cable_tension_n.setZero(m_);
+  reading_.length_m.setZero(n_w_);
+  reading_.speed_mps.setZero(n_w_);
+  reading_.tension_n.setZero(n_w_);
+
+  const Eigen::Vector3d centre = 0.5 * (config.limits.workspace_min_m + config.limits.workspace_max_m);
+  reset(centre, InitialTensions::kZero);
+}
+
+PlatformSim::~PlatformSim() = default;
+
+bool PlatformSim::staticTensions(const Eigen::Vector3d& p_OM, Eigen::VectorXd& t) const {
+  tension::TensionSolver solver(m_, config_.limits.t_min_n, config_.limits.t_max_n);
+  return solver.solve(model_.wrenchMatrix(p_OM), model_.requiredWrench(Eigen::Vector3d::Zero()), t).ok();
+}
+
+void PlatformSim::reset(const Eigen::Vector3d& p_OM, InitialTensions initial) {
+  if (!p_OM.allFinite()) throw std::invalid_argument("PlatformSim::reset: non-finite position");
+  Eigen::VectorXd t0 = Eigen::VectorXd::Zero(m_);
+  if (initial == InitialTensions::kStatic && !staticTensions(p_OM, t0)) {
+    throw std::invalid_argument("PlatformSim::reset: no static tensions within limits at this position");
+  }
+
+  dBodySetPosition(ode_->body, p_OM.x(), p_OM.y(), p_OM.z());
+  const dQuaternion q_identity = {1, 0, 0, 0};
+  dBodySetQuaternion(ode_->body, q_identity);
+  dBodySetLinearVel(ode_->body, 0, 0, 0);
+  dBodySetAngularVel(ode_->body, 0, 0, 0);
+  dBodySetForce(ode_->body, 0, 0, 0);
+  dBodySetTorque(ode_->body, 0, 0, 0);
+
+  // Drums at the matching lengths: each cable's free length l0 makes it carry its
+  // initial tension, T = EA (L - l0) / l0  =>  l0 = EA L / (EA + T).
+  const model::InverseKinematics ik = model_.inverseKinematics(p_OM);
+  theta_.setZero();
+  theta_dot_.setZero();
+  for (int k = 0; k < m_; ++k) {
+    free_offset_m_[k] = ea_n_ * ik.cable_lengths_m[k] / (ea_n_ + t0[k]);
+  }
+  for (int w = 0; w < n_w_; ++w) {
+    enc_ref_m_[w] = free_offset_m_[model_.winchCables()[static_cast<std::size_t>(w)].front()];
+  }
+
+  command_.cable_tension_n = t0;
+  model_.winchTensions(t0, command_.winch_tension_n);
+  command_.winch_speed_ff_mps.setZero();
+  command_.winch_accel_ff_mps2.setZero();
+  braked_ = false;
+  ideal_locked_ = false;
+  f_ext_.setZero();
+  tau_ext_.setZero();
+  truth_.time_s = 0.0;
+  computeCableTensions();
+  updateTruth();
+}
+
+void PlatformSim::setCommand(const ActuatorCommand& command) {
+  if (command.cable_tension_n.size() != m_ || command.winch_tension_n.size() != n_w_ ||
+      command.winch_speed_ff_mps.size() != n_w_ || command.winch_accel_ff_mps2.size() != n_w_) {
+    throw std::invalid_argument("PlatformSim::setCommand: wrong sizes");
+  }
+  command_.cable_tension_n = command.cable_tension_n;
+  command_.winch_tension_n = command.winch_tension_n;
+  command_.winch_speed_ff_mps = command.winch_speed_ff_mps;
+  command_.winch_accel_ff_mps2 = command.winch_accel_ff_mps2;
+}
+
+void PlatformSim::setBraked(bool braked) {
+  if (braked == braked_) return;
+  braked_ = braked;
+  theta_dot_.setZero();
+  if (cable_model_ == config::CableModel::kIdeal) {
+    if (braked) lockFreeLengths();
+    ideal_locked_ = braked;
+  }
+}
+
+void PlatformSim::lockFreeLengths() {
+  // Ideal cables become springs whose free length keeps the current tension:
+  // l0 = EA L / (EA + T), with the drums at theta = 0.
+  computeCableTensions();
+  for (int k = 0; k < m_; ++k) {
+    const double L = l_.col(k).norm();
+    free_offset_m_[k] = ea_n_ * L / (ea_n_ + tension_[k]);
+  }
+  theta_.setZero();
+}
+
+void PlatformSim::setDisturbance(const Eigen::Vector3d& f_n, const Eigen::Vector3d& tau_nm) {
+  f_ext_ = f_n;
+  tau_ext_ = tau_nm;
+}
+
+void PlatformSim::computeCableTensions() {
+  const dReal* q = dBodyGetQuaternion(ode_->body);
+  const Eigen::Matrix3d R = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix();
+  const Eigen::Vector3d p = toEigen(dBodyGetPosition(ode_->body));
+  const Eigen::Vector3d v = toEigen(dBodyGetLinearVel(ode_->body));
+  const Eigen::Vector3d omega = toEigen(dBodyGetAngularVel(ode_->body));
+  const bool springs = cable_model_ == config::CableModel::kElastic || ideal_locked_;
+  const double mass = model_.massKg();
+  for (int k = 0; k < m_; ++k) {
+    b_O_.col(k) = R * model_.attachments().col(k);
+    l_.col(k) = p + b_O_.col(k) - model_.anchors().col(k);
+    if (!springs) {
+      tension_[k] = std::max(0.0, command_.cable_tension_n[k]);   // cables cannot push
+      continue;
+    }
+    const int w = model_.cableWinch()[static_cast<std::size_t>(k)];
+    const double L = l_.col(k).norm();
+    const double l0 = free_offset_m_[k] + radius_m_[w] * theta_[w];
+    if (!(L > l0)) {
+      tension_[k] = 0.0;   // slack
+      continue;
+    }
+    const double stiffness = ea_n_ / l0;
+    const double damping = 2.0 * zeta_ * std::sqrt(stiffness * mass);
+    const double L_dot = l_.col(k).dot(v + omega.cross(b_O_.col(k))) / L;
+    const double l0_dot = radius_m_[w] * theta_dot_[w];
+    tension_[k] = std::max(0.0, stiffness * (L - l0) + damping * (L_dot - l0_dot));
+  }
+}
+
+void PlatformSim::substep(double h) {
+  computeCableTensions();
+  const Eigen::Vector3d p = toEigen(dBodyGetPosition(ode_->body));
+  for (int k = 0; k < m_; ++k) {
+    if (tension_[k] == 0.0) continue;
+    const Eigen::Vector3d f = -tension_[k] * l_.col(k).normalized();   // towards the anchor
+    const Eigen::Vector3d at = p + b_O_.col(k);
+    dBodyAddForceAtPos(ode_->body, f.x(), f.y(), f.z(), at.x(), at.y(), at.z());
+  }
+  dBodyAddForce(ode_->body, f_ext_.x(), f_ext_.y(), f_ext_.z());
+  dBodyAddTorque(ode_->body, tau_ext_.x(), tau_ext_.y(), tau_ext_.z());
+
+  if (cable_model_ == config::CableModel::kElastic && !braked_) {
+    // J th_dd = r sum(T) - tau_motor - C th_d,
+    // tau_motor = r T_set - J th_dd_ff - C th_d_ff   (setpoint + feedforward compensation).
+    for (int w = 0; w < n_w_; ++w) {
+      double sum_t = 0.0;
+      for (int k : model_.winchCables()[static_cast<std::size_t>(w)]) sum_t += tension_[k];
+      const double r = radius_m_[w];
+      const double tau_motor = r * command_.winch_tension_n[w] -
+                               inertia_[w] * command_.winch_accel_ff_mps2[w] / r -
+                               damping_[w] * command_.winch_speed_ff_mps[w] / r;
+      const double theta_dd = (r * sum_t - tau_motor - damping_[w] * theta_dot_[w]) / inertia_[w];
+      theta_dot_[w] += h * theta_dd;
+      theta_[w] += h * theta_dot_[w];
+    }
+  }
+  dWorldStep(ode_->world, h);
+  truth_.time_s += h;
+}
+
+void PlatformSim::step() {
+  const double h = control_dt_ / substeps_;
+  const double t_end = truth_.time_s + control_dt_;
+  for (int i = 0; i < substeps_; ++i) substep(h);
+  truth_.time_s = t_end;   // no drift from summing h
+  computeCableTensions();
+  updateTruth();
+}
+
+void PlatformSim::updateTruth() {
+  truth_.p_OM = toEigen(dBodyGetPosition(ode_->body));
+  const dReal* q = dBodyGetQuaternion(ode_->body);
+  truth_.q_OM = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+  truth_.v_OM = toEigen(dBodyGetLinearVel(ode_->body));
+  truth_.w_OM = toEigen(dBodyGetAngularVel(ode_->body));
+  truth_.cable_tension_n = tension_;
+  truth_.f_ext_n = f_ext_;
+  truth_.tau_ext_nm = tau_ext_;
+}
+
+const SensorReading& PlatformSim::sense() {
+  const auto& sim = config_.sim;
+  const Eigen::Vector3d v = truth_.v_OM;
+  const Eigen::Vector3d omega = truth_.w_OM;
+  for (int w = 0; w < n_w_; ++w) {
+    const auto& cables = model_.winchCables()[static_cast<std::size_t>(w)];
+    const auto& winch = config_.robot.winches[static_cast<std::size_t>(w)];
+    const double counts_per_m = winch.encoder_counts_per_rev / (2.0 * M_PI * radius_m_[w]);
+    double length = 0.0, speed = 0.0, tension = 0.0;
+    if (cable_model_ == config::CableModel::kElastic) {
+      length = enc_ref_m_[w] + radius_m_[w] * theta_[w];   // pay-out from the drum angle
+      speed = radius_m_[w] * theta_dot_[w];
+    } else {
+      for (int k : cables) {
+        const double L = l_.col(k).norm();
+        length += L;
+        speed += l_.col(k).dot(v + omega.cross(b_O_.col(k))) / L;
+      }
+      length /= static_cast<double>(cables.size());
+      speed /= static_cast<double>(cables.size());
+    }
+    for (int k : cables) tension += tension_[k];
+    // Encoder: whole counts (plus noise in counts) of the length.
+    double counts = length * counts_per_m;
+    if (sim.encoder_noise_counts > 0.0) counts += sim.encoder_noise_counts * normal_(rng_);
+    if (sim.quantize_encoders) counts = std::round(counts);
+    reading_.length_m[w] = counts / counts_per_m;
+    reading_.speed_mps[w] = speed + (sim.speed_noise_mps > 0.0 ? sim.speed_noise_mps * normal_(rng_) : 0.0);
+    reading_.tension_n[w] = tension + (sim.tension_noise_n > 0.0 ? sim.tension_noise_n * normal_(rng_) : 0.0);
+  }
+  return reading_;
+}
+
+}  // namespace lcdr::physics

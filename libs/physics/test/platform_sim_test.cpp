@@ -1,0 +1,212 @@
+#include "lcdr/physics/platform_sim.h"
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace lcdr::physics {
+namespace {
+
+using config::CableModel;
+
+config::LcdrConfig loadDefault() { return config::loadConfig(LCDR_DEFAULT_CONFIG); }
+
+const Eigen::Vector3d kHold(0.0, 0.0, -0.4);   // the circle's start, lcdr-model.md §5
+
+double rotationAngle(const Truth& truth) {
+  return Eigen::AngleAxisd(truth.q_OM).angle();
+}
+
+ActuatorCommand staticCommand(const PlatformSim& sim, const Eigen::VectorXd& t) {
+  ActuatorCommand c;
+  c.cable_tension_n = t;
+  sim.model().winchTensions(t, c.winch_tension_n);
+  c.winch_speed_ff_mps.setZero(sim.model().numWinches());
+  c.winch_accel_ff_mps2.setZero(sim.model().numWinches());
+  return c;
+}
+
+TEST(PlatformSim, FreeFallWithZeroTensionsMatchesHalfGTSquared) {
+  PlatformSim sim(loadDefault(), CableModel::kIdeal);
+  sim.reset(kHold, InitialTensions::kZero);
+  const int steps = 300;   // 0.3 s at 1 kHz
+  for (int i = 0; i < steps; ++i) sim.step();
+  const double t = sim.time();
+  const double h = sim.controlPeriod() / sim.substeps();
+  // Semi-implicit Euler (v first, then x) with step h gives z = -g h^2 N (N + 1) / 2,
+  // i.e. the exact 1/2 g t^2 plus 1/2 g t h: that is the accepted error.
+  const double drop = kHold.z() - sim.truth().p_OM.z();
+  EXPECT_NEAR(drop, 0.5 * 9.81 * t * t, 0.5 * 9.81 * t * h + 1e-12);
+  EXPECT_NEAR(sim.truth().v_OM.z(), -9.81 * t, 1e-9);
+  EXPECT_NEAR(sim.truth().p_OM.head<2>().norm(), 0.0, 1e-15);
+  EXPECT_EQ(sim.truth().cable_tension_n.maxCoeff(), 0.0);
+}
+
+TEST(PlatformSim, IdealStaticHoldDriftsLessThanOneMicrometrePerSecond) {
+  PlatformSim sim(loadDefault(), CableModel::kIdeal);
+  sim.reset(kHold, InitialTensions::kStatic);
+  double max_rotation = 0.0;
+  for (int i = 0; i < 1000; ++i) {
+    sim.step();
+    max_rotation = std::max(max_rotation, rotationAngle(sim.truth()));
+  }
+  EXPECT_LE((sim.truth().p_OM - kHold).norm(), 1e-6);
+  EXPECT_LE(max_rotation, 1e-6);
+  EXPECT_NEAR(sim.truth().cable_tension_n[0], 20.0, 1e-9);
+}
+
+TEST(PlatformSim, ElasticStaticHoldSettlesWithoutRotation) {
+  PlatformSim sim(loadDefault(), CableModel::kElastic);
+  sim.reset(kHold, InitialTensions::kStatic);
+  double max_rotation = 0.0;
+  for (int i = 0; i < 1000; ++i) {
+    sim.step();
+    max_rotation = std::max(max_rotation, rotationAngle(sim.truth()));
+  }
+  EXPECT_LE(max_rotation, 1e-4);   // 0.1 mrad
+  EXPECT_LE(sim.truth().v_OM.norm(), 1e-4);
+  EXPECT_LE((sim.truth().p_OM - kHold).norm(), 1e-3);
+  // The cables carry the static tensions (20 N upper, 38.461 N lower).
+  EXPECT_NEAR(sim.truth().cable_tension_n[0], 20.0, 0.5);
+  EXPECT_NEAR(sim.truth().cable_tension_n[6], 38.461, 0.5);
+}
+
+// A small torque about x: the ideal cables' geometric stiffness (8.4 N m/rad about x,
+// lcdr-model.md §5) gives an undamped oscillation about tau / K; elastic cables on
+// shared drums (the parallelograms) are far stiffer.
+TEST(PlatformSim, SmallTorqueGivesASmallRestoringRotation) {
+  const double tau = 0.01;   // N m
+  const Eigen::Vector3d torque(tau, 0, 0);
+  double ideal_mean = 0.0, ideal_max = 0.0, elastic_max = 0.0;
+  {
+    PlatformSim sim(loadDefault(), CableModel::kIdeal);
+    sim.reset(kHold, InitialTensions::kStatic);
+    sim.setDisturbance(Eigen::Vector3d::Zero(), torque);
+    const int steps = 500;
+    for (int i = 0; i < steps; ++i) {
+      sim.step();
+      const Eigen::AngleAxisd aa(sim.truth().q_OM);
+      const double about_x = aa.angle() * aa.axis().x();
+      ideal_mean += about_x / steps;
+      ideal_max = std::max(ideal_max, std::abs(about_x));
+    }
+  }
+  const double expected = tau / 8.4;   // rad
+  EXPECT_GT(ideal_mean, 0.0);          // rotates with the torque ...
+  EXPECT_NEAR(ideal_mean, expected, 0.25 * expected);   // ... about tau / K on average
+  EXPECT_LE(ideal_max, 2.2 * expected);                 // and stays bounded (restoring)
+  {
+    PlatformSim sim(loadDefault(), CableModel::kElastic);
+    sim.reset(kHold, InitialTensions::kStatic);
+    sim.setDisturbance(Eigen::Vector3d::Zero(), torque);
+    for (int i = 0; i < 500; ++i) {
+      sim.step();
+      elastic_max = std::max(elastic_max, rotationAngle(sim.truth()));
+    }
+  }
+  EXPECT_GT(elastic_max, 0.0);
+  EXPECT_LT(elastic_max, 0.1 * expected);
+  std::printf("rotation under %.3g N m: ideal mean %.3g rad (tau/K = %.3g), max %.3g; elastic max %.3g\n",
+              tau, ideal_mean, expected, ideal_max, elastic_max);
+}
+
+TEST(PlatformSim, IdealCablesNeverPush) {
+  PlatformSim sim(loadDefault(), CableModel::kIdeal);
+  sim.reset(kHold, InitialTensions::kStatic);
+  Eigen::VectorXd t = Eigen::VectorXd::Constant(9, -50.0);   // "push": applied as 0
+  sim.setCommand(staticCommand(sim, t));
+  for (int i = 0; i < 100; ++i) sim.step();
+  EXPECT_EQ(sim.truth().cable_tension_n.cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_NEAR(sim.truth().v_OM.z(), -9.81 * 0.1, 1e-9);   // it falls, nothing pushes it
+}
+
+TEST(PlatformSim, ElasticCablesGoSlackInsteadOfPushing) {
+  PlatformSim sim(loadDefault(), CableModel::kElastic);
+  sim.reset(kHold, InitialTensions::kStatic);
+  // Lift the platform hard, faster than the torque-controlled drums can reel in
+  // (their cable acceleration is at most r^2 T_set / J ~ 280 m/s^2; 1 kN on 2 kg is
+  // 500 m/s^2): the upper cables go slack and must report exactly 0.
+  sim.setDisturbance(Eigen::Vector3d(0, 0, 1000.0), Eigen::Vector3d::Zero());
+  bool saw_slack = false;
+  for (int i = 0; i < 20; ++i) {
+    sim.step();
+    EXPECT_GE(sim.truth().cable_tension_n.minCoeff(), 0.0);
+    saw_slack = saw_slack || sim.truth().cable_tension_n.head<6>().minCoeff() == 0.0;
+    const SensorReading& r = sim.sense();
+    EXPECT_GE(r.tension_n.minCoeff(), 0.0);
+  }
+  EXPECT_TRUE(saw_slack);
+}
+
+TEST(PlatformSim, SameInputsGiveBitIdenticalTruth) {
+  auto run = [](std::vector<double>& trace) {
+    config::LcdrConfig c = loadDefault();
+    c.sim.encoder_noise_counts = 0.7;
+    c.sim.tension_noise_n = 0.2;
+    PlatformSim sim(c, CableModel::kElastic);
+    sim.reset(kHold, InitialTensions::kStatic);
+    Eigen::VectorXd t;
+    ASSERT_TRUE(sim.staticTensions(kHold, t));
+    for (int i = 0; i < 300; ++i) {
+      if (i == 100) sim.setDisturbance(Eigen::Vector3d(2, 0, 0), Eigen::Vector3d::Zero());
+      sim.setCommand(staticCommand(sim, t * (1.0 + 0.001 * (i % 7))));
+      sim.step();
+      const SensorReading& r = sim.sense();
+      for (int k = 0; k < 3; ++k) trace.push_back(sim.truth().p_OM[k]);
+      trace.push_back(sim.truth().q_OM.x());
+      for (int w = 0; w < 6; ++w) trace.push_back(r.length_m[w]);
+      for (int w = 0; w < 6; ++w) trace.push_back(r.tension_n[w]);
+    }
+  };
+  std::vector<double> a, b;
+  run(a);
+  run(b);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
+}
+
+TEST(PlatformSim, EncodersReadWholeCountsOfTheCableLength) {
+  for (CableModel model : {CableModel::kIdeal, CableModel::kElastic}) {
+    config::LcdrConfig c = loadDefault();
+    PlatformSim sim(c, model);
+    sim.reset(kHold, InitialTensions::kStatic);
+    const SensorReading& r = sim.sense();
+    const model::InverseKinematics ik = sim.model().inverseKinematics(kHold);
+    const double resolution = 2.0 * M_PI * 0.02 / 16384.0;   // m per count
+    for (int w = 0; w < 6; ++w) {
+      const double counts = r.length_m[w] / resolution;
+      EXPECT_NEAR(counts, std::round(counts), 1e-6) << w;
+      // Elastic: the encoder reads the unstretched pay-out, short of the geometric
+      // length by the stretch T L / EA (~0.1 mm at 20 N).
+      const double stretch = (model == CableModel::kElastic)
+          ? r.tension_n[w] / sim.model().winchCables()[w].size() * ik.winch_lengths_m[w] / 1e5 : 0.0;
+      EXPECT_NEAR(r.length_m[w] + stretch, ik.winch_lengths_m[w], 0.5 * resolution + 1e-9) << w;
+    }
+  }
+}
+
+TEST(PlatformSim, BrakesLockTheDrums) {
+  PlatformSim sim(loadDefault(), CableModel::kElastic);
+  sim.reset(kHold, InitialTensions::kStatic);
+  sim.setBraked(true);
+  // With the brakes on, a zero torque command changes nothing: the drums hold.
+  ActuatorCommand zero = staticCommand(sim, Eigen::VectorXd::Zero(9));
+  sim.setCommand(zero);
+  const Eigen::VectorXd before = sim.sense().length_m;
+  for (int i = 0; i < 200; ++i) sim.step();
+  EXPECT_EQ(sim.sense().length_m, before);
+  EXPECT_LE((sim.truth().p_OM - kHold).norm(), 1e-3);   // the platform hangs in the cables
+  // Ideal model: brakes turn the cables into locked springs; the platform stays put.
+  PlatformSim ideal(loadDefault(), CableModel::kIdeal);
+  ideal.reset(kHold, InitialTensions::kStatic);
+  ideal.setBraked(true);
+  ideal.setCommand(zero);
+  for (int i = 0; i < 200; ++i) ideal.step();
+  EXPECT_LE((ideal.truth().p_OM - kHold).norm(), 1e-3);
+  EXPECT_GT(ideal.truth().cable_tension_n.minCoeff(), 0.0);
+}
+
+}  // namespace
+}  // namespace lcdr::physics
