@@ -1,0 +1,7 @@
+lcdr_add_library(lcmio
+  SOURCES
+    src/node.cpp
+  DEPS
+    lcdr::lcmtypes)
+
+lcdr_add_test(lcmio SOURCES test/node_test.cpp DEPS lcdr::lcmio)

@@ -1,0 +1,115 @@
+#include "lcdr/lcmio/node.h"
+
+#include <poll.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <stdexcept>
+
+#include "lcdr/channels.h"
+
+namespace lcdr::lcmio {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void onSignal(int) { g_stop.store(true); }
+
+}  // namespace
+
+std::string lcmUrl(const std::string& explicit_url) {
+  if (!explicit_url.empty()) return explicit_url;
+  const char* env = std::getenv("LCM_DEFAULT_URL");
+  if (env != nullptr && env[0] != '\0') return env;
+  return kDefaultLcmUrl;
+}
+
+std::int64_t wallUtime() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::int64_t monotonicUtime() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+void installStopSignals() {
+  struct sigaction sa {};
+  sa.sa_handler = onSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+}
+
+bool stopRequested() { return g_stop.load(); }
+void requestStop() { g_stop.store(true); }
+
+std::int64_t& Counters::operator[](const std::string& name) {
+  for (auto& c : counters_) {
+    if (c.first == name) return c.second;
+  }
+  counters_.emplace_back(name, 0);
+  return counters_.back().second;
+}
+
+std::int64_t Counters::value(const std::string& name) const {
+  for (const auto& c : counters_) {
+    if (c.first == name) return c.second;
+  }
+  return 0;
+}
+
+Node::Node(std::string name, const std::string& url) : name_(std::move(name)), url_(url), lcm_(url) {
+  if (!lcm_.good()) throw std::runtime_error(name_ + ": cannot open LCM on '" + url + "'");
+  counters_["decode_errors"];
+}
+
+Node::Channel& Node::channel_(const std::string& channel) {
+  auto it = channels_.find(channel);
+  if (it == channels_.end()) {
+    it = channels_.emplace(channel, Channel{}).first;
+    it->second.tx = &counters_["tx_" + channel];
+  }
+  return it->second;
+}
+
+void Node::publishHeartbeat(std::int64_t utime) {
+  heartbeat_t hb{};
+  hb.utime = utime;
+  hb.name = name_;
+  hb.pid = static_cast<std::int32_t>(::getpid());
+  hb.state = state_;
+  hb.num_counters = static_cast<std::int16_t>(counters_.all().size());
+  for (const auto& c : counters_.all()) {
+    hb.counter_names.push_back(c.first);
+    hb.counter_values.push_back(c.second);
+  }
+  hb.last_error = last_error_;
+  publish(channels::HEARTBEAT, hb);
+  last_heartbeat_mono_ = monotonicUtime();
+}
+
+void Node::heartbeatIfDue(std::int64_t utime, double rate_hz) {
+  const std::int64_t period_us = static_cast<std::int64_t>(1e6 / rate_hz);
+  if (monotonicUtime() - last_heartbeat_mono_ >= period_us) publishHeartbeat(utime);
+}
+
+int Node::handle(int timeout_ms) {
+  pollfd pfd{};
+  pfd.fd = lcm_.getFileno();
+  pfd.events = POLLIN;
+  const int ready = ::poll(&pfd, 1, timeout_ms);
+  if (ready < 0) return errno == EINTR ? 0 : -1;
+  if (ready == 0) return 0;
+  return lcm_.handle() == 0 ? 1 : -1;
+}
+
+}  // namespace lcdr::lcmio

@@ -1,0 +1,101 @@
+#include "lcdr/lcmio/node.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "lcdr/cable_state_t.hpp"
+#include "lcdr/channels.h"
+
+namespace lcdr::lcmio {
+namespace {
+
+TEST(LcmUrl, ExplicitBeatsEnvironmentBeatsDefault) {
+  ::unsetenv("LCM_DEFAULT_URL");
+  EXPECT_EQ(lcmUrl(), "udpm://239.255.76.67:7667?ttl=0");
+  ::setenv("LCM_DEFAULT_URL", "udpm://239.255.76.67:7701?ttl=0", 1);
+  EXPECT_EQ(lcmUrl(), "udpm://239.255.76.67:7701?ttl=0");
+  EXPECT_EQ(lcmUrl("memq://"), "memq://");
+  ::unsetenv("LCM_DEFAULT_URL");
+}
+
+TEST(Node, PublishesWithSequenceNumbersAndReceivesTyped) {
+  Node node("test", "memq://");
+  std::vector<std::int64_t> seqs;
+  node.subscribe<cable_state_t>(channels::CABLE_STATE, [&](const cable_state_t& m) {
+    seqs.push_back(m.seq);
+    EXPECT_EQ(m.num_winches, 2);
+  });
+  for (int i = 0; i < 3; ++i) {
+    cable_state_t m{};
+    m.num_winches = 2;
+    m.length_m = {1.0, 2.0};
+    m.speed_mps = {0, 0};
+    m.tension_n = {0, 0};
+    m.fault = {0, 0};
+    m.drive_state = {0, 0};
+    node.publish(channels::CABLE_STATE, m);
+  }
+  while (node.handle(10) > 0) {
+  }
+  EXPECT_EQ(seqs, (std::vector<std::int64_t>{0, 1, 2}));
+  EXPECT_EQ(node.counters().value("rx_CABLE_STATE"), 3);
+  EXPECT_EQ(node.counters().value("tx_CABLE_STATE"), 3);
+}
+
+TEST(Node, MalformedMessagesAreCountedNotFatal) {
+  Node node("test", "memq://");
+  int good = 0;
+  node.subscribe<cable_state_t>(channels::CABLE_STATE, [&](const cable_state_t&) { ++good; });
+  // A valid encoding whose num_winches is patched to -1: lcm-gen's decode throws.
+  cable_state_t m{};
+  m.num_winches = 0;
+  std::vector<std::uint8_t> buf(static_cast<std::size_t>(m.getEncodedSize()));
+  ASSERT_GT(m.encode(buf.data(), 0, static_cast<int>(buf.size())), 0);
+  // Layout: 8 fingerprint + 8 utime + 8 seq + 1 source + 1 actuator_mode, then int16 count.
+  buf[26] = 0xff;
+  buf[27] = 0xff;
+  node.lcm().publish(channels::CABLE_STATE, buf.data(), static_cast<unsigned>(buf.size()));
+  // Garbage and a truncated message too.
+  const std::uint8_t garbage[5] = {1, 2, 3, 4, 5};
+  node.lcm().publish(channels::CABLE_STATE, garbage, sizeof garbage);
+  while (node.handle(10) > 0) {
+  }
+  EXPECT_EQ(good, 0);
+  EXPECT_EQ(node.counters().value("decode_errors"), 2);
+  EXPECT_NE(node.lastError().find("CABLE_STATE"), std::string::npos);
+  // Still alive: a good message goes through.
+  node.publish(channels::CABLE_STATE, m);
+  while (node.handle(10) > 0) {
+  }
+  EXPECT_EQ(good, 1);
+}
+
+TEST(Node, HeartbeatCarriesNameStateAndCounters) {
+  Node node("estimator", "memq://");
+  node.counters()["rejected_msgs"] = 4;
+  node.setState(heartbeat_t::STATE_DEGRADED);
+  node.setError("something");
+  std::vector<heartbeat_t> beats;
+  node.subscribe<heartbeat_t>(channels::HEARTBEAT, [&](const heartbeat_t& hb) { beats.push_back(hb); });
+  node.publishHeartbeat(123);
+  while (node.handle(10) > 0) {
+  }
+  ASSERT_EQ(beats.size(), 1u);
+  EXPECT_EQ(beats[0].name, "estimator");
+  EXPECT_EQ(beats[0].pid, static_cast<std::int32_t>(::getpid()));
+  EXPECT_EQ(beats[0].state, heartbeat_t::STATE_DEGRADED);
+  EXPECT_EQ(beats[0].last_error, "something");
+  EXPECT_EQ(beats[0].utime, 123);
+  bool found = false;
+  for (int i = 0; i < beats[0].num_counters; ++i) {
+    if (beats[0].counter_names[i] == "rejected_msgs") found = beats[0].counter_values[i] == 4;
+  }
+  EXPECT_TRUE(found);
+}
+
+}  // namespace
+}  // namespace lcdr::lcmio
