@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/LU>
 
 namespace lcdr::tension {
 namespace {
@@ -16,6 +17,7 @@ constexpr double kRankTol = 1e-10;         // |R_jj| below this (W is O(1)): ran
 constexpr double kDependentTol = 1e-20;    // |z|^2 / |n_p|^2 below this: dependent normals
 constexpr double kZeroNormalTol = 1e-24;   // |n_p|^2: cable tension fixed by W alone
 constexpr double kResidualTol = 1e-7;      // relative |W t - w| accepted after the solve
+constexpr double kPivotTol = 1e-8;         // vertex path: |U_ii| relative to the largest
 constexpr int kMaxIterations = 200;        // active-set changes; ~3..10 in practice
 
 }  // namespace
@@ -42,17 +44,10 @@ TensionSolver::TensionSolver(int num_cables, double t_min_n, double t_max_n) : m
                                 std::to_string(t_min_n) + ", t_max = " + std::to_string(t_max_n));
   }
   n_ = m_ - 6;
-  lo_.setConstant(m_, t_min_n);
-  hi_.setConstant(m_, t_max_n);
-  qr_.resize(m_, 6);
-  house_.resize(m_, 6);
-  t0_.resize(m_);
-  N_.resize(m_, n_);
-  b_.resize(2 * m_);
-  q_.resize(n_);
-  N_A_.resize(n_, n_);
-  Qa_.resize(n_, n_);
-  Ra_.resize(n_, n_);
+  for (int k = 0; k < m_; ++k) {
+    lo_[k] = t_min_n;
+    hi_[k] = t_max_n;
+  }
 }
 
 void TensionSolver::setBounds(const Eigen::VectorXd& lo_n, const Eigen::VectorXd& hi_n) {
@@ -65,200 +60,263 @@ void TensionSolver::setBounds(const Eigen::VectorXd& lo_n, const Eigen::VectorXd
                                   " needs finite lo < hi");
     }
   }
-  lo_ = lo_n;
-  hi_ = hi_n;
-  // The warm start stays: it is only a starting active set, corrected by the solve.
+  for (int k = 0; k < m_; ++k) {
+    lo_[k] = lo_n[k];
+    hi_[k] = hi_n[k];
+  }
+  // The warm start stays: it is only a starting point, checked or corrected by the solve.
 }
 
-bool TensionSolver::decompose(const Eigen::Matrix<double, 6, Eigen::Dynamic>& W,
-                              const Eigen::Matrix<double, 6, 1>& w) {
+// ---- Decomposition ------------------------------------------------------------------
+
+template <int M>
+bool TensionSolver::decompose(const Matrix6X& W, const Vector6& w) {
   // Householder QR of W^T (m x 6): H_5 ... H_0 W^T = [R ; 0], Q = H_0 ... H_5.
-  qr_ = W.transpose();
-  house_.setZero();
+  constexpr int m = M;
+  constexpr int n = M - 6;
+  for (int j = 0; j < 6; ++j) {
+    for (int k = 0; k < m; ++k) qr_[j][k] = W(j, k);
+  }
   double r_max = 0.0;
   for (int j = 0; j < 6; ++j) {
-    const auto x = qr_.col(j).segment(j, m_ - j);
-    const double norm_x = x.norm();
+    double* x = qr_[j];
+    double norm_sq = 0.0;
+    for (int k = j; k < m; ++k) norm_sq += x[k] * x[k];
+    const double norm_x = std::sqrt(norm_sq);
     if (!(norm_x > 0.0)) return false;
-    const double alpha = (x[0] > 0.0) ? -norm_x : norm_x;
-    auto v = house_.col(j).segment(j, m_ - j);
-    v = x;
-    v[0] -= alpha;
-    v.normalize();
-    // Apply H_j = I - 2 v v^T to the remaining columns.
+    const double alpha = (x[j] > 0.0) ? -norm_x : norm_x;
+    double* v = house_[j];
+    double v_sq = 0.0;
+    for (int k = j; k < m; ++k) {
+      v[k] = x[k];
+      if (k == j) v[k] -= alpha;
+      v_sq += v[k] * v[k];
+    }
+    const double inv = 1.0 / std::sqrt(v_sq);
+    for (int k = j; k < m; ++k) v[k] *= inv;
+    // H_j = I - 2 v v^T on columns j..5.
     for (int c = j; c < 6; ++c) {
-      auto col = qr_.col(c).segment(j, m_ - j);
-      col -= (2.0 * v.dot(col)) * v;
+      double* col = qr_[c];
+      double d = 0.0;
+      for (int k = j; k < m; ++k) d += v[k] * col[k];
+      d *= 2.0;
+      for (int k = j; k < m; ++k) col[k] -= d * v[k];
     }
     r_max = std::max(r_max, std::abs(alpha));
   }
   for (int j = 0; j < 6; ++j) {
-    if (!(std::abs(qr_(j, j)) > kRankTol * std::max(1.0, r_max))) return false;
+    if (!(std::abs(qr_[j][j]) > kRankTol * std::max(1.0, r_max))) return false;
   }
 
-  // t0 = Q [y ; 0] with R^T y = w (forward substitution): the minimum-norm solution.
-  t0_.setZero();
+  // t0 = Q [y ; 0] with R^T y = w (forward substitution; R(i, j) = qr_[j][i]).
+  for (int k = 0; k < m; ++k) t0_[k] = 0.0;
   for (int i = 0; i < 6; ++i) {
     double s = w[i];
-    for (int j = 0; j < i; ++j) s -= qr_(j, i) * t0_[j];
-    t0_[i] = s / qr_(i, i);
+    for (int j = 0; j < i; ++j) s -= qr_[i][j] * t0_[j];
+    t0_[i] = s / qr_[i][i];
   }
   // Null-space basis Q2 = Q [0 ; I].
-  N_.setZero();
-  for (int i = 0; i < n_; ++i) N_(6 + i, i) = 1.0;
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < m; ++k) N_[i][k] = 0.0;
+    N_[i][6 + i] = 1.0;
+  }
   for (int j = 5; j >= 0; --j) {
-    const auto v = house_.col(j).segment(j, m_ - j);
-    auto t_seg = t0_.segment(j, m_ - j);
-    t_seg -= (2.0 * v.dot(t_seg)) * v;
-    for (int i = 0; i < n_; ++i) {
-      auto n_seg = N_.col(i).segment(j, m_ - j);
-      n_seg -= (2.0 * v.dot(n_seg)) * v;
+    const double* v = house_[j];
+    double d = 0.0;
+    for (int k = j; k < m; ++k) d += v[k] * t0_[k];
+    d *= 2.0;
+    for (int k = j; k < m; ++k) t0_[k] -= d * v[k];
+    for (int i = 0; i < n; ++i) {
+      double* col = N_[i];
+      double e = 0.0;
+      for (int k = j; k < m; ++k) e += v[k] * col[k];
+      e *= 2.0;
+      for (int k = j; k < m; ++k) col[k] -= e * v[k];
     }
   }
-  for (int k = 0; k < m_; ++k) {
+  for (int k = 0; k < m; ++k) {
     b_[2 * k] = lo_[k] - t0_[k];       // N_k q >= lo_k - t0_k
     b_[2 * k + 1] = t0_[k] - hi_[k];   // -N_k q >= t0_k - hi_k
   }
   return true;
 }
 
-void TensionSolver::normal(int c, VecN& n) const {
+// ---- Active-set algebra (dimension n <= 6) ---------------------------------------------
+
+template <int N>
+void TensionSolver::normal(int c, double* n) const {
   const int k = c / 2;
-  n = N_.row(k).transpose();
-  if (c % 2 == 1) n = -n;
+  const double sign = (c % 2 == 0) ? 1.0 : -1.0;
+  for (int i = 0; i < N; ++i) n[i] = sign * N_[i][k];
 }
 
-void TensionSolver::refactor() {
-  // N_A = Q_A R_A by classical Gram-Schmidt with reorthogonalisation (CGS2), which
-  // keeps Q_A orthonormal to rounding even when two normals are nearly parallel
-  // (a Gram-matrix inverse would lose the square of their condition number).
-  const int a = active_count_;
-  Ra_.setZero(n_, n_);
-  for (int j = 0; j < a; ++j) {
-    VecN v = N_A_.col(j);
-    for (int pass = 0; pass < 2; ++pass) {
-      for (int i = 0; i < j; ++i) {
-        const double c = Qa_.col(i).dot(v);
-        Ra_(i, j) += c;
-        v -= c * Qa_.col(i);
-      }
+template <int N>
+void TensionSolver::orthogonalise(int j) {
+  // Classical Gram-Schmidt with reorthogonalisation (CGS2) keeps Q_A orthonormal to
+  // rounding even for nearly parallel normals (a Gram-matrix inverse would lose the
+  // square of their condition number).
+  double v[kMaxNull];
+  for (int i = 0; i < N; ++i) v[i] = Na_[j][i];
+  for (int i = 0; i < j; ++i) Ra_[j][i] = 0.0;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int i = 0; i < j; ++i) {
+      double c = 0.0;
+      for (int d = 0; d < N; ++d) c += Qa_[i][d] * v[d];
+      Ra_[j][i] += c;
+      for (int d = 0; d < N; ++d) v[d] -= c * Qa_[i][d];
     }
-    Ra_(j, j) = v.norm();
-    Qa_.col(j) = v / Ra_(j, j);
   }
+  double norm_sq = 0.0;
+  for (int d = 0; d < N; ++d) norm_sq += v[d] * v[d];
+  const double norm = std::sqrt(norm_sq);
+  Ra_[j][j] = norm;
+  for (int d = 0; d < N; ++d) Qa_[j][d] = v[d] / norm;
 }
 
-void TensionSolver::project(const VecN& n_p, VecN& r, VecN& z) const {
-  // z = n_p - Q_A Q_A^T n_p (twice, for orthogonality), r = R_A^-1 Q_A^T n_p.
+template <int N>
+void TensionSolver::refactor() {
+  for (int j = 0; j < active_count_; ++j) orthogonalise<N>(j);
+}
+
+template <int N>
+double TensionSolver::project(const double* n_p, double* r, double* z) const {
   const int a = active_count_;
-  z = n_p;
-  VecN c = VecN::Zero(a);
+  double c[kMaxNull] = {};
+  for (int d = 0; d < N; ++d) z[d] = n_p[d];
   for (int pass = 0; pass < 2; ++pass) {
     for (int i = 0; i < a; ++i) {
-      const double ci = Qa_.col(i).dot(z);
+      double ci = 0.0;
+      for (int d = 0; d < N; ++d) ci += Qa_[i][d] * z[d];
       c[i] += ci;
-      z -= ci * Qa_.col(i);
+      for (int d = 0; d < N; ++d) z[d] -= ci * Qa_[i][d];
     }
   }
-  r.resize(a);
-  for (int i = a - 1; i >= 0; --i) {
+  for (int i = a - 1; i >= 0; --i) {   // R r = c
     double v = c[i];
-    for (int j = i + 1; j < a; ++j) v -= Ra_(i, j) * r[j];
-    r[i] = v / Ra_(i, i);
+    for (int j = i + 1; j < a; ++j) v -= Ra_[j][i] * r[j];
+    r[i] = v / Ra_[i][i];
   }
+  double zz = 0.0;
+  for (int d = 0; d < N; ++d) zz += z[d] * z[d];
+  return zz;
 }
 
+template <int N>
+void TensionSolver::appendActive(int c, const double* n_c, double u_c) {
+  const int j = active_count_;
+  for (int d = 0; d < N; ++d) Na_[j][d] = n_c[d];
+  active_[j] = c;
+  u_[j] = u_c;
+  active_mask_ |= (1u << c);
+  ++active_count_;
+  orthogonalise<N>(j);   // adding a column only extends the factors
+}
+
+template <int N>
 void TensionSolver::removeActive(int index) {
+  active_mask_ &= ~(1u << active_[index]);
   for (int j = index; j + 1 < active_count_; ++j) {
     active_[j] = active_[j + 1];
     u_[j] = u_[j + 1];
-    N_A_.col(j) = N_A_.col(j + 1);
+    for (int d = 0; d < N; ++d) Na_[j][d] = Na_[j + 1][d];
   }
   --active_count_;
-  refactor();
+  refactor<N>();
 }
 
-Result TensionSolver::solve(const Eigen::Matrix<double, 6, Eigen::Dynamic>& W,
-                            const Eigen::Matrix<double, 6, 1>& w, Eigen::VectorXd& t) {
+// ---- Solve -----------------------------------------------------------------------------
+
+template <int N>
+Result TensionSolver::solveFull(const Matrix6X& W, const Vector6& w, Eigen::VectorXd& t) {
   Result result;
-  if (W.cols() != m_ || !W.allFinite() || !w.allFinite()) {
-    result.status = Status::kInvalidInput;
-    return result;
+  bool full_rank = false;
+  switch (m_) {   // compiled for each cable count
+    case 7: full_rank = decompose<7>(W, w); break;
+    case 8: full_rank = decompose<8>(W, w); break;
+    case 9: full_rank = decompose<9>(W, w); break;
+    case 10: full_rank = decompose<10>(W, w); break;
+    case 11: full_rank = decompose<11>(W, w); break;
+    default: full_rank = decompose<12>(W, w); break;
   }
-  if (!decompose(W, w)) {
+  if (!full_rank) {
     result.status = Status::kSingular;
     return result;
   }
-
-  VecN n_p(n_), r(n_), z(n_);
-  q_.setZero(n_);
+  double n_p[kMaxNull], r[kMaxNull], z[kMaxNull];
+  for (int i = 0; i < N; ++i) q_[i] = 0.0;
   active_count_ = 0;
+  active_mask_ = 0;
 
   // Warm start: take the previous active set (those of its normals that are still
   // independent), solve the equality-constrained problem on it, and drop constraints
   // with negative multipliers until the point is dual feasible: q = N_A u, u >= 0.
   if (warm_enabled_ && warm_count_ > 0) {
     for (int i = 0; i < warm_count_; ++i) {
-      normal(warm_[i], n_p);
-      project(n_p, r, z);
-      if (active_count_ < n_ &&
-          z.squaredNorm() > kDependentTol * std::max(n_p.squaredNorm(), kZeroNormalTol)) {
-        N_A_.col(active_count_) = n_p;
-        active_[active_count_] = warm_[i];
-        ++active_count_;
-        refactor();
+      normal<N>(warm_[i], n_p);
+      double n_sq = 0.0;
+      for (int d = 0; d < N; ++d) n_sq += n_p[d] * n_p[d];
+      const double zz = project<N>(n_p, r, z);
+      if (active_count_ < N && zz > kDependentTol * std::max(n_sq, kZeroNormalTol)) {
+        appendActive<N>(warm_[i], n_p, 0.0);
       }
     }
     while (active_count_ > 0) {
       // N_A^T N_A u = b_A with N_A = Q R:  R^T R u = b_A.
       const int a = active_count_;
-      VecN y(a), u(a);
+      double y[kMaxNull], u[kMaxNull];
       for (int i = 0; i < a; ++i) {   // R^T y = b_A
         double v = b_[active_[i]];
-        for (int j = 0; j < i; ++j) v -= Ra_(j, i) * y[j];
-        y[i] = v / Ra_(i, i);
+        for (int j = 0; j < i; ++j) v -= Ra_[i][j] * y[j];
+        y[i] = v / Ra_[i][i];
       }
       for (int i = a - 1; i >= 0; --i) {   // R u = y
         double v = y[i];
-        for (int j = i + 1; j < a; ++j) v -= Ra_(i, j) * u[j];
-        u[i] = v / Ra_(i, i);
+        for (int j = i + 1; j < a; ++j) v -= Ra_[j][i] * u[j];
+        u[i] = v / Ra_[i][i];
       }
       int most_negative = -1;
-      for (int j = 0; j < active_count_; ++j) {
+      for (int j = 0; j < a; ++j) {
         u_[j] = u[j];
         if (u[j] < 0.0 && (most_negative < 0 || u[j] < u[most_negative])) most_negative = j;
       }
       if (most_negative < 0) {
-        q_ = N_A_.leftCols(active_count_) * u;
+        for (int d = 0; d < N; ++d) {
+          double s = 0.0;
+          for (int j = 0; j < a; ++j) s += Na_[j][d] * u[j];
+          q_[d] = s;
+        }
         result.warm_started = true;
         break;
       }
-      removeActive(most_negative);
+      removeActive<N>(most_negative);
     }
   }
 
   // Goldfarb-Idnani with H = I: add the most violated constraint, taking partial steps
   // (dropping an active constraint whose multiplier reaches 0) until it is satisfied.
   for (;;) {
-    // Step 1: the most violated constraint, in newtons of tension.
+    // Step 1: the most violated constraint, in newtons of tension: with
+    // t = t0 + N q, constraint 2k has slack t_k - lo_k and 2k+1 has hi_k - t_k.
     int p = -1;
     double s_min = -kFeasibleTol;
-    for (int c = 0; c < 2 * m_; ++c) {
-      bool is_active = false;
-      for (int j = 0; j < active_count_; ++j) is_active = is_active || active_[j] == c;
-      if (is_active) continue;
-      const int k = c / 2;
-      const double nq = N_.row(k).dot(q_);
-      const double s = ((c % 2 == 0) ? nq : -nq) - b_[c];
-      if (s < s_min) {
-        s_min = s;
-        p = c;
+    for (int k = 0; k < m_; ++k) {
+      double tk = t0_[k];
+      for (int i = 0; i < N; ++i) tk += N_[i][k] * q_[i];
+      const double s_lo = tk - lo_[k], s_hi = hi_[k] - tk;
+      if (s_lo < s_min && !(active_mask_ & (1u << (2 * k)))) {
+        s_min = s_lo;
+        p = 2 * k;
+      }
+      if (s_hi < s_min && !(active_mask_ & (1u << (2 * k + 1)))) {
+        s_min = s_hi;
+        p = 2 * k + 1;
       }
     }
     if (p < 0) break;   // all satisfied: optimal
 
-    normal(p, n_p);
-    const double n_p_sq = n_p.squaredNorm();
+    normal<N>(p, n_p);
+    double n_p_sq = 0.0;
+    for (int d = 0; d < N; ++d) n_p_sq += n_p[d] * n_p[d];
     if (n_p_sq < kZeroNormalTol) {   // t_p is fixed by W alone and violates its bound
       result.status = Status::kInfeasible;
       return result;
@@ -270,7 +328,7 @@ Result TensionSolver::solve(const Eigen::Matrix<double, 6, Eigen::Dynamic>& W,
         result.status = Status::kNumericalFailure;
         return result;
       }
-      project(n_p, r, z);
+      const double zz = project<N>(n_p, r, z);
       // Largest dual step keeping the active multipliers >= 0.
       double t1 = std::numeric_limits<double>::infinity();
       int drop = -1;
@@ -280,8 +338,7 @@ Result TensionSolver::solve(const Eigen::Matrix<double, 6, Eigen::Dynamic>& W,
           drop = j;
         }
       }
-      const double zz = z.squaredNorm();
-      if (active_count_ == n_ || zz <= kDependentTol * n_p_sq) {
+      if (active_count_ == N || zz <= kDependentTol * n_p_sq) {
         // n_p is a combination of the active normals: only a dual step is possible.
         if (drop < 0) {
           result.status = Status::kInfeasible;   // the dual is unbounded: no feasible q
@@ -289,55 +346,138 @@ Result TensionSolver::solve(const Eigen::Matrix<double, 6, Eigen::Dynamic>& W,
         }
         for (int j = 0; j < active_count_; ++j) u_[j] -= t1 * r[j];
         u_p += t1;
-        removeActive(drop);
+        removeActive<N>(drop);
         continue;
       }
-      const double s_p = n_p.dot(q_) - b_[p];
+      double s_p = -b_[p];
+      for (int d = 0; d < N; ++d) s_p += n_p[d] * q_[d];
       const double t2 = -s_p / zz;   // full step: makes constraint p active
+      const double step = std::min(t1, t2);
+      for (int d = 0; d < N; ++d) q_[d] += step * z[d];
+      for (int j = 0; j < active_count_; ++j) u_[j] -= step * r[j];
+      u_p += step;
       if (t2 <= t1) {
-        q_ += t2 * z;
-        for (int j = 0; j < active_count_; ++j) u_[j] -= t2 * r[j];
-        u_p += t2;
-        N_A_.col(active_count_) = n_p;
-        active_[active_count_] = p;
-        u_[active_count_] = u_p;
-        ++active_count_;
-        refactor();
+        appendActive<N>(p, n_p, u_p);
         break;
       }
-      q_ += t1 * z;   // partial step: constraint `drop` leaves the active set
-      for (int j = 0; j < active_count_; ++j) u_[j] -= t1 * r[j];
-      u_p += t1;
-      removeActive(drop);
+      removeActive<N>(drop);   // partial step: constraint `drop` leaves the active set
     }
   }
 
-  // t = t0 + Q2 q (Eq. 20). Cables within kFeasibleTol of a bound (the active ones and
-  // any that sit there degenerately) are put exactly on it and reported in the masks.
-  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCables, 1> t_new = t0_ + N_ * q_;
+  // t = t0 + Q2 q (Eq. 20), the active cables exactly on their bounds.
+  double t_new[kMaxCables];
+  for (int k = 0; k < m_; ++k) {
+    double tk = t0_[k];
+    for (int i = 0; i < N; ++i) tk += N_[i][k] * q_[i];
+    t_new[k] = tk;
+  }
   for (int j = 0; j < active_count_; ++j) {
     const int k = active_[j] / 2;
     t_new[k] = (active_[j] % 2 == 0) ? lo_[k] : hi_[k];
   }
+  if (!accept(W, w, t_new, t, result)) return result;
+  for (int j = 0; j < active_count_; ++j) warm_[j] = active_[j];
+  warm_count_ = active_count_;
+  return result;
+}
+
+Result TensionSolver::solve(const Matrix6X& W, const Vector6& w, Eigen::VectorXd& t) {
+  Result result;
+  if (W.cols() != m_ || !W.allFinite() || !w.allFinite()) {
+    result.status = Status::kInvalidInput;
+    return result;
+  }
+  if (warm_enabled_ && warm_count_ == n_ && solveAtWarmVertex(W, w, t, result)) return result;
+  switch (n_) {   // the active-set algebra is compiled for each null-space dimension
+    case 1: return solveFull<1>(W, w, t);
+    case 2: return solveFull<2>(W, w, t);
+    case 3: return solveFull<3>(W, w, t);
+    case 4: return solveFull<4>(W, w, t);
+    case 5: return solveFull<5>(W, w, t);
+    default: return solveFull<6>(W, w, t);
+  }
+}
+
+bool TensionSolver::solveAtWarmVertex(const Matrix6X& W, const Vector6& w, Eigen::VectorXd& t,
+                                      Result& result) {
+  // The previous optimum sat on n = m - 6 bounds (a vertex of the feasible set). Fix
+  // those cables at their bounds, solve the 6 x 6 system W_F t_F = w - W_S t_S for the
+  // others, and accept the point if it satisfies the KKT conditions of Eq. 22:
+  //   primal  lo <= t_F <= hi;
+  //   dual    with W_F^T nu = 2 t_F, each fixed cable's multiplier
+  //           2 lo_k - (W^T nu)_k (at lo) or (W^T nu)_k - 2 hi_k (at hi) is > 0.
+  // For a strictly convex problem that point is the unique optimum. Anything doubtful
+  // (a poorly conditioned W_F, a multiplier at 0) falls back to the full method.
+  std::uint32_t fixed = 0;
+  double t_new[kMaxCables];
+  for (int j = 0; j < warm_count_; ++j) {
+    const int k = warm_[j] / 2;
+    if (fixed & (1u << k)) return false;
+    fixed |= (1u << k);
+    t_new[k] = (warm_[j] % 2 == 0) ? lo_[k] : hi_[k];
+  }
+  Eigen::Matrix<double, 6, 6> WF;
+  Vector6 rhs = w;
+  int free_index[6];
+  int f = 0;
+  for (int k = 0; k < m_; ++k) {
+    if (fixed & (1u << k)) {
+      rhs.noalias() -= W.col(k) * t_new[k];
+    } else {
+      if (f == 6) return false;
+      WF.col(f) = W.col(k);
+      free_index[f++] = k;
+    }
+  }
+  if (f != 6) return false;
+  const Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>> lu(WF);
+  const Vector6 diag = lu.matrixLU().diagonal().cwiseAbs();
+  if (!(diag.minCoeff() > kPivotTol * diag.maxCoeff())) return false;
+  const Vector6 tF = lu.solve(rhs);
+  for (int i = 0; i < 6; ++i) {
+    const int k = free_index[i];
+    if (!(tF[i] >= lo_[k] - kFeasibleTol && tF[i] <= hi_[k] + kFeasibleTol)) return false;
+    t_new[k] = tF[i];
+  }
+  const Vector6 nu = lu.transpose().solve(2.0 * tF);
+  for (int j = 0; j < warm_count_; ++j) {
+    const int k = warm_[j] / 2;
+    const double g = W.col(k).dot(nu);
+    const double mu = (warm_[j] % 2 == 0) ? 2.0 * lo_[k] - g : g - 2.0 * hi_[k];
+    if (!(mu > 0.0)) return false;
+  }
+  result.warm_started = true;
+  return accept(W, w, t_new, t, result);
+}
+
+bool TensionSolver::accept(const Matrix6X& W, const Vector6& w, double* t_new, Eigen::VectorXd& t,
+                           Result& result) const {
+  // Cables within kFeasibleTol of a bound (the active ones and any that sit there
+  // degenerately) are put exactly on it and reported in the masks; then W t = w is
+  // checked once more, so that no numerical accident goes out as a solution.
+  std::uint32_t at_min = 0, at_max = 0;
+  double t_abs_max = 0.0;
   for (int k = 0; k < m_; ++k) {
     if (t_new[k] <= lo_[k] + kFeasibleTol) {
       t_new[k] = lo_[k];
-      result.at_min_mask |= (1u << k);
+      at_min |= (1u << k);
     } else if (t_new[k] >= hi_[k] - kFeasibleTol) {
       t_new[k] = hi_[k];
-      result.at_max_mask |= (1u << k);
+      at_max |= (1u << k);
     }
+    t_abs_max = std::max(t_abs_max, std::abs(t_new[k]));
   }
-  const double residual = (W * t_new - w).cwiseAbs().maxCoeff();
-  if (!(residual <= kResidualTol * (1.0 + w.cwiseAbs().maxCoeff() + t_new.cwiseAbs().maxCoeff()))) {
+  const Eigen::Map<const Eigen::VectorXd> tv(t_new, m_);
+  const double residual = (W * tv - w).cwiseAbs().maxCoeff();
+  if (!(residual <= kResidualTol * (1.0 + w.cwiseAbs().maxCoeff() + t_abs_max))) {
     result.status = Status::kNumericalFailure;
-    return result;
+    return false;
   }
-  t = t_new;
-  for (int j = 0; j < active_count_; ++j) warm_[j] = active_[j];
-  warm_count_ = active_count_;
+  t = tv;
+  result.at_min_mask = at_min;
+  result.at_max_mask = at_max;
   result.status = Status::kOk;
-  return result;
+  return true;
 }
 
 }  // namespace lcdr::tension

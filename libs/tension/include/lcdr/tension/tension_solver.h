@@ -17,9 +17,12 @@
 // convex QP is solved exactly by the dual active-set method of Goldfarb and Idnani
 // (Math. Programming 27, 1983), which starts from the unconstrained minimum q = 0,
 // needs no feasible start and proves infeasibility when no q satisfies the bounds.
-// The active set of the previous solve is used as a warm start (a dual-feasible
-// starting point), which is what makes a 1 kHz loop cheap: along a smooth trajectory
-// the active set rarely changes.
+// The active set of the previous solve is used as a warm start, which is what makes
+// a 1 kHz loop cheap: along a smooth trajectory the active set rarely changes. When
+// the previous optimum sat on n bounds (a vertex, the usual case), that vertex is first
+// tried directly: a 6 x 6 solve for the free cables plus a KKT check (primal bounds and
+// non-negative multipliers), which proves optimality without the QR. Otherwise the
+// previous active set seeds the dual method (a dual-feasible starting point).
 //
 // The solver never returns a silently wrong t: `t` is written only when the status is
 // kOk, and then satisfies W t = w to rounding and the bounds exactly (final clamp of
@@ -82,42 +85,60 @@ class TensionSolver {
  private:
   static constexpr int kMaxNull = kMaxCables - 6;
   static constexpr int kMaxConstraints = 2 * kMaxCables;
-  using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxNull, 1>;
-  using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxNull, kMaxNull>;
-  using MatMN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxCables, kMaxNull>;
+  using Matrix6X = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+  using Vector6 = Eigen::Matrix<double, 6, 1>;
 
+  // Fast path: the previous optimum's vertex, checked by the KKT conditions.
+  bool solveAtWarmVertex(const Matrix6X& W, const Vector6& w, Eigen::VectorXd& t, Result& result);
+  // Full path: QR of W^T and the dual active-set method.
+  template <int N>
+  Result solveFull(const Matrix6X& W, const Vector6& w, Eigen::VectorXd& t);
+  // Puts near-bound cables on their bound, checks W t = w, writes t; false on failure.
+  bool accept(const Matrix6X& W, const Vector6& w, double* t_new, Eigen::VectorXd& t, Result& result) const;
   // W^T = Q R; fills t0_, N_, b_. Returns false if rank(W) < 6.
-  bool decompose(const Eigen::Matrix<double, 6, Eigen::Dynamic>& W,
-                 const Eigen::Matrix<double, 6, 1>& w);
+  template <int M>
+  bool decompose(const Matrix6X& W, const Vector6& w);
   // Constraint c reads n_c^T q >= b_c, with n_c = +N_k^T (c = 2k: t_k >= lo_k) or
-  // -N_k^T (c = 2k + 1: t_k <= hi_k).
-  void normal(int c, VecN& n) const;
+  // -N_k^T (c = 2k + 1: t_k <= hi_k), N_k the k-th row of the null-space basis.
+  template <int N>
+  void normal(int c, double* n) const;
   // Rebuilds the QR factors N_A = Q_A R_A of the active normals.
+  template <int N>
   void refactor();
-  // For a constraint p: r = (N_A^T N_A)^-1 N_A^T n_p and z = n_p - N_A r (the part of
-  // n_p orthogonal to the active normals).
-  void project(const VecN& n_p, VecN& r, VecN& z) const;
+  // Column j of the QR factors from column j of N_A and the columns before it (CGS2).
+  template <int N>
+  void orthogonalise(int j);
+  // For a constraint normal n_p: r = (N_A^T N_A)^-1 N_A^T n_p and z = n_p - N_A r (the
+  // part of n_p orthogonal to the active normals); returns |z|^2.
+  template <int N>
+  double project(const double* n_p, double* r, double* z) const;
+  template <int N>
+  void appendActive(int c, const double* n_c, double u_c);
+  template <int N>
   void removeActive(int index);
 
   int m_ = 0;   // cables
   int n_ = 0;   // null-space dimension m - 6
-  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCables, 1> lo_, hi_;
+  double lo_[kMaxCables] = {};
+  double hi_[kMaxCables] = {};
 
-  // Workspace (fixed capacity, never allocates).
-  Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxCables, 6> qr_;     // W^T, reduced to R
-  Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxCables, 6> house_;  // unit reflectors v_j
-  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxCables, 1> t0_;   // min-norm W t = w
-  MatMN N_;                                                         // null-space basis Q2
-  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxConstraints, 1> b_;
-  VecN q_;
+  // Workspace (fixed capacity, never allocates). Arrays of columns: a[j][i] is row i
+  // of column j.
+  double qr_[6][kMaxCables] = {};       // columns of W^T, reduced to R (upper part)
+  double house_[6][kMaxCables] = {};    // unit Householder vectors v_j (rows j..m-1)
+  double t0_[kMaxCables] = {};          // minimum-norm solution of W t = w
+  double N_[kMaxNull][kMaxCables] = {}; // orthonormal null-space basis Q2 (n columns)
+  double b_[kMaxConstraints] = {};      // constraint right-hand sides
+  double q_[kMaxNull] = {};             // null-space coordinates
 
   // Active set (constraint indices), multipliers, normals and their QR factors.
   int active_[kMaxNull] = {};
   double u_[kMaxNull] = {};
   int active_count_ = 0;
-  MatN N_A_;   // active normals as columns, first |A| columns used
-  MatN Qa_;    // orthonormal basis of their span (n x |A| used)
-  MatN Ra_;    // N_A = Q_A R_A, upper triangular (|A| x |A| used)
+  std::uint32_t active_mask_ = 0;       // bit c set: constraint c is active
+  double Na_[kMaxNull][kMaxNull] = {};  // active normals (columns)
+  double Qa_[kMaxNull][kMaxNull] = {};  // orthonormal basis of their span (columns)
+  double Ra_[kMaxNull][kMaxNull] = {};  // N_A = Q_A R_A; Ra_[j][i] = R(i, j)
 
   // Warm start: the active set of the last successful solve.
   int warm_[kMaxNull] = {};
