@@ -1,6 +1,7 @@
 #include "lcdr/lcmio/node.h"
 
 #include <poll.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -102,11 +103,17 @@ void Node::heartbeatIfDue(std::int64_t utime, double rate_hz) {
   if (monotonicUtime() - last_heartbeat_mono_ >= period_us) publishHeartbeat(utime);
 }
 
-int Node::handle(int timeout_ms) {
+int Node::handle(int timeout_ms) { return handleFor(static_cast<std::int64_t>(timeout_ms) * 1000); }
+
+int Node::handleFor(std::int64_t timeout_us) {
   pollfd pfd{};
   pfd.fd = lcm_.getFileno();
   pfd.events = POLLIN;
-  const int ready = ::poll(&pfd, 1, timeout_ms);
+  if (timeout_us < 0) timeout_us = 0;
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(timeout_us / 1000000);
+  ts.tv_nsec = static_cast<long>((timeout_us % 1000000) * 1000);
+  const int ready = ::ppoll(&pfd, 1, &ts, nullptr);
   if (ready < 0) return errno == EINTR ? 0 : -1;
   if (ready == 0) return 0;
   return lcm_.handle() == 0 ? 1 : -1;

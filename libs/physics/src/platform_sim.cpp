@@ -81,6 +81,8 @@ PlatformSim::PlatformSim(const config::LcdrConfig& config, config::CableModel ca
   l_.resize(3, m_);
   b_O_.resize(3, m_);
   tension_.setZero(m_);
+  length_.setZero(m_);
+  winch_sum_.setZero(n_w_);
   truth_.cable_tension_n.setZero(m_);
   reading_.length_m.setZero(n_w_);
   reading_.speed_mps.setZero(n_w_);
@@ -162,10 +164,7 @@ void PlatformSim::lockFreeLengths() {
   // Ideal cables become springs whose free length keeps the current tension:
   // l0 = EA L / (EA + T), with the drums at theta = 0.
   computeCableTensions();
-  for (int k = 0; k < m_; ++k) {
-    const double L = l_.col(k).norm();
-    free_offset_m_[k] = ea_n_ * L / (ea_n_ + tension_[k]);
-  }
+  for (int k = 0; k < m_; ++k) free_offset_m_[k] = ea_n_ * length_[k] / (ea_n_ + tension_[k]);
   theta_.setZero();
 }
 
@@ -177,41 +176,51 @@ void PlatformSim::setDisturbance(const Eigen::Vector3d& f_n, const Eigen::Vector
 void PlatformSim::computeCableTensions() {
   const dReal* q = dBodyGetQuaternion(ode_->body);
   const Eigen::Matrix3d R = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix();
-  const Eigen::Vector3d p = toEigen(dBodyGetPosition(ode_->body));
-  const Eigen::Vector3d v = toEigen(dBodyGetLinearVel(ode_->body));
-  const Eigen::Vector3d omega = toEigen(dBodyGetAngularVel(ode_->body));
+  const dReal* p = dBodyGetPosition(ode_->body);
+  const dReal* v = dBodyGetLinearVel(ode_->body);
+  const dReal* w = dBodyGetAngularVel(ode_->body);
+  const Eigen::Vector3d p_OM(p[0], p[1], p[2]);
+  const Eigen::Vector3d v_OM(v[0], v[1], v[2]);
+  const Eigen::Vector3d omega(w[0], w[1], w[2]);
   const bool springs = cable_model_ == config::CableModel::kElastic || ideal_locked_;
   const double mass = model_.massKg();
+  const auto& anchors = model_.anchors();
+  const auto& attachments = model_.attachments();
+  const auto& cable_winch = model_.cableWinch();
   for (int k = 0; k < m_; ++k) {
-    b_O_.col(k) = R * model_.attachments().col(k);
-    l_.col(k) = p + b_O_.col(k) - model_.anchors().col(k);
+    const Eigen::Vector3d b = R * attachments.col(k);
+    const Eigen::Vector3d l = p_OM + b - anchors.col(k);
+    const double L = l.norm();
+    b_O_.col(k) = b;
+    l_.col(k) = l;
+    length_[k] = L;
     if (!springs) {
       tension_[k] = std::max(0.0, command_.cable_tension_n[k]);   // cables cannot push
       continue;
     }
-    const int w = model_.cableWinch()[static_cast<std::size_t>(k)];
-    const double L = l_.col(k).norm();
-    const double l0 = free_offset_m_[k] + radius_m_[w] * theta_[w];
+    const int wi = cable_winch[static_cast<std::size_t>(k)];
+    const double l0 = free_offset_m_[k] + radius_m_[wi] * theta_[wi];
     if (!(L > l0)) {
       tension_[k] = 0.0;   // slack
       continue;
     }
     const double stiffness = ea_n_ / l0;
     const double damping = 2.0 * zeta_ * std::sqrt(stiffness * mass);
-    const double L_dot = l_.col(k).dot(v + omega.cross(b_O_.col(k))) / L;
-    const double l0_dot = radius_m_[w] * theta_dot_[w];
+    const double L_dot = l.dot(v_OM + omega.cross(b)) / L;
+    const double l0_dot = radius_m_[wi] * theta_dot_[wi];
     tension_[k] = std::max(0.0, stiffness * (L - l0) + damping * (L_dot - l0_dot));
   }
 }
 
 void PlatformSim::substep(double h) {
   computeCableTensions();
-  const Eigen::Vector3d p = toEigen(dBodyGetPosition(ode_->body));
+  const dReal* p = dBodyGetPosition(ode_->body);
   for (int k = 0; k < m_; ++k) {
     if (tension_[k] == 0.0) continue;
-    const Eigen::Vector3d f = -tension_[k] * l_.col(k).normalized();   // towards the anchor
-    const Eigen::Vector3d at = p + b_O_.col(k);
-    dBodyAddForceAtPos(ode_->body, f.x(), f.y(), f.z(), at.x(), at.y(), at.z());
+    const double s = -tension_[k] / length_[k];   // force towards the anchor: -T l / L
+    const auto l = l_.col(k);
+    const auto b = b_O_.col(k);
+    dBodyAddForceAtPos(ode_->body, s * l.x(), s * l.y(), s * l.z(), p[0] + b.x(), p[1] + b.y(), p[2] + b.z());
   }
   dBodyAddForce(ode_->body, f_ext_.x(), f_ext_.y(), f_ext_.z());
   dBodyAddTorque(ode_->body, tau_ext_.x(), tau_ext_.y(), tau_ext_.z());
@@ -219,14 +228,15 @@ void PlatformSim::substep(double h) {
   if (cable_model_ == config::CableModel::kElastic && !braked_) {
     // J th_dd = r sum(T) - tau_motor - C th_d,
     // tau_motor = r T_set - J th_dd_ff - C th_d_ff   (setpoint + feedforward compensation).
+    winch_sum_.setZero();
+    const auto& cable_winch = model_.cableWinch();
+    for (int k = 0; k < m_; ++k) winch_sum_[cable_winch[static_cast<std::size_t>(k)]] += tension_[k];
     for (int w = 0; w < n_w_; ++w) {
-      double sum_t = 0.0;
-      for (int k : model_.winchCables()[static_cast<std::size_t>(w)]) sum_t += tension_[k];
       const double r = radius_m_[w];
       const double tau_motor = r * command_.winch_tension_n[w] -
                                inertia_[w] * command_.winch_accel_ff_mps2[w] / r -
                                damping_[w] * command_.winch_speed_ff_mps[w] / r;
-      const double theta_dd = (r * sum_t - tau_motor - damping_[w] * theta_dot_[w]) / inertia_[w];
+      const double theta_dd = (r * winch_sum_[w] - tau_motor - damping_[w] * theta_dot_[w]) / inertia_[w];
       theta_dot_[w] += h * theta_dd;
       theta_[w] += h * theta_dot_[w];
     }
@@ -269,7 +279,7 @@ const SensorReading& PlatformSim::sense() {
       speed = radius_m_[w] * theta_dot_[w];
     } else {
       for (int k : cables) {
-        const double L = l_.col(k).norm();
+        const double L = length_[k];
         length += L;
         speed += l_.col(k).dot(v + omega.cross(b_O_.col(k))) / L;
       }

@@ -111,6 +111,8 @@ class Node {
   /// what arrived. Returns >0 if a message was handled, 0 on timeout or signal, <0 on
   /// error.
   int handle(int timeout_ms);
+  /// The same with a microsecond timeout (ppoll), for pacing a 1 kHz loop.
+  int handleFor(std::int64_t timeout_us);
 
  private:
   struct RawHandler {

@@ -144,6 +144,8 @@ class PlatformSim {
   Eigen::Matrix3Xd l_;          // cable vectors
   Eigen::Matrix3Xd b_O_;        // attachment points from M in {O}
   Eigen::VectorXd tension_;     // current cable tensions
+  Eigen::VectorXd length_;      // current cable lengths |l_k|
+  Eigen::VectorXd winch_sum_;   // sum of tensions per winch
   Truth truth_;
   SensorReading reading_;
   std::mt19937_64 rng_;

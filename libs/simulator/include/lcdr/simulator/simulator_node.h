@@ -1,0 +1,98 @@
+// The simulator process's logic (sim/main.cpp only parses arguments): the physics of
+// libs/physics behind the actuator-layer contract of architecture.md. It consumes
+// CABLE_CMD and SIM_DISTURBANCE and publishes CABLE_STATE, SIM_TRUTH and HEARTBEAT.
+//
+// Time (architecture.md, "Time and determinism"):
+//   realtime  paced to the wall clock; zero-order hold on the latest valid CABLE_CMD;
+//             the actuator watchdog brakes the drums when commands stop.
+//   lockstep  publish step k's CABLE_STATE, wait for the CABLE_CMD whose sensor_utime
+//             is step k's utime (or sim.lockstep_timeout_ms: then the previous command
+//             applies and a missed deadline is counted), advance. The same inputs and
+//             seed give bit-identical SIM_TRUTH.
+// Sim time starts at 0: step k has utime k * 1e6 / rates.control_rate_hz.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "lcdr/actuator/actuator_guard.h"
+#include "lcdr/cable_cmd_t.hpp"
+#include "lcdr/config/config.h"
+#include "lcdr/lcmio/node.h"
+#include "lcdr/physics/platform_sim.h"
+#include "lcdr/sim_disturbance_t.hpp"
+
+namespace lcdr::simulator {
+
+enum class TimeMode { kRealtime, kLockstep };
+
+/// An external wrench scheduled in sim time.
+struct Disturbance {
+  double start_s = 0.0;
+  double duration_s = 0.0;   ///< <= 0: until cleared
+  Eigen::Vector3d force_n = Eigen::Vector3d::Zero();
+  Eigen::Vector3d torque_nm = Eigen::Vector3d::Zero();
+};
+
+struct SimOptions {
+  TimeMode mode = TimeMode::kRealtime;
+  config::CableModel cable_model = config::CableModel::kIdeal;
+  double duration_s = 0.0;   ///< <= 0: run until stopped
+  Eigen::Vector3d start_pos = Eigen::Vector3d(0.0, 0.0, -0.4);
+  physics::InitialTensions initial = physics::InitialTensions::kStatic;
+  double lockstep_timeout_ms = 1000.0;
+  std::optional<Disturbance> disturbance;   ///< scheduled from the command line
+};
+
+/// Counters of a run, for tests and the summary line.
+struct SimStats {
+  std::int64_t steps = 0;
+  std::int64_t missed_deadlines = 0;
+  std::int64_t overruns = 0;   ///< realtime: steps that started late
+  double wall_s = 0.0;
+  double control_period_s = 1e-3;
+  double realtimeFactor() const;
+};
+
+class SimulatorNode {
+ public:
+  /// Throws std::invalid_argument for an unusable start (e.g. no static tensions).
+  SimulatorNode(const config::LcdrConfig& config, const SimOptions& options, lcmio::Node& node);
+
+  /// Runs until the duration is reached or a stop is requested. Returns the stats.
+  SimStats run();
+
+  const physics::PlatformSim& physics() const { return sim_; }
+  const actuator::ActuatorGuard& guard() const { return guard_; }
+  const SimStats& stats() const { return stats_; }
+
+  /// Validates a SIM_DISTURBANCE; empty string if usable.
+  static std::string validateDisturbance(const sim_disturbance_t& msg);
+
+ private:
+  void onCommand(const cable_cmd_t& cmd);
+  void onDisturbance(const sim_disturbance_t& msg);
+  void applyInputs();
+  void publishStep();
+  std::int64_t utime() const;
+  bool finished() const;
+
+  config::LcdrConfig config_;
+  SimOptions options_;
+  lcmio::Node& node_;
+  physics::PlatformSim sim_;
+  actuator::ActuatorGuard guard_;
+  physics::ActuatorCommand startup_command_;
+  physics::ActuatorCommand command_;   // scratch, reused
+  std::optional<Disturbance> disturbance_;
+  std::int64_t step_utime_us_ = 0;     // utime of the last published step
+  std::int64_t control_period_us_ = 0;
+  bool have_fresh_command_ = false;    // lockstep: CABLE_CMD for the current step arrived
+  SimStats stats_;
+  std::int64_t& rejected_disturbances_;
+};
+
+}  // namespace lcdr::simulator

@@ -1,0 +1,218 @@
+#include "lcdr/simulator/simulator_node.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "lcdr/cable_state_t.hpp"
+#include "lcdr/channels.h"
+#include "lcdr/heartbeat_t.hpp"
+#include "lcdr/sim_truth_t.hpp"
+
+namespace lcdr::simulator {
+namespace {
+
+constexpr double kMaxDisturbanceForceN = 1e5;     // far beyond anything physical here
+constexpr double kMaxDisturbanceTorqueNm = 1e4;
+constexpr double kMaxDisturbanceDurationS = 1e6;
+
+bool finite3(const double v[3]) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
+
+}  // namespace
+
+double SimStats::realtimeFactor() const { return wall_s > 0.0 ? steps * control_period_s / wall_s : 0.0; }
+
+SimulatorNode::SimulatorNode(const config::LcdrConfig& config, const SimOptions& options, lcmio::Node& node)
+    : config_(config),
+      options_(options),
+      node_(node),
+      sim_(config, options.cable_model),
+      guard_(config, sim_.model()),
+      disturbance_(options.disturbance),
+      rejected_disturbances_(node.counters()["rejected_disturbances"]) {
+  sim_.reset(options.start_pos, options.initial);
+  startup_command_ = sim_.command();
+  command_ = startup_command_;
+  control_period_us_ = static_cast<std::int64_t>(std::llround(1e6 / config.rates.control_rate_hz));
+  stats_.control_period_s = control_period_us_ * 1e-6;
+  guard_.setWatchdogEnabled(options.mode == TimeMode::kRealtime);
+  node_.counters()["steps"];
+  node_.counters()["missed_deadlines"];
+  node_.counters()["rejected_cmds"];
+  node_.counters()["watchdog_trips"];
+  node_.counters()["overruns"];
+  node_.subscribe<cable_cmd_t>(channels::CABLE_CMD, [this](const cable_cmd_t& m) { onCommand(m); });
+  node_.subscribe<sim_disturbance_t>(channels::SIM_DISTURBANCE,
+                                     [this](const sim_disturbance_t& m) { onDisturbance(m); });
+}
+
+std::int64_t SimulatorNode::utime() const { return step_utime_us_; }
+
+bool SimulatorNode::finished() const {
+  return options_.duration_s > 0.0 && sim_.time() >= options_.duration_s - 1e-9;
+}
+
+void SimulatorNode::onCommand(const cable_cmd_t& cmd) {
+  if (!guard_.offer(cmd, utime())) {
+    node_.counters()["rejected_cmds"] = guard_.rejected();
+    node_.setError(guard_.lastRejection());
+    return;
+  }
+  if (cmd.sensor_utime == step_utime_us_) have_fresh_command_ = true;
+}
+
+std::string SimulatorNode::validateDisturbance(const sim_disturbance_t& msg) {
+  if (msg.clear) return "";
+  if (!finite3(msg.force_n) || !finite3(msg.torque_nm) || !std::isfinite(msg.duration_s)) {
+    return "SIM_DISTURBANCE rejected: non-finite value";
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(msg.force_n[i]) > kMaxDisturbanceForceN) return "SIM_DISTURBANCE rejected: force out of range";
+    if (std::abs(msg.torque_nm[i]) > kMaxDisturbanceTorqueNm) return "SIM_DISTURBANCE rejected: torque out of range";
+  }
+  if (msg.duration_s > kMaxDisturbanceDurationS) return "SIM_DISTURBANCE rejected: duration out of range";
+  return "";
+}
+
+void SimulatorNode::onDisturbance(const sim_disturbance_t& msg) {
+  const std::string why = validateDisturbance(msg);
+  if (!why.empty()) {
+    ++rejected_disturbances_;
+    node_.setError(why);
+    return;
+  }
+  if (msg.clear) {
+    disturbance_.reset();
+    return;
+  }
+  Disturbance d;
+  d.start_s = std::max(msg.start_utime, step_utime_us_) * 1e-6;   // a past start means now
+  d.duration_s = msg.duration_s;
+  d.force_n = Eigen::Vector3d(msg.force_n[0], msg.force_n[1], msg.force_n[2]);
+  d.torque_nm = Eigen::Vector3d(msg.torque_nm[0], msg.torque_nm[1], msg.torque_nm[2]);
+  disturbance_ = d;
+}
+
+void SimulatorNode::applyInputs() {
+  guard_.tick(utime());
+  node_.counters()["watchdog_trips"] = guard_.watchdogTrips();
+  sim_.setBraked(guard_.brakesOn());
+  if (guard_.state() == actuator::ActuatorGuard::State::kActive) {
+    const actuator::Setpoint& sp = guard_.setpoint();
+    command_.cable_tension_n = sp.cable_tension_n;
+    command_.winch_tension_n = sp.winch_tension_n;
+    command_.winch_speed_ff_mps = sp.winch_speed_ff_mps;
+    command_.winch_accel_ff_mps2 = sp.winch_accel_ff_mps2;
+    sim_.setCommand(command_);
+  } else if (guard_.state() == actuator::ActuatorGuard::State::kStartup) {
+    sim_.setCommand(startup_command_);
+  }
+  const double t = sim_.time();
+  if (disturbance_ && t >= disturbance_->start_s - 1e-9 &&
+      (disturbance_->duration_s <= 0.0 || t < disturbance_->start_s + disturbance_->duration_s - 1e-9)) {
+    sim_.setDisturbance(disturbance_->force_n, disturbance_->torque_nm);
+  } else {
+    sim_.setDisturbance(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  }
+  node_.setState(guard_.state() == actuator::ActuatorGuard::State::kBraked ? heartbeat_t::STATE_DEGRADED
+                                                                           : heartbeat_t::STATE_RUNNING);
+}
+
+void SimulatorNode::publishStep() {
+  const physics::SensorReading& r = sim_.sense();
+  const physics::Truth& truth = sim_.truth();
+  const int n_w = sim_.model().numWinches();
+  const int m = sim_.model().numCables();
+
+  cable_state_t state{};
+  state.utime = step_utime_us_;
+  state.source = cable_state_t::SOURCE_SIMULATOR;
+  state.actuator_mode = guard_.actuatorMode();
+  state.num_winches = static_cast<std::int16_t>(n_w);
+  state.length_m.assign(r.length_m.data(), r.length_m.data() + n_w);
+  state.speed_mps.assign(r.speed_mps.data(), r.speed_mps.data() + n_w);
+  state.tension_n.assign(r.tension_n.data(), r.tension_n.data() + n_w);
+  state.fault.assign(static_cast<std::size_t>(n_w), guard_.faultBits());
+  for (int w = 0; w < n_w; ++w) {
+    const double cap = config_.limits.t_max_n * sim_.model().winchCables()[static_cast<std::size_t>(w)].size();
+    if (r.tension_n[w] > cap) state.fault[static_cast<std::size_t>(w)] |= cable_state_t::FAULT_OVERLOAD;
+  }
+  state.drive_state.assign(static_cast<std::size_t>(n_w), cable_state_t::DRIVE_NONE);
+  state.rejected_cmds = static_cast<std::int32_t>(guard_.rejected());
+  state.missed_deadlines = static_cast<std::int32_t>(stats_.missed_deadlines);
+  node_.publish(channels::CABLE_STATE, state);
+
+  sim_truth_t t{};
+  t.utime = step_utime_us_;
+  for (int i = 0; i < 3; ++i) {
+    t.position_m[i] = truth.p_OM[i];
+    t.velocity_mps[i] = truth.v_OM[i];
+    t.angular_velocity_radps[i] = truth.w_OM[i];
+    t.external_force_n[i] = truth.f_ext_n[i];
+    t.external_torque_nm[i] = truth.tau_ext_nm[i];
+  }
+  t.orientation_wxyz[0] = truth.q_OM.w();
+  t.orientation_wxyz[1] = truth.q_OM.x();
+  t.orientation_wxyz[2] = truth.q_OM.y();
+  t.orientation_wxyz[3] = truth.q_OM.z();
+  t.num_cables = static_cast<std::int16_t>(m);
+  t.tension_n.assign(truth.cable_tension_n.data(), truth.cable_tension_n.data() + m);
+  node_.publish(channels::SIM_TRUTH, t);
+}
+
+SimStats SimulatorNode::run() {
+  const double hb_rate = config_.rates.heartbeat_rate_hz;
+  const std::int64_t start_mono = lcmio::monotonicUtime();
+  node_.setState(heartbeat_t::STATE_RUNNING);
+  node_.publishHeartbeat(step_utime_us_);
+  have_fresh_command_ = false;
+  publishStep();
+  std::int64_t next_tick = lcmio::monotonicUtime() + control_period_us_;
+  const std::int64_t timeout_us = static_cast<std::int64_t>(options_.lockstep_timeout_ms * 1000.0);
+
+  while (!lcmio::stopRequested() && !finished()) {
+    if (options_.mode == TimeMode::kLockstep) {
+      const std::int64_t deadline = lcmio::monotonicUtime() + timeout_us;
+      while (!have_fresh_command_ && !lcmio::stopRequested()) {
+        const std::int64_t remaining = deadline - lcmio::monotonicUtime();
+        if (remaining <= 0) {
+          ++stats_.missed_deadlines;
+          break;
+        }
+        node_.handleFor(std::min<std::int64_t>(remaining, 100'000));
+        node_.heartbeatIfDue(step_utime_us_, hb_rate);
+      }
+    } else {
+      for (;;) {
+        const std::int64_t remaining = next_tick - lcmio::monotonicUtime();
+        if (remaining <= 0) break;
+        node_.handleFor(remaining);
+      }
+      const std::int64_t now = lcmio::monotonicUtime();
+      if (now - next_tick > control_period_us_) {   // more than a period late: do not burst
+        ++stats_.overruns;
+        next_tick = now;
+      }
+      next_tick += control_period_us_;
+    }
+    have_fresh_command_ = false;
+    applyInputs();
+    sim_.step();
+    step_utime_us_ += control_period_us_;
+    ++stats_.steps;
+    node_.counters()["steps"] = stats_.steps;
+    node_.counters()["missed_deadlines"] = stats_.missed_deadlines;
+    node_.counters()["overruns"] = stats_.overruns;
+    publishStep();
+    node_.heartbeatIfDue(step_utime_us_, hb_rate);
+  }
+  // Take what is still queued (e.g. the answer to the last step) so counters are final.
+  while (node_.handleFor(0) > 0) {
+  }
+  stats_.wall_s = (lcmio::monotonicUtime() - start_mono) * 1e-6;
+  node_.setState(heartbeat_t::STATE_STOPPING);
+  node_.publishHeartbeat(step_utime_us_);
+  return stats_;
+}
+
+}  // namespace lcdr::simulator

@@ -1,0 +1,97 @@
+// lcdr-sim: the physical LCDR (ODE) behind the actuator-layer contract.
+// Consumes CABLE_CMD and SIM_DISTURBANCE; publishes CABLE_STATE, SIM_TRUTH, HEARTBEAT.
+// All logic is in libs/physics and libs/simulator; this file parses the command line.
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "lcdr/cli/args.h"
+#include "lcdr/config/config.h"
+#include "lcdr/lcmio/node.h"
+#include "lcdr/simulator/simulator_node.h"
+
+int main(int argc, char** argv) {
+  using namespace lcdr;
+  CLI::App app{"lcdr-sim: ODE physics simulator of the LCDR cable robot (CABLE_CMD in, CABLE_STATE out)"};
+  std::string config_path = LCDR_DEFAULT_CONFIG;
+  std::string mode = "realtime", cable_model, start_pos = "0,0,-0.4", initial = "static";
+  std::string lcm_url, name = "sim";
+  double duration_s = 0.0, lockstep_timeout_ms = 0.0;
+  std::string dist_force, dist_torque;
+  double dist_start_s = -1.0, dist_duration_s = 0.0;
+  app.add_option("--config", config_path, "robot configuration (YAML)")->capture_default_str();
+  app.add_option("--mode", mode, "realtime (paced to the wall clock) or lockstep (wait for each CABLE_CMD)")
+      ->check(CLI::IsMember({"realtime", "lockstep"}))
+      ->capture_default_str();
+  app.add_option("--cable-model", cable_model, "ideal or elastic (default: sim.cable_model of the config)")
+      ->check(CLI::IsMember({"ideal", "elastic"}));
+  app.add_option("--duration", duration_s, "sim time to run [s], 0 = until stopped")->capture_default_str();
+  app.add_option("--start-pos", start_pos, "initial platform position X,Y,Z [m] in {O}")->capture_default_str();
+  app.add_option("--initial-tensions", initial,
+                 "static (start in equilibrium with the static-hold tensions) or zero")
+      ->check(CLI::IsMember({"static", "zero"}))
+      ->capture_default_str();
+  app.add_option("--lockstep-timeout-ms", lockstep_timeout_ms,
+                 "lockstep: wait this long for each CABLE_CMD (default: sim.lockstep_timeout_ms)");
+  app.add_option("--disturbance-start", dist_start_s, "schedule an external wrench at this sim time [s]");
+  app.add_option("--disturbance-duration", dist_duration_s, "its duration [s], 0 = until cleared")
+      ->capture_default_str();
+  app.add_option("--disturbance-force", dist_force, "its force FX,FY,FZ [N] in {O}");
+  app.add_option("--disturbance-torque", dist_torque, "its torque TX,TY,TZ [N m] in {O}");
+  app.add_option("--lcm-url", lcm_url, "LCM URL (default: $LCM_DEFAULT_URL, else loopback ttl=0)");
+  app.add_option("--name", name, "process name in HEARTBEAT")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  simulator::SimOptions options;
+  config::LcdrConfig config;
+  try {
+    config = config::loadConfig(config_path);
+    options.mode = mode == "lockstep" ? simulator::TimeMode::kLockstep : simulator::TimeMode::kRealtime;
+    options.cable_model = config.sim.cable_model;
+    if (cable_model == "elastic") options.cable_model = config::CableModel::kElastic;
+    if (cable_model == "ideal") options.cable_model = config::CableModel::kIdeal;
+    options.duration_s = cli::requireFinite(duration_s, "--duration", 0.0);
+    options.start_pos = cli::parseVector3(start_pos, "--start-pos");
+    options.initial = initial == "zero" ? physics::InitialTensions::kZero : physics::InitialTensions::kStatic;
+    options.lockstep_timeout_ms = lockstep_timeout_ms > 0.0
+        ? cli::requireFinite(lockstep_timeout_ms, "--lockstep-timeout-ms", 0.0)
+        : config.sim.lockstep_timeout_ms;
+    if (dist_start_s >= 0.0 || !dist_force.empty() || !dist_torque.empty()) {
+      simulator::Disturbance d;
+      d.start_s = cli::requireFinite(dist_start_s, "--disturbance-start", 0.0);
+      d.duration_s = cli::requireFinite(dist_duration_s, "--disturbance-duration", 0.0);
+      if (!dist_force.empty()) d.force_n = cli::parseVector3(dist_force, "--disturbance-force");
+      if (!dist_torque.empty()) d.torque_nm = cli::parseVector3(dist_torque, "--disturbance-torque");
+      options.disturbance = d;
+    }
+  } catch (const config::ConfigError& e) {
+    std::cerr << "lcdr-sim: " << e.what() << "\n";
+    return 2;
+  } catch (const cli::ArgumentError& e) {
+    std::cerr << "lcdr-sim: " << e.what() << "\n";
+    return 2;
+  }
+
+  try {
+    lcmio::installStopSignals();
+    lcmio::Node node(name, lcmio::lcmUrl(lcm_url));
+    simulator::SimulatorNode sim(config, options, node);
+    std::fprintf(stderr, "lcdr-sim: %s, %s cables, start (%g, %g, %g), on %s\n", mode.c_str(),
+                 config::toString(options.cable_model), options.start_pos.x(), options.start_pos.y(),
+                 options.start_pos.z(), node.url().c_str());
+    const simulator::SimStats stats = sim.run();
+    std::fprintf(stderr,
+                 "lcdr-sim: %lld steps (%.3f s sim) in %.3f s wall, real-time factor %.2f, "
+                 "%lld missed deadlines, %lld rejected commands, %lld overruns\n",
+                 static_cast<long long>(stats.steps), stats.steps * stats.control_period_s, stats.wall_s,
+                 stats.realtimeFactor(), static_cast<long long>(stats.missed_deadlines),
+                 static_cast<long long>(sim.guard().rejected()), static_cast<long long>(stats.overruns));
+  } catch (const std::exception& e) {
+    std::cerr << "lcdr-sim: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

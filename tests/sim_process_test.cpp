@@ -1,0 +1,321 @@
+// Message-level tests of the lcdr-sim process: the test plays the controller on a
+// private LCM port, feeds CABLE_CMD and SIM_DISTURBANCE, and reads CABLE_STATE,
+// SIM_TRUTH and HEARTBEAT. Every child process is stopped when the test ends.
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <limits>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "lcdr/cable_cmd_t.hpp"
+#include "lcdr/cable_state_t.hpp"
+#include "lcdr/channels.h"
+#include "lcdr/config/config.h"
+#include "lcdr/heartbeat_t.hpp"
+#include "lcdr/lcmio/node.h"
+#include "lcdr/model/robot_model.h"
+#include "lcdr/sim_disturbance_t.hpp"
+#include "lcdr/sim_truth_t.hpp"
+#include "lcdr/tension/tension_solver.h"
+#include "lcdr/testing/process.h"
+
+namespace lcdr {
+namespace {
+
+using testing::ChildProcess;
+using testing::TempDir;
+
+// LCM port slots of this file (see tests/CMakeLists.txt).
+enum Slot { kLockstep = 1, kDeterminism = 2, kWatchdog = 3, kDisturbance = 4, kBadCommands = 5 };
+
+struct Recorder {
+  std::vector<cable_state_t> states;
+  std::vector<sim_truth_t> truths;
+  std::vector<heartbeat_t> beats;
+};
+
+class SimProcessTest : public ::testing::Test {
+ protected:
+  SimProcessTest() : config_(config::loadConfig(LCDR_DEFAULT_CONFIG)), model_(config_.robot) {
+    tension::TensionSolver solver(9, config_.limits.t_min_n, config_.limits.t_max_n);
+    EXPECT_TRUE(solver
+                    .solve(model_.wrenchMatrix(Eigen::Vector3d(0, 0, -0.4)),
+                           model_.requiredWrench(Eigen::Vector3d::Zero()), static_tensions_)
+                    .ok());
+  }
+
+  cable_cmd_t command(std::int8_t mode, std::int64_t sensor_utime, double scale = 1.0) const {
+    cable_cmd_t c{};
+    c.sensor_utime = sensor_utime;
+    c.mode = mode;
+    c.num_cables = 9;
+    for (int k = 0; k < 9; ++k) c.cable_tension_n.push_back(scale * static_tensions_[k]);
+    Eigen::VectorXd tw;
+    model_.winchTensions(static_tensions_ * scale, tw);
+    c.num_winches = 6;
+    c.winch_tension_n.assign(tw.data(), tw.data() + 6);
+    c.winch_speed_ff_mps.assign(6, 0.0);
+    c.winch_accel_ff_mps2.assign(6, 0.0);
+    return c;
+  }
+
+  std::unique_ptr<lcmio::Node> listen(const std::string& url, Recorder& rec) {
+    auto node = std::make_unique<lcmio::Node>("test", url);
+    node->subscribe<cable_state_t>(channels::CABLE_STATE, [&rec](const cable_state_t& m) { rec.states.push_back(m); });
+    node->subscribe<sim_truth_t>(channels::SIM_TRUTH, [&rec](const sim_truth_t& m) { rec.truths.push_back(m); });
+    node->subscribe<heartbeat_t>(channels::HEARTBEAT, [&rec](const heartbeat_t& m) { rec.beats.push_back(m); });
+    return node;
+  }
+
+  // Plays a lockstep controller: answers every CABLE_STATE with `respond(state)` until
+  // the process exits or `timeout` passes.
+  template <class Respond>
+  void serveLockstep(lcmio::Node& node, ChildProcess& sim, Recorder& rec, Respond respond,
+                     std::chrono::seconds timeout = std::chrono::seconds(60)) {
+    std::size_t answered = 0;
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      node.handle(20);
+      while (answered < rec.states.size()) {
+        respond(node, rec.states[answered]);
+        ++answered;
+      }
+      if (!sim.running()) {
+        while (node.handle(50) > 0) {
+        }
+        return;
+      }
+    }
+    ADD_FAILURE() << "lcdr-sim did not finish in time; log:\n" << sim.log();
+  }
+
+  config::LcdrConfig config_;
+  model::RobotModel model_;
+  Eigen::VectorXd static_tensions_;
+  TempDir dir_;
+};
+
+TEST_F(SimProcessTest, LockstepAnswersEveryStepAndHolds) {
+  const std::string url = testing::privateLcmUrl(kLockstep);
+  Recorder rec;
+  auto node = listen(url, rec);
+  ChildProcess sim({testing::binary("lcdr-sim"), "--mode", "lockstep", "--duration", "0.2", "--lcm-url", url,
+                    "--initial-tensions", "static", "--start-pos", "0,0,-0.4", "--lockstep-timeout-ms", "2000"},
+                   dir_.path() + "/sim.log");
+  serveLockstep(*node, sim, rec, [this](lcmio::Node& n, const cable_state_t& s) {
+    cable_cmd_t c = command(cable_cmd_t::MODE_HOLD, s.utime);
+    n.publish(channels::CABLE_CMD, c);
+  });
+  int code = -1;
+  ASSERT_TRUE(sim.wait(std::chrono::seconds(5), &code));
+  EXPECT_EQ(code, 0) << sim.log();
+  ASSERT_EQ(rec.states.size(), 201u) << sim.log();   // steps 0..200
+  ASSERT_EQ(rec.truths.size(), 201u);
+  for (std::size_t k = 0; k < rec.states.size(); ++k) {
+    EXPECT_EQ(rec.states[k].utime, static_cast<std::int64_t>(k) * 1000);
+    EXPECT_EQ(rec.states[k].seq, static_cast<std::int64_t>(k));
+    EXPECT_EQ(rec.truths[k].utime, rec.states[k].utime);
+    EXPECT_EQ(rec.states[k].num_winches, 6);
+    EXPECT_EQ(rec.states[k].source, cable_state_t::SOURCE_SIMULATOR);
+  }
+  const cable_state_t& last = rec.states.back();
+  EXPECT_EQ(last.missed_deadlines, 0);
+  EXPECT_EQ(last.rejected_cmds, 0);
+  EXPECT_EQ(last.actuator_mode, cable_state_t::ACT_HOLD);
+  // Holding the static tensions, the platform stays put (ideal cables).
+  const sim_truth_t& t = rec.truths.back();
+  EXPECT_NEAR(t.position_m[2], -0.4, 1e-6);
+  EXPECT_NEAR(t.tension_n[0], 20.0, 1e-9);
+  // Encoder lengths match the inverse kinematics to within one count.
+  const model::InverseKinematics ik = model_.inverseKinematics(Eigen::Vector3d(0, 0, -0.4));
+  for (int w = 0; w < 6; ++w) EXPECT_NEAR(last.length_m[w], ik.winch_lengths_m[w], 8e-6);
+  // It heart-beats under its name.
+  ASSERT_FALSE(rec.beats.empty());
+  EXPECT_EQ(rec.beats.front().name, "sim");
+  EXPECT_EQ(rec.beats.back().state, heartbeat_t::STATE_STOPPING);
+}
+
+TEST_F(SimProcessTest, LockstepRunsAreBitIdentical) {
+  const std::string url = testing::privateLcmUrl(kDeterminism);
+  auto run = [&](const std::string& tag) {
+    Recorder rec;
+    auto node = listen(url, rec);
+    ChildProcess sim({testing::binary("lcdr-sim"), "--mode", "lockstep", "--duration", "0.15", "--lcm-url", url,
+                      "--cable-model", "elastic", "--disturbance-start", "0.05", "--disturbance-duration", "0.05",
+                      "--disturbance-force", "3,0,-1", "--lockstep-timeout-ms", "2000"},
+                     dir_.path() + "/sim_" + tag + ".log");
+    // Commands vary with the step, so the run has something to be identical about.
+    serveLockstep(*node, sim, rec, [this](lcmio::Node& n, const cable_state_t& s) {
+      cable_cmd_t c = command(cable_cmd_t::MODE_TRACK, s.utime, 1.0 + 0.01 * ((s.utime / 1000) % 5));
+      n.publish(channels::CABLE_CMD, c);
+    });
+    std::vector<std::uint8_t> bytes;
+    for (auto& t : rec.truths) {
+      t.seq = 0;
+      std::vector<std::uint8_t> b(static_cast<std::size_t>(t.getEncodedSize()));
+      t.encode(b.data(), 0, static_cast<int>(b.size()));
+      bytes.insert(bytes.end(), b.begin(), b.end());
+    }
+    EXPECT_EQ(rec.truths.size(), 151u);
+    return bytes;
+  };
+  const auto a = run("a");
+  const auto b = run("b");
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a, b);
+}
+
+TEST_F(SimProcessTest, RealtimeWatchdogBrakesAndNeedsDisabledToResume) {
+  const std::string url = testing::privateLcmUrl(kWatchdog);
+  Recorder rec;
+  auto node = listen(url, rec);
+  ChildProcess sim({testing::binary("lcdr-sim"), "--mode", "realtime", "--duration", "3", "--lcm-url", url},
+                   dir_.path() + "/sim.log");
+  auto spin = [&](double seconds, const std::function<void()>& each) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < end) {
+      node->handle(2);
+      if (each) each();
+    }
+  };
+  auto latest = [&]() { return rec.states.empty() ? cable_state_t{} : rec.states.back(); };
+  // 0.3 s of valid HOLD commands, at every received state.
+  std::size_t seen = 0;
+  auto answer = [&](std::int8_t mode) {
+    return [&, mode]() {
+      while (seen < rec.states.size()) {
+        cable_cmd_t c = command(mode, rec.states[seen].utime);
+        node->publish(channels::CABLE_CMD, c);
+        ++seen;
+      }
+    };
+  };
+  spin(0.3, answer(cable_cmd_t::MODE_HOLD));
+  ASSERT_FALSE(rec.states.empty()) << sim.log();
+  EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_HOLD);
+  EXPECT_EQ(latest().fault[0] & cable_state_t::FAULT_WATCHDOG, 0);
+  // Silence: the watchdog (50 ms) brakes.
+  spin(0.2, nullptr);
+  EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_BRAKED);
+  EXPECT_NE(latest().fault[0] & cable_state_t::FAULT_WATCHDOG, 0);
+  EXPECT_NE(latest().fault[0] & cable_state_t::FAULT_BRAKED, 0);
+  // TRACK alone does not release the brakes.
+  seen = rec.states.size();
+  spin(0.1, answer(cable_cmd_t::MODE_TRACK));
+  EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_BRAKED);
+  // DISABLED acknowledges; then HOLD resumes control.
+  seen = rec.states.size();
+  spin(0.05, answer(cable_cmd_t::MODE_DISABLED));
+  EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_DISABLED);
+  seen = rec.states.size();
+  spin(0.1, answer(cable_cmd_t::MODE_HOLD));
+  EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_HOLD);
+  EXPECT_EQ(latest().fault[0], 0);
+  bool degraded = false;
+  for (const auto& hb : rec.beats) degraded = degraded || hb.state == heartbeat_t::STATE_DEGRADED;
+  EXPECT_TRUE(degraded) << "the heartbeat should report DEGRADED while braked";
+  sim.stop();
+}
+
+TEST_F(SimProcessTest, BadCommandsAndDisturbancesAreRejectedAndCounted) {
+  const std::string url = testing::privateLcmUrl(kBadCommands);
+  Recorder rec;
+  auto node = listen(url, rec);
+  ChildProcess sim({testing::binary("lcdr-sim"), "--mode", "lockstep", "--duration", "0.1", "--lcm-url", url,
+                    "--lockstep-timeout-ms", "100"},
+                   dir_.path() + "/sim.log");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  serveLockstep(*node, sim, rec, [&](lcmio::Node& n, const cable_state_t& s) {
+    const std::int64_t step = s.utime / 1000;
+    cable_cmd_t c = command(cable_cmd_t::MODE_HOLD, s.utime);
+    if (step == 10) c.cable_tension_n[3] = nan;
+    if (step == 20) {
+      c.num_cables = 8;
+      c.cable_tension_n.resize(8);
+    }
+    if (step == 30) c.winch_tension_n[1] = 1e7;
+    if (step == 40) {
+      sim_disturbance_t d{};
+      d.force_n[0] = nan;
+      n.publish(channels::SIM_DISTURBANCE, d);
+    }
+    n.publish(channels::CABLE_CMD, c);
+  });
+  int code = -1;
+  ASSERT_TRUE(sim.wait(std::chrono::seconds(5), &code));
+  EXPECT_EQ(code, 0) << sim.log();
+  ASSERT_EQ(rec.states.size(), 101u) << sim.log();   // it kept running through all of it
+  const cable_state_t& last = rec.states.back();
+  EXPECT_EQ(last.rejected_cmds, 3);
+  EXPECT_EQ(last.missed_deadlines, 3);   // a rejected command does not answer its step
+  EXPECT_NE(rec.states[11].fault[0] & cable_state_t::FAULT_COMMS, 0);   // reported at once
+  EXPECT_EQ(last.fault[0] & cable_state_t::FAULT_COMMS, 0);              // and cleared by valid ones
+  // The previous valid command stayed: the platform held.
+  EXPECT_NEAR(rec.truths.back().position_m[2], -0.4, 1e-6);
+  std::int64_t rejected_disturbances = -1;
+  const heartbeat_t& hb = rec.beats.back();
+  for (int i = 0; i < hb.num_counters; ++i) {
+    if (hb.counter_names[i] == "rejected_disturbances") rejected_disturbances = hb.counter_values[i];
+  }
+  EXPECT_EQ(rejected_disturbances, 1);
+  EXPECT_NE(hb.last_error.find("rejected"), std::string::npos) << hb.last_error;
+}
+
+TEST_F(SimProcessTest, DisturbanceMessageAppliesAForceForItsDuration) {
+  const std::string url = testing::privateLcmUrl(kDisturbance);
+  Recorder rec;
+  auto node = listen(url, rec);
+  ChildProcess sim({testing::binary("lcdr-sim"), "--mode", "lockstep", "--duration", "0.1", "--lcm-url", url,
+                    "--lockstep-timeout-ms", "2000"},
+                   dir_.path() + "/sim.log");
+  serveLockstep(*node, sim, rec, [&](lcmio::Node& n, const cable_state_t& s) {
+    if (s.utime == 0) {
+      sim_disturbance_t d{};
+      d.start_utime = 30'000;
+      d.duration_s = 0.02;
+      d.force_n[0] = 5.0;
+      n.publish(channels::SIM_DISTURBANCE, d);
+    }
+    cable_cmd_t c = command(cable_cmd_t::MODE_HOLD, s.utime);
+    n.publish(channels::CABLE_CMD, c);
+  });
+  ASSERT_EQ(rec.truths.size(), 101u) << sim.log();
+  // SIM_TRUTH of step k reports the force applied during step k-1 -> k.
+  for (std::size_t k = 1; k < rec.truths.size(); ++k) {
+    const bool on = k - 1 >= 30 && k - 1 < 50;
+    EXPECT_EQ(rec.truths[k].external_force_n[0], on ? 5.0 : 0.0) << "step " << k;
+  }
+  EXPECT_GT(rec.truths.back().position_m[0], 1e-5);   // pushed along +x
+}
+
+TEST(SimProcessArguments, BadArgumentsFailClearly) {
+  TempDir dir;
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{"--start-pos", "1,2"}, "--start-pos"},
+      {{"--start-pos", "0,0,nan"}, "--start-pos"},
+      {{"--mode", "fast"}, "--mode"},
+      {{"--config", "/nonexistent.yaml"}, "cannot open config file"},
+      {{"--duration", "-1"}, "--duration"},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const Case& c = cases[i];
+    std::vector<std::string> argv = {testing::binary("lcdr-sim")};
+    argv.insert(argv.end(), c.args.begin(), c.args.end());
+    ChildProcess p(argv, dir.path() + "/out" + std::to_string(i) + ".log");
+    int code = 0;
+    ASSERT_TRUE(p.wait(std::chrono::seconds(10), &code));
+    EXPECT_NE(code, 0) << c.args[0];
+    EXPECT_NE(p.log().find(c.message), std::string::npos) << p.log();
+  }
+}
+
+}  // namespace
+}  // namespace lcdr
