@@ -85,3 +85,17 @@ sim:
   tension_noise_n: 0.0                # std dev of the winch tension measurement
   seed: 1                             # noise seed: same seed and inputs, same run
   lockstep_timeout_ms: 1000.0         # lockstep: wait this long for step k's CABLE_CMD, then count a miss
+
+estimator:
+  encoder_sigma_counts: 0.2887        # quantisation alone: 1/sqrt(12) count; raise with sim.encoder_noise_counts
+  robust_loss_scale: 3.0              # Cauchy loss scale, in encoder sigmas
+  max_iterations: 10                  # Ceres iterations per update
+  fault_threshold_sigma: 40.0         # residual beyond this many sigmas: that winch is excluded (stuck/jumping encoder)
+  accel_noise_mps2: 20.0              # Kalman filter process noise (white acceleration)
+  compensate_stretch: true            # encoder length + T L / EA: the geometric length under tension T
+
+planner:
+  check_step_s: 0.002                 # every path is checked (box, tensions) at this interval
+  segment_s: 0.01                     # piecewise-polynomial segment length for paths that are not polynomials
+  max_duration_s: 600.0
+  max_waypoints: 100

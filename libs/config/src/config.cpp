@@ -331,6 +331,31 @@ SimConfig parseSim(MapReader& r) {
   return sim;
 }
 
+EstimatorConfig parseEstimator(MapReader& r) {
+  EstimatorConfig e;
+  e.encoder_sigma_counts = r.positive("encoder_sigma_counts");
+  e.robust_loss_scale = r.positive("robust_loss_scale");
+  e.max_iterations = r.integer("max_iterations", 1);
+  e.fault_threshold_sigma = r.positive("fault_threshold_sigma");
+  e.accel_noise_mps2 = r.positive("accel_noise_mps2");
+  const YAML::Node n = r.required("compensate_stretch");
+  try {
+    e.compensate_stretch = n.as<bool>();
+  } catch (const YAML::Exception&) {
+    fail(r.key("compensate_stretch"), "must be true or false, got " + describe(n));
+  }
+  return e;
+}
+
+PlannerConfig parsePlanner(MapReader& r) {
+  PlannerConfig p;
+  p.check_step_s = r.positive("check_step_s");
+  p.segment_s = r.positive("segment_s");
+  p.max_duration_s = r.positive("max_duration_s");
+  p.max_waypoints = r.integer("max_waypoints", 2);
+  return p;
+}
+
 }  // namespace
 
 const char* toString(CableModel model) {
@@ -371,6 +396,16 @@ LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) 
     {
       MapReader r(top.child("sim"), "sim");
       config.sim = parseSim(r);
+      r.rejectUnknownKeys();
+    }
+    {
+      MapReader r(top.child("estimator"), "estimator");
+      config.estimator = parseEstimator(r);
+      r.rejectUnknownKeys();
+    }
+    {
+      MapReader r(top.child("planner"), "planner");
+      config.planner = parsePlanner(r);
       r.rejectUnknownKeys();
     }
     top.rejectUnknownKeys();

@@ -1,6 +1,7 @@
 #include "lcdr/physics/platform_sim.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -54,6 +55,7 @@ PlatformSim::PlatformSim(const config::LcdrConfig& config, config::CableModel ca
   }
   ea_n_ = config.robot.cable_axial_stiffness_n;
   zeta_ = config.robot.cable_damping_ratio;
+  checkStability(config);
 
   ensureOde();
   ode_->world = dWorldCreate();
@@ -93,6 +95,37 @@ PlatformSim::PlatformSim(const config::LcdrConfig& config, config::CableModel ca
 }
 
 PlatformSim::~PlatformSim() = default;
+
+void PlatformSim::checkStability(const config::LcdrConfig& config) const {
+  // The stiffest cable is the shortest one anywhere in the workspace box (stiffness
+  // EA / L). Semi-implicit Euler is stable for omega h < 2; ask omega h <= 0.5 for
+  // accuracy, for the fastest of the two modes it drives: the drum (effective mass
+  // J / r^2, all its cables in parallel) and the platform on all cables (mass m).
+  double shortest = std::numeric_limits<double>::infinity();
+  const Eigen::Vector3d& lo = config.limits.workspace_min_m;
+  const Eigen::Vector3d& hi = config.limits.workspace_max_m;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Eigen::Vector3d p((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
+                            (corner & 4) ? hi.z() : lo.z());
+    shortest = std::min(shortest, model_.inverseKinematics(p).cable_lengths_m.minCoeff());
+  }
+  const double k_max = ea_n_ / shortest;
+  double omega = std::sqrt(m_ * k_max / model_.massKg());
+  if (cable_model_ == config::CableModel::kElastic) {
+    for (int w = 0; w < n_w_; ++w) {
+      const double cables = static_cast<double>(model_.winchCables()[static_cast<std::size_t>(w)].size());
+      omega = std::max(omega, std::sqrt(cables * k_max * radius_m_[w] * radius_m_[w] / inertia_[w]));
+    }
+  }   // ideal cables are stiff only when braked (locked springs): the platform bound applies
+  const double h = 1.0 / config.rates.physics_rate_hz;
+  if (omega * h > 0.5) {
+    throw std::invalid_argument(
+        "rates.physics_rate_hz = " + std::to_string(config.rates.physics_rate_hz) +
+        " is too low for the stiffest cable (EA / L = " + std::to_string(k_max) +
+        " N/m, fastest mode " + std::to_string(omega) + " rad/s): need >= " +
+        std::to_string(2.0 * omega) + " Hz for a stable simulation");
+  }
+}
 
 bool PlatformSim::staticTensions(const Eigen::Vector3d& p_OM, Eigen::VectorXd& t) const {
   tension::TensionSolver solver(m_, config_.limits.t_min_n, config_.limits.t_max_n);

@@ -208,5 +208,18 @@ TEST(PlatformSim, BrakesLockTheDrums) {
   EXPECT_GT(ideal.truth().cable_tension_n.minCoeff(), 0.0);
 }
 
+TEST(PlatformSim, RefusesASubStepTooLongForTheStiffestCable) {
+  config::LcdrConfig c = loadDefault();
+  c.rates.physics_rate_hz = 1000.0;   // one sub-step per control step: omega h ~ 2
+  try {
+    PlatformSim sim(c, CableModel::kElastic);
+    FAIL() << "accepted an unstable sub-step";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("rates.physics_rate_hz"), std::string::npos) << e.what();
+  }
+  c.rates.physics_rate_hz = 10000.0;
+  EXPECT_NO_THROW(PlatformSim(c, CableModel::kElastic));
+}
+
 }  // namespace
 }  // namespace lcdr::physics

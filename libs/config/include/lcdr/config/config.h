@@ -91,6 +91,24 @@ struct SimConfig {
 
 const char* toString(CableModel model);
 
+/// Pose estimator settings (services/estimator).
+struct EstimatorConfig {
+  double encoder_sigma_counts = 0.0;    ///< std dev of an encoder reading [counts] (quantisation: 1/sqrt(12))
+  double robust_loss_scale = 0.0;       ///< Cauchy loss scale, in units of the encoder sigma
+  int max_iterations = 0;               ///< Ceres iterations per update
+  double fault_threshold_sigma = 0.0;   ///< a winch whose residual exceeds this many sigma is excluded
+  double accel_noise_mps2 = 0.0;        ///< Kalman filter process noise (white acceleration) [m/s^2]
+  bool compensate_stretch = true;       ///< add T L / EA to encoder lengths (elastic cables)
+};
+
+/// Trajectory planner settings (services/planner).
+struct PlannerConfig {
+  double check_step_s = 0.0;          ///< path check sample interval [s]
+  double segment_s = 0.0;             ///< piecewise-polynomial segment length for non-polynomial paths [s]
+  double max_duration_s = 0.0;        ///< longest mission accepted [s]
+  int max_waypoints = 0;
+};
+
 struct LcdrConfig {
   std::string source;   ///< where it was loaded from (file path or "<string>")
   RobotConfig robot;
@@ -98,6 +116,8 @@ struct LcdrConfig {
   ControlConfig control;
   RatesConfig rates;
   SimConfig sim;
+  EstimatorConfig estimator;
+  PlannerConfig planner;
 };
 
 /// Loads and validates a config file. Throws ConfigError (also for an unreadable file).

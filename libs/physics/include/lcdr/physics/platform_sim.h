@@ -112,6 +112,8 @@ class PlatformSim {
   bool staticTensions(const Eigen::Vector3d& p_OM, Eigen::VectorXd& t) const;
 
  private:
+  // Throws std::invalid_argument if the sub-step is too long for the stiffest cable.
+  void checkStability(const config::LcdrConfig& config) const;
   void substep(double h);
   void computeCableTensions();
   void lockFreeLengths();
