@@ -29,6 +29,7 @@ set(LCDR_DEFAULT_CONFIG ${CMAKE_CURRENT_SOURCE_DIR}/config/lcdr.yaml)
 
 add_subdirectory(lcmtypes)
 add_subdirectory(libs)
+add_subdirectory(services)
 add_subdirectory(sim)
 add_subdirectory(tools)
 add_subdirectory(tests)

@@ -2,6 +2,7 @@
 add_subdirectory(actuator)
 add_subdirectory(cli)
 add_subdirectory(config)
+add_subdirectory(control)
 add_subdirectory(lcmio)
 add_subdirectory(model)
 add_subdirectory(physics)

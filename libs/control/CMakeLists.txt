@@ -1,0 +1,16 @@
+lcdr_add_library(control
+  SOURCES
+    src/controller.cpp
+    src/controller_node.cpp
+  DEPS
+    lcdr::config
+    lcdr::lcmio
+    lcdr::model
+    lcdr::tension
+    lcdr::trajectory)
+
+lcdr_add_test(control SOURCES test/controller_test.cpp DEPS lcdr::control lcdr::physics)
+lcdr_add_test(controller_process
+  SOURCES test/controller_process_test.cpp
+  DEPS lcdr::control lcdr::test_support)
+add_dependencies(lcdr-test-controller_process lcdr-controller)

@@ -1,0 +1,206 @@
+#include "lcdr/control/controller.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace lcdr::control {
+namespace {
+
+constexpr double kMaxStepDt = 0.05;   // s: a longer gap between estimates is not integrated
+
+}  // namespace
+
+const char* toString(Mode mode) {
+  switch (mode) {
+    case Mode::kDisabled: return "DISABLED";
+    case Mode::kHold: return "HOLD";
+    case Mode::kTrack: return "TRACK";
+  }
+  return "UNKNOWN";
+}
+
+Controller::Controller(const config::LcdrConfig& config)
+    : config_(config),
+      model_(config.robot),
+      solver_(model_.numCables(), config.limits.t_min_n, config.limits.t_max_n) {
+  const int m = model_.numCables(), n_w = model_.numWinches();
+  W_.resize(6, m);
+  t_.setZero(m);
+  t_feasible_.setZero(m);
+  out_.cable_tension_n.setZero(m);
+  out_.winch_tension_n.setZero(n_w);
+  out_.winch_speed_ff_mps.setZero(n_w);
+  out_.winch_accel_ff_mps2.setZero(n_w);
+  out_.mode_reason = mode_reason_;
+}
+
+void Controller::setTrajectory(const trajectory::PiecewisePolynomial& trajectory, std::int64_t start_utime,
+                               std::int64_t id) {
+  trajectory_ = trajectory;
+  trajectory_start_utime_ = start_utime;
+  trajectory_id_ = id;
+  if (mode_ == Mode::kHold && !fault_latched_) {
+    mode_ = Mode::kTrack;
+    mode_reason_ = "tracking trajectory " + std::to_string(id);
+  }
+}
+
+void Controller::requestMode(Mode mode, const std::string& reason) {
+  switch (mode) {
+    case Mode::kDisabled:
+      mode_ = Mode::kDisabled;
+      mode_reason_ = reason;
+      integrator_.setZero();
+      break;
+    case Mode::kHold:
+      enterHold(last_good_p_, reason, false);
+      hold_pending_ = !have_good_;
+      break;
+    case Mode::kTrack:
+      // An explicit TRACK is the acknowledgement that clears a fault latch; if the
+      // estimate is still bad the next step latches it again.
+      fault_latched_ = false;
+      mode_ = Mode::kTrack;
+      mode_reason_ = reason;
+      hold_point_ = last_good_p_;
+      hold_pending_ = !have_good_;
+      break;
+  }
+}
+
+void Controller::declareStale(const std::string& reason) {
+  ++stale_steps_;
+  if (mode_ != Mode::kDisabled && !(fault_latched_ && mode_ == Mode::kHold)) {
+    enterHold(last_good_p_, reason, true);
+  }
+}
+
+void Controller::enterHold(const Eigen::Vector3d& point, const std::string& reason, bool fault) {
+  mode_ = Mode::kHold;
+  hold_point_ = point;
+  mode_reason_ = reason;
+  fault_latched_ = fault_latched_ || fault;
+}
+
+void Controller::feedforward(const trajectory::Sample& desired) {
+  // Cable k along the path: l = p + b_k - a_k, L = |l|, Ld = E.v, Ldd = E.a + (v.v - Ld^2) / L;
+  // a winch pays out the mean of its cables (equal for a parallelogram).
+  for (int w = 0; w < model_.numWinches(); ++w) {
+    const auto& cables = model_.winchCables()[static_cast<std::size_t>(w)];
+    double speed = 0.0, accel = 0.0;
+    for (int k : cables) {
+      const Eigen::Vector3d l = desired.p_OM + model_.attachments().col(k) - model_.anchors().col(k);
+      const double L = l.norm();
+      const Eigen::Vector3d e = l / L;
+      const double L_dot = e.dot(desired.v_OM);
+      speed += L_dot;
+      accel += e.dot(desired.a_OM) + (desired.v_OM.squaredNorm() - L_dot * L_dot) / L;
+    }
+    out_.winch_speed_ff_mps[w] = speed / static_cast<double>(cables.size());
+    out_.winch_accel_ff_mps2[w] = accel / static_cast<double>(cables.size());
+  }
+}
+
+const Output& Controller::step(const Estimate& estimate) {
+  out_.sensor_utime = estimate.sensor_utime;
+  double dt = 0.0;
+  if (have_last_utime_) dt = std::clamp((estimate.sensor_utime - last_utime_) * 1e-6, 0.0, kMaxStepDt);
+  last_utime_ = estimate.sensor_utime;
+  have_last_utime_ = true;
+
+  const bool valid = estimate.healthy && estimate.p_OM.allFinite() && estimate.v_OM.allFinite();
+  Eigen::Vector3d p = estimate.p_OM, v = estimate.v_OM;
+  if (valid) {
+    have_good_ = true;
+    last_good_p_ = p;
+  } else {
+    ++stale_steps_;
+    if (have_good_ && mode_ != Mode::kDisabled && !(fault_latched_ && mode_ == Mode::kHold)) {
+      enterHold(last_good_p_, "POSE_ESTIMATE LOST: holding the last good position", true);
+    }
+    p = last_good_p_;   // act on the last good position, at rest
+    v.setZero();
+  }
+  out_.winch_speed_ff_mps.setZero();
+  out_.winch_accel_ff_mps2.setZero();
+  out_.trajectory_id = trajectory_id_;
+  out_.p_estimated = p;
+
+  if (!have_good_ || mode_ == Mode::kDisabled) {
+    // Nothing to hold yet, or disabled: no tension (the actuator layer brakes).
+    out_.mode = Mode::kDisabled;
+    out_.mode_reason = have_good_ ? mode_reason_ : "waiting for a valid POSE_ESTIMATE";
+    out_.cable_tension_n.setZero();
+    out_.winch_tension_n.setZero();
+    out_.solve_status = SolveStatus::kOk;
+    out_.min_tension_n = out_.max_tension_n = 0.0;
+    out_.error.setZero();
+    out_.p_desired = p;
+    integrator_.setZero();
+    out_.integrator = integrator_;
+    return out_;
+  }
+  if (hold_pending_) {
+    hold_point_ = p;
+    hold_pending_ = false;
+  }
+
+  // Desired state: the trajectory at the sensor time (TRACK) or the hold point at rest.
+  trajectory::Sample desired;
+  desired.p_OM = hold_point_;
+  if (mode_ == Mode::kTrack && trajectory_) {
+    desired = trajectory_->evaluate((estimate.sensor_utime - trajectory_start_utime_) * 1e-6);
+    feedforward(desired);
+  }
+
+  // Eq. 19: a = Xdd_d + Kd Ed + Kp E + Ki int(E).
+  const Eigen::Vector3d E = desired.p_OM - p;
+  const Eigen::Vector3d Ed = desired.v_OM - v;
+  const auto& g = config_.control;
+  const Eigen::Vector3d a = desired.a_OM + g.kd.cwiseProduct(Ed) + g.kp.cwiseProduct(E) + g.ki.cwiseProduct(integrator_);
+
+  // Eq. 16 and 22 at the estimated position.
+  model_.wrenchMatrix(p, W_);
+  const model::Vector6d w = model_.requiredWrench(a);
+  const auto t0 = std::chrono::steady_clock::now();
+  const tension::Result r = solver_.solve(W_, w, t_);
+  out_.solve_time_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+
+  if (r.ok()) {
+    t_feasible_ = t_;
+    have_feasible_ = true;
+    out_.solve_status = r.saturated() ? SolveStatus::kSaturated : SolveStatus::kOk;
+    out_.cable_tension_n = t_;
+    // Anti-windup: integrate only while the requested wrench is delivered unsaturated.
+    if (out_.solve_status == SolveStatus::kOk && valid) {
+      integrator_ += E * dt;
+      const double lim = g.integrator_limit_ms;
+      integrator_ = integrator_.cwiseMax(-lim).cwiseMin(lim);
+    }
+  } else {
+    out_.solve_status = SolveStatus::kInfeasible;
+    if (!have_feasible_) {
+      // Never solved yet: fall back to the static-hold set at this position, if any.
+      solver_.resetWarmStart();
+      if (solver_.solve(W_, model_.requiredWrench(Eigen::Vector3d::Zero()), t_).ok()) {
+        t_feasible_ = t_;
+        have_feasible_ = true;
+      }
+    }
+    out_.cable_tension_n = t_feasible_;   // keep the last feasible tensions
+  }
+  model_.winchTensions(out_.cable_tension_n, out_.winch_tension_n);
+  out_.min_tension_n = out_.cable_tension_n.minCoeff();
+  out_.max_tension_n = out_.cable_tension_n.maxCoeff();
+  out_.mode = mode_;
+  out_.mode_reason = mode_reason_;
+  out_.p_desired = desired.p_OM;
+  out_.error = E;
+  out_.integrator = integrator_;
+  out_.a_command = a;
+  return out_;
+}
+
+}  // namespace lcdr::control

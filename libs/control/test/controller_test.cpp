@@ -1,0 +1,242 @@
+#include "lcdr/control/controller.h"
+
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "lcdr/physics/platform_sim.h"
+#include "lcdr/trajectory/circle.h"
+
+namespace lcdr::control {
+namespace {
+
+const Eigen::Vector3d kStart(0.0, 0.0, -0.4);
+
+config::LcdrConfig loadDefault() { return config::loadConfig(LCDR_DEFAULT_CONFIG); }
+
+trajectory::PiecewisePolynomial paperCircle() {
+  const trajectory::CircleTrajectory circle = trajectory::paperCircle();
+  return trajectory::PiecewisePolynomial::hermiteFit([&](double t) { return circle.evaluate(t); },
+                                                     circle.duration_s(), 0.01);
+}
+
+Estimate fromTruth(const physics::PlatformSim& sim, std::int64_t utime) {
+  Estimate e;
+  e.sensor_utime = utime;
+  e.p_OM = sim.truth().p_OM;
+  e.v_OM = sim.truth().v_OM;
+  return e;
+}
+
+physics::ActuatorCommand toCommand(const Output& out) {
+  physics::ActuatorCommand c;
+  c.cable_tension_n = out.cable_tension_n;
+  c.winch_tension_n = out.winch_tension_n;
+  c.winch_speed_ff_mps = out.winch_speed_ff_mps;
+  c.winch_accel_ff_mps2 = out.winch_accel_ff_mps2;
+  return c;
+}
+
+// Closed loop in one process: the ideal-cable physics, a perfect estimate (truth), and
+// the controller, one step per millisecond. Returns the per-step errors.
+struct LoopResult {
+  std::vector<double> t_s, error_x_m, error_norm_m;
+  double min_tension_n = std::numeric_limits<double>::infinity();
+  int infeasible = 0;
+};
+
+LoopResult runLoop(config::CableModel model, double duration_s, const trajectory::PiecewisePolynomial* traj,
+                   double disturbance_at_s = -1.0, const Eigen::Vector3d& force = Eigen::Vector3d::Zero()) {
+  const config::LcdrConfig config = loadDefault();
+  physics::PlatformSim sim(config, model);
+  sim.reset(kStart, physics::InitialTensions::kStatic);
+  Controller controller(config);
+  LoopResult r;
+  const int steps = static_cast<int>(std::lround(duration_s * 1000.0));
+  for (int k = 0; k <= steps; ++k) {
+    const std::int64_t utime = k * 1000;
+    if (k == 0 && traj != nullptr) controller.setTrajectory(*traj, 0, 1);
+    const Output& out = controller.step(fromTruth(sim, utime));
+    // Truth vs desired, as the scenario metrics do.
+    const Eigen::Vector3d desired = traj != nullptr ? traj->evaluate(utime * 1e-6).p_OM : kStart;
+    const Eigen::Vector3d e = desired - sim.truth().p_OM;
+    r.t_s.push_back(utime * 1e-6);
+    r.error_x_m.push_back(e.x());
+    r.error_norm_m.push_back(e.norm());
+    r.min_tension_n = std::min(r.min_tension_n, sim.truth().cable_tension_n.minCoeff());
+    r.infeasible += out.solve_status == SolveStatus::kInfeasible;
+    sim.setCommand(toCommand(out));
+    const double t = utime * 1e-6;
+    sim.setDisturbance(disturbance_at_s >= 0.0 && t >= disturbance_at_s ? force : Eigen::Vector3d::Zero(),
+                       Eigen::Vector3d::Zero());
+    sim.step();
+  }
+  return r;
+}
+
+double rms(const std::vector<double>& v) {
+  double s = 0.0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / static_cast<double>(v.size()));
+}
+
+TEST(Controller, HoldAtTheCircleStartCommandsTheStaticTensions) {
+  Controller c(loadDefault());
+  Estimate e;
+  e.p_OM = kStart;
+  const Output& out = c.step(e);
+  EXPECT_EQ(out.mode, Mode::kHold);
+  EXPECT_EQ(out.solve_status, SolveStatus::kOk);
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(out.cable_tension_n[k], 20.0, 1e-9);
+  for (int k = 6; k < 9; ++k) EXPECT_NEAR(out.cable_tension_n[k], 38.461, 1e-3);
+  EXPECT_NEAR(out.winch_tension_n[0], 40.0, 1e-9);
+  EXPECT_EQ(out.winch_speed_ff_mps.norm(), 0.0);
+}
+
+TEST(Controller, TracksThePaperCircleWithIdealCables) {
+  const auto traj = paperCircle();
+  const LoopResult r = runLoop(config::CableModel::kIdeal, 5.5, &traj);
+  const double rms_error = rms(r.error_norm_m);
+  std::printf("paper circle, ideal cables, perfect estimate: RMS error %.3g m, max %.3g m, min tension %.3f N\n",
+              rms_error, *std::max_element(r.error_norm_m.begin(), r.error_norm_m.end()), r.min_tension_n);
+  EXPECT_LE(rms_error, 0.05e-3);           // the bound for the full chain
+  EXPECT_GE(r.min_tension_n, 20.0 - 1e-9);   // Fig. 9: all tensions above t_min
+  EXPECT_EQ(r.infeasible, 0);
+}
+
+// The linearised loop of Eq. 21 with the triple pole at -omega: a step force f gives
+// e(t) = -(a/2) t^2 exp(-omega t), a = f/m, peaking at t = 2/omega with |e| = 2 a e^-2 / omega^2
+// (lcdr-model.md §6). The simulated loop must match that analytic response.
+TEST(Controller, StepDisturbanceResponseMatchesTheLinearisedLoop) {
+  const double f = 20.0, m = 2.0, omega = 40.0, a = f / m;
+  const LoopResult r = runLoop(config::CableModel::kIdeal, 1.0, nullptr, 0.2, Eigen::Vector3d(f, 0, 0));
+  double peak = 0.0, t_peak = 0.0, max_model_error = 0.0;
+  for (std::size_t i = 0; i < r.t_s.size(); ++i) {
+    const double tau = r.t_s[i] - 0.2;
+    if (tau < 0) continue;
+    // Desired minus actual: pushed along +x, the error is negative.
+    const double expected = -(a / 2) * tau * tau * std::exp(-omega * tau);
+    max_model_error = std::max(max_model_error, std::abs(r.error_x_m[i] - expected));
+    if (std::abs(r.error_x_m[i]) > peak) {
+      peak = std::abs(r.error_x_m[i]);
+      t_peak = tau;
+    }
+  }
+  const double peak_expected = 2 * a * std::exp(-2.0) / (omega * omega);
+  EXPECT_NEAR(peak, peak_expected, 0.05 * peak_expected);
+  EXPECT_NEAR(t_peak, 2.0 / omega, 0.003);
+  EXPECT_LT(max_model_error, 0.05 * peak_expected);   // 1 kHz sampling vs the continuous model
+  // Settling: |e| stays below 2% of its peak after about 0.22 s (lcdr-model.md §6).
+  double settle = 0.0;
+  for (std::size_t i = 0; i < r.t_s.size(); ++i) {
+    if (r.t_s[i] > 0.2 && std::abs(r.error_x_m[i]) > 0.02 * peak) settle = r.t_s[i] - 0.2;
+  }
+  EXPECT_LE(settle, 0.3);
+  EXPECT_NEAR(settle, 0.22, 0.02);
+}
+
+TEST(Controller, ElasticCablesTrackTheCircle) {
+  const auto traj = paperCircle();
+  const LoopResult r = runLoop(config::CableModel::kElastic, 5.5, &traj);
+  std::printf("paper circle, elastic cables, perfect estimate: RMS error %.3g m, min tension %.3f N\n",
+              rms(r.error_norm_m), r.min_tension_n);
+  EXPECT_LE(rms(r.error_norm_m), 0.5e-3);
+  EXPECT_GT(r.min_tension_n, 0.0);   // no slack cable
+}
+
+TEST(Controller, FeedforwardMatchesFiniteDifferencesOfWinchLengths) {
+  const config::LcdrConfig config = loadDefault();
+  const model::RobotModel model(config.robot);
+  const auto traj = paperCircle();
+  Controller c(config);
+  Estimate e;
+  e.p_OM = kStart;
+  c.step(e);
+  c.setTrajectory(traj, 0, 7);
+  ASSERT_EQ(c.mode(), Mode::kTrack);
+  constexpr double h = 1e-4;   // s; central differences, error ~ h^2 L''''
+  Eigen::VectorXd lp, l0, lm;
+  for (double t = 0.3; t < 4.8; t += 0.37) {
+    e.sensor_utime = static_cast<std::int64_t>(std::llround(t * 1e6));
+    const double ts = e.sensor_utime * 1e-6;
+    e.p_OM = traj.evaluate(ts).p_OM;
+    const Output& out = c.step(e);
+    model.winchLengths(traj.evaluate(ts + h).p_OM, lp);
+    model.winchLengths(traj.evaluate(ts).p_OM, l0);
+    model.winchLengths(traj.evaluate(ts - h).p_OM, lm);
+    const Eigen::VectorXd speed = (lp - lm) / (2 * h);
+    const Eigen::VectorXd accel = (lp - 2 * l0 + lm) / (h * h);
+    EXPECT_LT((out.winch_speed_ff_mps - speed).cwiseAbs().maxCoeff(), 1e-6) << t;
+    EXPECT_LT((out.winch_accel_ff_mps2 - accel).cwiseAbs().maxCoeff(), 1e-3) << t;
+    EXPECT_EQ(out.trajectory_id, 7);
+  }
+}
+
+TEST(Controller, InfeasibleKeepsTheLastFeasibleTensionsAndFreezesTheIntegrator) {
+  config::LcdrConfig config = loadDefault();
+  config.limits.t_max_n = 100.0;   // enough to hold (38.5 N), not to accelerate hard
+  Controller c(config);
+  Estimate e;
+  e.p_OM = kStart;
+  e.sensor_utime = 0;
+  const Eigen::VectorXd good = c.step(e).cable_tension_n;
+  // 5 cm from the hold point: Kp E = 240 m/s^2, ~480 N on 2 kg, beyond 9 x 100 N cables'
+  // reach in that direction.
+  e.sensor_utime = 1000;
+  e.p_OM = kStart + Eigen::Vector3d(0.05, 0.0, 0.0);
+  const Output& out = c.step(e);
+  EXPECT_EQ(out.solve_status, SolveStatus::kInfeasible);
+  EXPECT_EQ(out.cable_tension_n, good);
+  EXPECT_EQ(out.integrator, Eigen::Vector3d::Zero());
+}
+
+TEST(Controller, LostEstimateLatchesHoldUntilTrackIsRequested) {
+  Controller c(loadDefault());
+  Estimate e;
+  e.p_OM = kStart;
+  c.step(e);
+  c.setTrajectory(paperCircle(), 0, 3);
+  EXPECT_EQ(c.mode(), Mode::kTrack);
+  e.sensor_utime = 1000;
+  e.healthy = false;
+  e.p_OM = Eigen::Vector3d(1, 2, 3);   // garbage from a lost estimator must not be used
+  const Output& out = c.step(e);
+  EXPECT_EQ(out.mode, Mode::kHold);
+  EXPECT_TRUE(c.faultLatched());
+  EXPECT_EQ(out.p_desired, kStart);
+  EXPECT_EQ(out.p_estimated, kStart);
+  EXPECT_NE(out.mode_reason.find("LOST"), std::string::npos);
+  // A new trajectory does not leave a fault HOLD ...
+  c.setTrajectory(paperCircle(), 0, 4);
+  EXPECT_EQ(c.mode(), Mode::kHold);
+  // ... an explicit TRACK does.
+  c.requestMode(Mode::kTrack, "operator");
+  EXPECT_EQ(c.mode(), Mode::kTrack);
+  EXPECT_FALSE(c.faultLatched());
+  EXPECT_EQ(c.staleSteps(), 1);
+}
+
+TEST(Controller, DisabledCommandsNoTension) {
+  Controller c(loadDefault());
+  Estimate e;
+  e.p_OM = kStart;
+  c.requestMode(Mode::kDisabled, "operator");
+  const Output& out = c.step(e);
+  EXPECT_EQ(out.mode, Mode::kDisabled);
+  EXPECT_EQ(out.cable_tension_n.norm(), 0.0);
+  c.requestMode(Mode::kHold, "operator");
+  EXPECT_EQ(c.step(e).cable_tension_n[0], 20.0);
+}
+
+TEST(Controller, NoEstimateYetMeansDisabled) {
+  Controller c(loadDefault());
+  Estimate e;
+  e.healthy = false;
+  const Output& out = c.step(e);
+  EXPECT_EQ(out.mode, Mode::kDisabled);
+  EXPECT_EQ(out.cable_tension_n.norm(), 0.0);
+}
+
+}  // namespace
+}  // namespace lcdr::control

@@ -1,0 +1,2 @@
+# The control stack's processes; each main() is thin, the logic is in libs/.
+add_subdirectory(controller)
