@@ -1,2 +1,3 @@
 add_subdirectory(bench)
 add_subdirectory(model)
+add_subdirectory(run)

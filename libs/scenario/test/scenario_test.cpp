@@ -1,0 +1,111 @@
+#include "lcdr/scenario/metrics.h"
+#include "lcdr/scenario/scenario.h"
+
+#include <cmath>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "lcdr/trajectory/quintic.h"
+
+namespace lcdr::scenario {
+namespace {
+
+// config/scenarios/, beside the default config.
+const std::string kScenarios = std::string(LCDR_DEFAULT_CONFIG).substr(0, std::string(LCDR_DEFAULT_CONFIG).rfind('/')) +
+                               "/scenarios/";
+
+TEST(Scenario, ShippedScenariosLoad) {
+  for (const char* name : {"paper_circle", "paper_circle_elastic", "paper_disturbance", "disturbance_elastic"}) {
+    const Scenario s = loadScenario(kScenarios + name + ".yaml");
+    EXPECT_EQ(s.name, name);
+    EXPECT_EQ(s.mission.kind, Mission::Kind::kCircle);
+    EXPECT_DOUBLE_EQ(s.mission.duration_s, 5.0);
+  }
+  const Scenario d = loadScenario(kScenarios + "paper_disturbance.yaml");
+  ASSERT_TRUE(d.disturbance.has_value());
+  EXPECT_EQ(d.disturbance->force_n, Eigen::Vector3d(20, 0, 0));
+  EXPECT_EQ(loadScenario(kScenarios + "disturbance_elastic.yaml").cable_model, config::CableModel::kElastic);
+}
+
+void expectError(const std::string& yaml, const std::string& part) {
+  const std::string path = ::testing::TempDir() + "/bad_scenario.yaml";
+  std::ofstream(path) << yaml;
+  try {
+    loadScenario(path);
+    FAIL() << "accepted:\n" << yaml;
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+  }
+}
+
+TEST(Scenario, BadScenariosNameTheKey) {
+  expectError("name: x\nmission: {kind: spiral}\n", "mission.kind must be circle, move_to or waypoints");
+  expectError("name: x\ncable_model: steel\nmission: {kind: circle}\n", "cable_model must be 'ideal' or 'elastic'");
+  expectError("name: x\nmission: {kind: circle, radius_m: -1}\n", "mission.radius_m must be > 0");
+  expectError("name: x\nmission: {kind: move_to, target_m: [0, 0]}\n", "mission.target_m must be a list of 3");
+  expectError("name: x\nmision: {kind: circle}\n", "mision is not a known key");
+  expectError("name: x\nmission: {kind: circle}\ndisturbance: {force_n: [1, 0, 0]}\n",
+              "exactly one of at_beta_rad and at_s");
+  expectError("name: x\nmission: {kind: circle}\ndisturbance: {at_s: .nan, force_n: [1, 0, 0]}\n",
+              "disturbance.at_s must be finite");
+}
+
+TEST(Scenario, BetaQuarterTurnIsAt1Point80Seconds) {
+  // lcdr-model.md §7: beta = pi/2 at t ~ 1.80 s of the 5 s circle.
+  const double t = circleTimeAtBeta(M_PI / 2, 5.0);
+  EXPECT_NEAR(t, 1.80, 0.005);
+  EXPECT_NEAR(2 * M_PI * trajectory::quinticScaling(t / 5.0).s, M_PI / 2, 1e-12);
+  EXPECT_NEAR(circleTimeAtBeta(0.0, 5.0), 0.0, 1e-12);
+}
+
+TEST(Metrics, TrackingErrorTensionsAndSettling) {
+  // A synthetic run: 1 mm error decaying as exp(-20 t) after a step at 1 s.
+  std::vector<StepRecord> steps;
+  for (int k = 0; k <= 3000; ++k) {
+    StepRecord s;
+    s.utime = k * 1000;
+    const double t = k * 1e-3;
+    const double e = t < 1.0 ? 0.0 : 1e-3 * std::exp(-20.0 * (t - 1.0));
+    s.p_desired = Eigen::Vector3d(e, 0, -0.4);
+    s.p_true = Eigen::Vector3d(0, 0, -0.4);
+    s.p_estimated = s.p_true;
+    s.min_tension_n = 20.0 + t;
+    s.max_tension_n = 100.0 - t;
+    steps.push_back(s);
+  }
+  const Metrics m = computeMetrics(steps, 500'000, 3'000'000, 1'000'000);
+  EXPECT_EQ(m.steps, 2501);
+  EXPECT_DOUBLE_EQ(m.max_error_m, 1e-3);
+  EXPECT_DOUBLE_EQ(m.min_tension_n, 20.5);
+  EXPECT_DOUBLE_EQ(m.max_tension_n, 99.5);
+  // exp(-20 t) < 0.02  <=>  t > ln(50) / 20 = 0.1956 s; the last step above is at 0.195 s.
+  ASSERT_TRUE(m.settling_time_s.has_value());
+  EXPECT_NEAR(*m.settling_time_s, std::log(50.0) / 20.0, 1e-3);
+  // RMS of the exponential over the window, by its closed form (sampled at 1 kHz).
+  const double rms = std::sqrt((1e-6 / 40.0) * 1000.0 / 2501.0);
+  EXPECT_NEAR(m.rms_error_m, rms, 0.02 * rms);
+  EXPECT_EQ(m.rms_estimation_error_m, 0.0);
+}
+
+TEST(Metrics, PercentileByNearestRank) {
+  std::vector<double> v;
+  for (int i = 1; i <= 100; ++i) v.push_back(i);
+  EXPECT_EQ(percentile(v, 50), 50);
+  EXPECT_EQ(percentile(v, 99), 99);
+  EXPECT_EQ(percentile(v, 100), 100);
+  EXPECT_EQ(percentile({}, 50), 0);
+}
+
+TEST(Metrics, JsonHasTheIssueFields) {
+  Metrics m;
+  m.settling_time_s = 0.25;
+  const std::string j = toJson(m, "x");
+  for (const char* key : {"rms_error_m", "max_error_m", "min_tension_n", "max_tension_n", "settling_time_s",
+                          "loop_latency_us_p50", "loop_latency_us_p99", "missed_deadlines", "sim_realtime_factor"}) {
+    EXPECT_NE(j.find(std::string("\"") + key + "\""), std::string::npos) << key;
+  }
+}
+
+}  // namespace
+}  // namespace lcdr::scenario

@@ -1,0 +1,1 @@
+lcdr_add_executable(run SOURCES main.cpp DEPS lcdr::scenario CLI11::CLI11)

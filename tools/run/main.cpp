@@ -1,0 +1,49 @@
+// lcdr-run SCENARIO.yaml --out DIR [--deploy MANIFEST]: runs one experiment on a
+// deployment (the simulator in lockstep by default) and writes DIR/metrics.json.
+#include <unistd.h>
+
+#include <climits>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "lcdr/config/config.h"
+#include "lcdr/scenario/runner.h"
+
+int main(int argc, char** argv) {
+  using namespace lcdr;
+  CLI::App app{"lcdr-run: run a scenario (mission, disturbance) on a deployment and write its metrics"};
+  scenario::RunOptions options;
+  const std::filesystem::path source_dir = std::filesystem::path(LCDR_DEFAULT_CONFIG).parent_path().parent_path();
+  options.manifest = (source_dir / "deploy" / "sim.yaml").string();
+  app.add_option("scenario", options.scenario_path, "scenario file (config/scenarios/*.yaml)")->required();
+  app.add_option("--out", options.out_dir, "output directory (metrics.json, logs)")->required();
+  app.add_option("--deploy", options.manifest, "deployment manifest")->capture_default_str();
+  app.add_option("--lcm-url", options.lcm_url, "LCM URL (default: a private loopback port, ttl=0)");
+  app.add_option("--timeout", options.timeout_s, "wall-clock limit [s]")->check(CLI::PositiveNumber)->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  char self[PATH_MAX] = {};
+  const ssize_t n = ::readlink("/proc/self/exe", self, sizeof self - 1);
+  options.bin_dir = n > 0 ? std::filesystem::path(std::string(self, static_cast<std::size_t>(n))).parent_path().string()
+                          : std::string(".");
+  try {
+    const scenario::RunResult r = scenario::runScenario(options);
+    if (r.exit_code != 0) {
+      std::cerr << "lcdr-run: " << r.message << "\n";
+      return r.exit_code;
+    }
+    std::cout << scenario::toJson(r.metrics, options.scenario_path);
+    std::cerr << "lcdr-run: " << r.message << "\n";
+  } catch (const config::ConfigError& e) {
+    std::cerr << "lcdr-run: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "lcdr-run: " << e.what() << "\n";
+    return 2;
+  }
+  return 0;
+}
