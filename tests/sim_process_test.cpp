@@ -77,11 +77,15 @@ class SimProcessTest : public ::testing::Test {
   void serveLockstep(lcmio::Node& node, ChildProcess& sim, Recorder& rec, Respond respond,
                      std::chrono::seconds timeout = std::chrono::seconds(60)) {
     std::size_t answered = 0;
+    std::int64_t last_answered = -1;
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < deadline) {
       node.handle(20);
       while (answered < rec.states.size()) {
-        respond(node, rec.states[answered]);
+        // Answer each step once, as the controller does (a repeat of an unanswered
+        // CABLE_STATE carries the same utime).
+        if (rec.states[answered].utime != last_answered) respond(node, rec.states[answered]);
+        last_answered = rec.states[answered].utime;
         ++answered;
       }
       if (!sim.running()) {
@@ -248,11 +252,16 @@ TEST_F(SimProcessTest, BadCommandsAndDisturbancesAreRejectedAndCounted) {
   int code = -1;
   ASSERT_TRUE(sim.wait(std::chrono::seconds(5), &code));
   EXPECT_EQ(code, 0) << sim.log();
-  ASSERT_EQ(rec.states.size(), 101u) << sim.log();   // it kept running through all of it
-  const cable_state_t& last = rec.states.back();
+  // It kept running through all of it (unanswered steps were repeated, hence distinct).
+  std::vector<cable_state_t> distinct;
+  for (const auto& s : rec.states) {
+    if (distinct.empty() || s.utime != distinct.back().utime) distinct.push_back(s);
+  }
+  ASSERT_EQ(distinct.size(), 101u) << sim.log();
+  const cable_state_t& last = distinct.back();
   EXPECT_EQ(last.rejected_cmds, 3);
   EXPECT_EQ(last.missed_deadlines, 3);   // a rejected command does not answer its step
-  EXPECT_NE(rec.states[11].fault[0] & cable_state_t::FAULT_COMMS, 0);   // reported at once
+  EXPECT_NE(distinct[11].fault[0] & cable_state_t::FAULT_COMMS, 0);   // reported at once
   EXPECT_EQ(last.fault[0] & cable_state_t::FAULT_COMMS, 0);              // and cleared by valid ones
   // The previous valid command stayed: the platform held.
   EXPECT_NEAR(rec.truths.back().position_m[2], -0.4, 1e-6);

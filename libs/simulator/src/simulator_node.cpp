@@ -15,6 +15,7 @@ namespace {
 constexpr double kMaxDisturbanceForceN = 1e5;     // far beyond anything physical here
 constexpr double kMaxDisturbanceTorqueNm = 1e4;
 constexpr double kMaxDisturbanceDurationS = 1e6;
+constexpr std::int64_t kLockstepResendUs = 50'000;   // lockstep: repeat an unanswered CABLE_STATE
 
 bool finite3(const double v[3]) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
 
@@ -29,7 +30,8 @@ SimulatorNode::SimulatorNode(const config::LcdrConfig& config, const SimOptions&
       sim_(config, options.cable_model),
       guard_(config, sim_.model()),
       disturbance_(options.disturbance),
-      rejected_disturbances_(node.counters()["rejected_disturbances"]) {
+      rejected_disturbances_(node.counters()["rejected_disturbances"]),
+      republished_(node.counters()["republished_states"]) {
   sim_.reset(options.start_pos, options.initial);
   startup_command_ = sim_.command();
   command_ = startup_command_;
@@ -141,6 +143,7 @@ void SimulatorNode::publishStep() {
   state.rejected_cmds = static_cast<std::int32_t>(guard_.rejected());
   state.missed_deadlines = static_cast<std::int32_t>(stats_.missed_deadlines);
   node_.publish(channels::CABLE_STATE, state);
+  last_state_ = state;
 
   sim_truth_t t{};
   t.utime = step_utime_us_;
@@ -173,13 +176,21 @@ SimStats SimulatorNode::run() {
   while (!lcmio::stopRequested() && !finished()) {
     if (options_.mode == TimeMode::kLockstep) {
       const std::int64_t deadline = lcmio::monotonicUtime() + timeout_us;
+      std::int64_t resend = lcmio::monotonicUtime() + kLockstepResendUs;
       while (!have_fresh_command_ && !lcmio::stopRequested()) {
-        const std::int64_t remaining = deadline - lcmio::monotonicUtime();
-        if (remaining <= 0) {
+        const std::int64_t now = lcmio::monotonicUtime();
+        if (now >= deadline) {
           ++stats_.missed_deadlines;
           break;
         }
-        node_.handleFor(std::min<std::int64_t>(remaining, 100'000));
+        if (now >= resend) {
+          // Nobody answered yet (e.g. the chain is still starting, or the message was
+          // lost): say it again. Receivers key on utime, so a repeat is harmless.
+          node_.publish(channels::CABLE_STATE, last_state_);
+          ++republished_;
+          resend = now + kLockstepResendUs;
+        }
+        node_.handleFor(std::min(deadline, resend) - now);
         node_.heartbeatIfDue(step_utime_us_, hb_rate);
       }
     } else {

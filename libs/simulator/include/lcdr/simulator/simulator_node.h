@@ -7,7 +7,9 @@
 //             the actuator watchdog brakes the drums when commands stop.
 //   lockstep  publish step k's CABLE_STATE, wait for the CABLE_CMD whose sensor_utime
 //             is step k's utime (or sim.lockstep_timeout_ms: then the previous command
-//             applies and a missed deadline is counted), advance. The same inputs and
+//             applies and a missed deadline is counted), advance. An unanswered
+//             CABLE_STATE is repeated every 50 ms meanwhile (a chain that is still
+//             starting up, or a lost datagram, does not cost a deadline). The same inputs and
 //             seed give bit-identical SIM_TRUTH.
 // Sim time starts at 0: step k has utime k * 1e6 / rates.control_rate_hz.
 #pragma once
@@ -20,6 +22,7 @@
 
 #include "lcdr/actuator/actuator_guard.h"
 #include "lcdr/cable_cmd_t.hpp"
+#include "lcdr/cable_state_t.hpp"
 #include "lcdr/config/config.h"
 #include "lcdr/lcmio/node.h"
 #include "lcdr/physics/platform_sim.h"
@@ -93,6 +96,8 @@ class SimulatorNode {
   bool have_fresh_command_ = false;    // lockstep: CABLE_CMD for the current step arrived
   SimStats stats_;
   std::int64_t& rejected_disturbances_;
+  std::int64_t& republished_;
+  cable_state_t last_state_{};
 };
 
 }  // namespace lcdr::simulator
