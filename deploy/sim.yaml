@@ -1,0 +1,38 @@
+# The simulation deployment: the ODE simulator in place of the robot, and the control
+# chain (estimator, controller, planner) on one host. Schema: deploy/README.md.
+#
+#   build/bin/lcdr-launch deploy/sim.yaml                           # lockstep, ideal cables
+#   build/bin/lcdr-launch deploy/sim.yaml --set SIM_MODE=realtime --set CABLE_MODEL=elastic
+#   build/bin/lcdr-launch deploy/sim.yaml --set DURATION=20         # ends when the sim does
+#   LCM_DEFAULT_URL="udpm://239.255.76.67:7701?ttl=0" build/bin/lcdr-launch deploy/sim.yaml
+description: LCDR in simulation (lcdr-sim + estimator + controller + planner)
+
+# Loopback multicast, ttl=0: nothing leaves the host. $LCM_DEFAULT_URL or --lcm-url
+# override it, so that two deployments can run side by side.
+lcm_url: "udpm://239.255.76.67:7667?ttl=0"
+
+# Overridden by the environment and by --set NAME=VALUE.
+defaults:
+  SIM_MODE: lockstep        # realtime | lockstep
+  CABLE_MODEL: ideal        # ideal | elastic
+  DURATION: "0"             # sim time [s]; 0 = until stopped; otherwise the sim's exit ends the run
+  START_POS: "0,0,-0.4"     # initial platform position X,Y,Z [m] in {O}
+
+processes:
+  - name: sim
+    command: [lcdr-sim, --mode, "${SIM_MODE}", --cable-model, "${CABLE_MODEL}",
+              --duration, "${DURATION}", "--start-pos=${START_POS}", --config, "${LCDR_CONFIG}"]
+    required: true
+    restart: never
+  - name: estimator
+    command: [lcdr-estimator, --config, "${LCDR_CONFIG}"]
+    required: true
+    restart: never
+  - name: controller
+    command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
+    required: true
+    restart: never
+  - name: planner
+    command: [lcdr-planner, --config, "${LCDR_CONFIG}"]
+    required: true
+    restart: never

@@ -1,0 +1,30 @@
+# Deployment manifests (deploy/*.yaml) and the process supervisor behind lcdr-launch.
+lcdr_add_library(launch
+  SOURCES
+    src/manifest.cpp
+    src/supervisor.cpp
+  PRIVATE_DEPS
+    yaml-cpp)
+
+# Manifest parsing, validation, expansion; the Supervisor in-process with /bin/sh children.
+lcdr_add_test(launch
+  SOURCES
+    test/manifest_test.cpp
+    test/supervisor_test.cpp
+  DEPS
+    lcdr::launch
+    lcdr::test_support
+  TIMEOUT 60)
+target_compile_definitions(lcdr-test-launch PRIVATE
+  LCDR_DEPLOY_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../deploy")
+
+# Runs build/bin/lcdr-launch (defined in tools/launch) on small manifests of /bin/sh children.
+lcdr_add_test(launch_process
+  SOURCES
+    test/launch_process_test.cpp
+  DEPS
+    lcdr::test_support
+  TIMEOUT 120)
+target_compile_definitions(lcdr-test-launch_process PRIVATE
+  LCDR_DEPLOY_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../deploy")
+add_dependencies(lcdr-test-launch_process lcdr-launch)

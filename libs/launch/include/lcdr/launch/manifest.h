@@ -1,0 +1,122 @@
+// Deployment manifests (deploy/*.yaml): which processes to start, with which arguments,
+// on which LCM URL. The schema is documented in deploy/README.md.
+//
+// Three steps, each its own function so that tests and tools call them separately:
+//   1. parseManifest / loadManifest: YAML -> Manifest, validating every key. Values are
+//      kept as written ("${SIM_MODE}" is not expanded yet).
+//   2. Variables: the manifest's `defaults`, then the launcher's environment, then
+//      `--set NAME=VALUE`, then the launcher's own LCDR_CONFIG and LCDR_BIN (highest).
+//   3. resolveDeployment: expands ${NAME} in lcm_url, commands and env, resolves the
+//      executables and chooses the LCM URL (manifest < $LCM_DEFAULT_URL < --lcm-url).
+// Every problem is a ManifestError whose message names the file, the key and the value.
+#pragma once
+
+#include <chrono>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "lcdr/launch/supervisor.h"
+
+namespace lcdr::launch {
+
+/// A bad manifest, variable or launcher argument: lcdr-launch exits with code 2.
+class ManifestError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// What to do when a process exits. Only `never` exists so far; `on-failure` (restart
+/// with back-off, up to a limit) is reserved for a later version and refused by name.
+enum class RestartPolicy { kNever };
+
+/// One entry of `processes:`, as written (unexpanded).
+struct ProcessEntry {
+  std::string name;                                         // unique, [A-Za-z0-9][A-Za-z0-9_.-]*
+  std::vector<std::string> command;                         // argv, command[0] the program
+  bool required = true;                                     // its exit ends the deployment
+  RestartPolicy restart = RestartPolicy::kNever;
+  std::vector<std::pair<std::string, std::string>> env;     // extra environment, in order
+};
+
+struct Manifest {
+  std::string source;                                       // file name, for messages
+  std::string description;
+  std::string lcm_url;                                      // as written (may hold ${...})
+  std::map<std::string, std::string> defaults;              // lowest-priority variables
+  std::vector<ProcessEntry> processes;
+  std::chrono::milliseconds stop_grace{3000};               // SIGTERM -> SIGKILL
+};
+
+/// Parses and validates manifest text. `source` names it in messages.
+Manifest parseManifest(const std::string& yaml_text, const std::string& source = "<manifest>");
+/// Reads and parses a manifest file.
+Manifest loadManifest(const std::string& path);
+
+/// The names the launcher defines itself; `defaults:` and --set may not define them.
+inline constexpr const char* kConfigVariable = "LCDR_CONFIG";   // --config
+inline constexpr const char* kBinVariable = "LCDR_BIN";         // --bin-dir
+
+/// True for a valid variable name: [A-Za-z_][A-Za-z0-9_]*.
+bool isVariableName(const std::string& name);
+
+/// Parses --set arguments "NAME=VALUE" (VALUE may be empty or contain '='); a later
+/// --set of the same NAME wins. Throws ManifestError naming the bad argument.
+std::map<std::string, std::string> parseSetArguments(const std::vector<std::string>& sets);
+
+/// The current process environment as a map.
+std::map<std::string, std::string> currentEnvironment();
+
+/// Expands ${NAME} in `text` from `variables`. "$${" gives a literal "${"; any other '$'
+/// is kept as is (so "sh -c 'echo $$'" needs no escaping). Single pass: a value is
+/// inserted literally, never expanded again. `where` names the key in messages
+/// ("deploy/sim.yaml: processes[0] (sim).command[2]"). Throws ManifestError for an
+/// undefined variable, a missing '}' or a bad name.
+std::string expandVariables(const std::string& text, const std::map<std::string, std::string>& variables,
+                            const std::string& where);
+
+/// How the launcher was asked to run the manifest.
+struct LaunchSettings {
+  std::string config_path;                          // ${LCDR_CONFIG}
+  std::string bin_dir;                              // ${LCDR_BIN}; where lcdr-* are found
+  std::map<std::string, std::string> sets;          // --set NAME=VALUE
+  std::string lcm_url;                              // --lcm-url ("" = not given)
+  std::map<std::string, std::string> environment;   // the launcher's environment
+};
+
+/// The variables for expansion, lowest to highest priority: manifest defaults, the
+/// environment, --set, LCDR_CONFIG and LCDR_BIN. Throws if --set names LCDR_CONFIG or
+/// LCDR_BIN (use --config / --bin-dir).
+std::map<std::string, std::string> deploymentVariables(const Manifest& manifest, const LaunchSettings& settings);
+
+/// The LCM URL: `flag_url` (--lcm-url) if not empty, else `env_url` ($LCM_DEFAULT_URL)
+/// if not empty, else the manifest's (expanded) lcm_url.
+std::string chooseLcmUrl(const std::string& manifest_url, const std::string& env_url, const std::string& flag_url);
+
+/// Finds the program of a command: a name with a '/' is used as is; a bare "lcdr-*" is
+/// `bin_dir`/lcdr-*; another bare name is looked up in `path` (':'-separated, like
+/// $PATH) and kept bare if not found (the launcher then refuses to start it).
+std::string resolveProgram(const std::string& program, const std::string& bin_dir, const std::string& path);
+
+/// A manifest ready to run.
+struct Deployment {
+  std::string source;
+  std::string lcm_url;                     // chosen URL; every child gets it as LCM_DEFAULT_URL
+  std::vector<ProcessSpec> processes;      // argv[0] resolved; env holds LCM_DEFAULT_URL first
+  std::chrono::milliseconds stop_grace{3000};
+};
+
+/// Expands and resolves `manifest` with `settings`. Throws ManifestError.
+Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& settings);
+
+/// The resolved commands, one line per process, shell-quoted so they can be pasted
+/// (what `lcdr-launch --dry-run` prints):
+///   lcm_url: udpm://239.255.76.67:7667?ttl=0
+///   sim (required): /…/bin/lcdr-sim --mode lockstep …
+std::string describeDeployment(const Deployment& deployment);
+
+/// `word` quoted for a POSIX shell if it needs quoting.
+std::string shellQuote(const std::string& word);
+
+}  // namespace lcdr::launch

@@ -1,0 +1,8 @@
+# lcdr-launch: starts and supervises a deployment manifest (deploy/*.yaml). The logic is
+# libs/launch (lcdr::launch); its process tests run build/bin/lcdr-launch.
+lcdr_add_executable(launch
+  SOURCES
+    main.cpp
+  DEPS
+    lcdr::launch
+    CLI11::CLI11)
