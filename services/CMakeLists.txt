@@ -1,2 +1,3 @@
 # The control stack's processes; each main() is thin, the logic is in libs/.
 add_subdirectory(controller)
+add_subdirectory(planner)
