@@ -13,6 +13,7 @@ find_file(LCM_JAR lcm.jar PATHS /usr/share/java NO_DEFAULT_PATH)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)   # Ceres::ceres, lcdr_estimation only (autodiff in one TU)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(GTest REQUIRED)

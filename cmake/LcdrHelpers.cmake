@@ -25,11 +25,13 @@ function(lcdr_add_executable name)
     LCDR_DEFAULT_CONFIG="${LCDR_DEFAULT_CONFIG}")
 endfunction()
 
-# lcdr_add_test(<name> SOURCES ... [DEPS ...] [LABELS ...] [TIMEOUT s])
+# lcdr_add_test(<name> SOURCES ... [DEPS ...] [LABELS ...] [TIMEOUT s] [CASES ...])
 #   A GoogleTest binary build/bin/lcdr-test-<name>, registered with ctest as
-#   one test named <name> (so ctest -j runs whole binaries in parallel).
+#   one test named <name> (so ctest -j runs whole binaries in parallel), or, with
+#   CASES, as one ctest test <name>.<case> per listed GoogleTest name (e.g. the slow
+#   end-to-end runs, so that they too run in parallel).
 function(lcdr_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS;CASES" ${ARGN})
   add_executable(lcdr-test-${name} ${ARG_SOURCES})
   target_link_libraries(lcdr-test-${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
   target_compile_options(lcdr-test-${name} PRIVATE ${LCDR_WARNINGS})
@@ -37,12 +39,21 @@ function(lcdr_add_test name)
     LCDR_DEFAULT_CONFIG="${LCDR_DEFAULT_CONFIG}"
     LCDR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     LCDR_BINARY_DIR="${PROJECT_BINARY_DIR}")
-  add_test(NAME ${name} COMMAND lcdr-test-${name})
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
-  set_tests_properties(${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
+  set(_tests "")
+  if(ARG_CASES)
+    foreach(_case IN LISTS ARG_CASES)
+      add_test(NAME ${name}.${_case} COMMAND lcdr-test-${name} --gtest_filter=${_case})
+      list(APPEND _tests ${name}.${_case})
+    endforeach()
+  else()
+    add_test(NAME ${name} COMMAND lcdr-test-${name})
+    set(_tests ${name})
+  endif()
+  set_tests_properties(${_tests} PROPERTIES TIMEOUT ${ARG_TIMEOUT})
   if(ARG_LABELS)
-    set_tests_properties(${name} PROPERTIES LABELS "${ARG_LABELS}")
+    set_tests_properties(${_tests} PROPERTIES LABELS "${ARG_LABELS}")
   endif()
 endfunction()

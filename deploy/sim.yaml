@@ -25,7 +25,9 @@ processes:
     required: true
     restart: never
   - name: estimator
-    command: [lcdr-estimator, --config, "${LCDR_CONFIG}"]
+    # The estimator compensates cable stretch for elastic cables only (ideal-cable
+    # encoders read the geometric length).
+    command: [lcdr-estimator, --config, "${LCDR_CONFIG}", --cable-model, "${CABLE_MODEL}"]
     required: true
     restart: never
   - name: controller

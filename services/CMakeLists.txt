@@ -1,3 +1,4 @@
 # The control stack's processes; each main() is thin, the logic is in libs/.
 add_subdirectory(controller)
+add_subdirectory(estimator)
 add_subdirectory(planner)

@@ -4,7 +4,7 @@
 # lcdr::testing::privateLcmUrl(slot) (port 7700 + slot); slots in use:
 #   1..9    sim process tests (tests/sim_process_test.cpp)
 #   10..19  estimator process tests (libs/estimation/test/)
-#   20..29  planner process tests (libs/planning/test/)
+#   20..29  planner process tests (libs/planning/test/: 20, 21; tools/mission/test/: 25, 26)
 #   30..39  controller process tests (libs/control/test/)
 #   40..59  end-to-end tests (tests/)
 #   60..69  launcher tests (libs/launch/test/)
@@ -15,3 +15,14 @@ lcdr_add_test(sim_process
   SOURCES sim_process_test.cpp
   DEPS lcdr::test_support lcdr::lcmio lcdr::config lcdr::model lcdr::tension)
 add_dependencies(lcdr-test-sim_process lcdr-sim)
+
+# The paper's scenarios through the real processes (lcdr-run -> lcdr-launch -> the chain).
+lcdr_add_test(e2e
+  SOURCES e2e_scenarios_test.cpp
+  DEPS lcdr::test_support
+  LABELS e2e
+  TIMEOUT 600
+  CASES
+    EndToEnd.PaperCircleIdealCables
+    EndToEnd.PaperDisturbanceSettlesWithinPoint3Seconds)
+add_dependencies(lcdr-test-e2e lcdr-run lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner)

@@ -1,4 +1,5 @@
 add_subdirectory(bench)
+add_subdirectory(bench_estimator)
 add_subdirectory(launch)
 add_subdirectory(mission)
 add_subdirectory(model)

@@ -150,7 +150,10 @@ TEST_F(LaunchProcessTest, DryRunSimManifestWithDefaultsEnvironmentAndSet) {
   EXPECT_TRUE(contains(out, "sim (required): " + bin + "/lcdr-sim --mode lockstep --cable-model ideal --duration 0 "
                                 "--start-pos=0,0,-0.4 --config " LCDR_DEFAULT_CONFIG "\n"))
       << out;
-  for (const char* p : {"estimator", "controller", "planner"})
+  EXPECT_TRUE(contains(out, "estimator (required): " + bin + "/lcdr-estimator --config " LCDR_DEFAULT_CONFIG
+                                                            " --cable-model ideal\n"))
+      << out;
+  for (const char* p : {"controller", "planner"})
     EXPECT_TRUE(contains(out, std::string(p) + " (required): " + bin + "/lcdr-" + p + " --config " LCDR_DEFAULT_CONFIG "\n"))
         << out;
 

@@ -283,7 +283,9 @@ TEST(Deployment, SimManifestWithItsDefaults) {
     EXPECT_TRUE(p.required) << p.name;
     EXPECT_EQ(p.argv[0], "/opt/lcdr/bin/lcdr-" + p.name);
     EXPECT_EQ(p.env, (std::vector<std::string>{"LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0"})) << p.name;
-    if (i > 0) {
+    if (p.name == "estimator") {
+      EXPECT_EQ(p.argv, (std::vector<std::string>{p.argv[0], "--config", "/etc/lcdr.yaml", "--cable-model", "ideal"}));
+    } else if (i > 0) {
       EXPECT_EQ(p.argv, (std::vector<std::string>{p.argv[0], "--config", "/etc/lcdr.yaml"}));
     }
   }

@@ -155,8 +155,13 @@ void PlatformSim::reset(const Eigen::Vector3d& p_OM, InitialTensions initial) {
   for (int k = 0; k < m_; ++k) {
     free_offset_m_[k] = ea_n_ * ik.cable_lengths_m[k] / (ea_n_ + t0[k]);
   }
+  // The encoder reads the drum's pay-out: the mean free length of the cables it winds
+  // (the cables of a pair may carry unequal tensions, hence unequal free lengths).
   for (int w = 0; w < n_w_; ++w) {
-    enc_ref_m_[w] = free_offset_m_[model_.winchCables()[static_cast<std::size_t>(w)].front()];
+    const auto& cables = model_.winchCables()[static_cast<std::size_t>(w)];
+    double sum = 0.0;
+    for (int k : cables) sum += free_offset_m_[k];
+    enc_ref_m_[w] = sum / static_cast<double>(cables.size());
   }
 
   command_.cable_tension_n = t0;

@@ -96,4 +96,18 @@ void writeJson(const Metrics& m, const std::string& scenario_name, const std::st
   out << toJson(m, scenario_name);
 }
 
+void writeStepsCsv(const std::vector<StepRecord>& steps, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  out << "t_s,x_true_m,y_true_m,z_true_m,x_desired_m,y_desired_m,z_desired_m,x_est_m,y_est_m,z_est_m,"
+         "min_tension_n,max_tension_n\n";
+  char line[512];
+  for (const StepRecord& s : steps) {
+    std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g\n", s.utime * 1e-6,
+                  s.p_true.x(), s.p_true.y(), s.p_true.z(), s.p_desired.x(), s.p_desired.y(), s.p_desired.z(),
+                  s.p_estimated.x(), s.p_estimated.y(), s.p_estimated.z(), s.min_tension_n, s.max_tension_n);
+    out << line;
+  }
+}
+
 }  // namespace lcdr::scenario

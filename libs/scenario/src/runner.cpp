@@ -283,6 +283,7 @@ RunResult runScenario(const RunOptions& options) {
   const double wall = (last_wall - first_wall) * 1e-6;
   result.metrics.sim_realtime_factor = wall > 0 ? (latest_utime - first_utime) * 1e-6 / wall : 0.0;
   writeJson(result.metrics, scenario.name, options.out_dir + "/metrics.json");
+  writeStepsCsv(records, options.out_dir + "/steps.csv");
   result.message = "metrics written to " + options.out_dir + "/metrics.json";
   return result;
 }

@@ -50,4 +50,7 @@ double percentile(std::vector<double> values, double p);
 std::string toJson(const Metrics& m, const std::string& scenario_name);
 void writeJson(const Metrics& m, const std::string& scenario_name, const std::string& path);
 
+/// The per-step record as CSV (time, true / desired / estimated position, tensions).
+void writeStepsCsv(const std::vector<StepRecord>& steps, const std::string& path);
+
 }  // namespace lcdr::scenario

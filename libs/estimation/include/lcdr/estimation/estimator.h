@@ -1,0 +1,173 @@
+// The pose estimator: one CABLE_STATE sample (winch lengths and tensions) in, one
+// platform position estimate out (architecture.md, estimator). No LCM here: the process
+// (EstimatorNode), tests, tools and log replay all call this class.
+//
+// Per sample (notation of lcdr/model/robot_model.h):
+//   1. Stretch (config estimator.compensate_stretch): an elastic cable's encoder reads its
+//      unstretched pay-out l0; under tension T it is L = l0 (1 + T / EA) long (stiffness
+//      EA / l0). With T = the winch's measured tension / the number of cables it winds
+//      (the cables of a drum share the load equally), the geometric winch length is
+//          z_w = l_w (1 + T_w / (n_w EA)).
+//   2. Initial guess: at start-up the closed-form forward kinematics (Eq. 10-11, the
+//      trilateration of the fk_winches, lower mirror solution); afterwards the position
+//      the Kalman filter predicts for this sample's time (the previous estimate moved by
+//      its velocity). If that leads nowhere, the closed form (nearer the prediction) is
+//      tried before giving up.
+//   3. Refinement (Ceres): minimise sum_w rho(r_w^2), r_w = (L_w(p_OM) - z_w) / sigma_w,
+//      over all usable winches, L_w the inverse kinematics (Eq. 3-9), Cauchy loss rho of
+//      scale robust_loss_scale sigmas, sigma_w = encoder_sigma_counts * 2 pi r_w /
+//      counts_per_rev_w (the encoder's resolution in metres).
+//   4. Fault isolation. The fit is consistent if every included winch has
+//      |z_w - L_w(p_OM)| <= fault_threshold_sigma * sigma_w. If the fit of all winches is
+//      not, each winch j is left out in turn (leave-one-out refits from the same guess);
+//      the exclusions after which the others are consistent and winch j itself is not
+//      are the candidates, and the one with the lowest remaining cost wins: DEGRADED,
+//      excluded_winch = j. No candidate (two or more winches disagree): LOST. A winch
+//      excluded at the previous sample is tried first (one refit while it stays faulty)
+//      and re-admitted as soon as all winches are consistent again. An exclusion is only
+//      decided on a converged fit; a fit stopped by Ceres' iteration limit is accepted
+//      as OK only if consistent and within kTrustedMoveSigma of its start (Ceres'
+//      Cauchy steps converge linearly near a residual at the loss scale, estimator.cpp).
+//      Two faults can occasionally mimic one fault plus a displacement within the
+//      threshold (an observability limit of 6 lengths for 3 unknowns): then DEGRADED
+//      with a wrong estimate; see the tests for how rare. A winch whose reading
+//      is marked invalid by the caller, or is not finite, not > 0 or implausibly long
+//      (kPlausibleLengthFactor), is excluded without a search; two such winches: LOST.
+//   5. Covariance of the fit (Gauss-Newton at the solution, included winches only):
+//          Sigma_p = (J^T W J)^-1,  J = dL/dp_OM (m_w x 3, RobotModel::winchLengthJacobian),
+//          W = diag(1 / sigma_w^2)   (= (J^T J)^-1 sigma^2 for equal encoders).
+//   6. Velocity: PositionFilter (constant velocity, white acceleration accel_noise_mps2,
+//      measurement covariance Sigma_p). Its initial velocity std dev is
+//      limits.max_speed_mps. A sample older than the previous one restarts the estimator
+//      (log replay from the start); a gap without fixes longer than kMaxFilterGapS
+//      restarts the filter.
+//
+// LOST: the fit is not used; the filter only predicts. position and velocity repeat the
+// last good ones (zero before any), covariance is the filter's predicted position
+// covariance (kNoFixVariance_m2 * I before any fix). Every output is always finite.
+//
+// Memory: every buffer is sized in the constructor; while tracking, update() itself
+// allocates nothing (the closed form, used at start-up and re-acquisition only,
+// allocates one small vector inside RobotModel). ceres::Solve does allocate its work
+// space on every call (~120 small allocations per fit, measured): Ceres has no
+// allocation-free Solve for a reused Problem.
+// Not thread-safe: one Estimator per thread.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include <Eigen/Core>
+
+#include "lcdr/config/config.h"
+#include "lcdr/estimation/position_filter.h"
+#include "lcdr/model/robot_model.h"
+
+namespace lcdr::estimation {
+
+namespace detail {
+class WinchLengthFit;
+}
+
+/// Values equal pose_estimate_t::HEALTH_* (checked where the message is filled in).
+enum class Health : std::int8_t {
+  kOk = 0,         ///< all winches consistent
+  kDegraded = 1,   ///< usable; one winch excluded (Estimate::excluded_winch)
+  kLost = 2,       ///< no valid estimate from this sample
+};
+
+const char* toString(Health health);
+
+struct Estimate {
+  std::int64_t sensor_utime = 0;                             ///< [us] the sample's utime
+  Eigen::Vector3d p_OM = Eigen::Vector3d::Zero();            ///< position of M in {O} [m]
+  Eigen::Vector3d v_OM = Eigen::Vector3d::Zero();            ///< velocity of M in {O} [m/s] (filter)
+  Eigen::Matrix3d cov_p_OM = Eigen::Matrix3d::Zero();        ///< covariance of p_OM [m^2]
+  Eigen::Matrix3d cov_v_OM = Eigen::Matrix3d::Zero();        ///< covariance of v_OM [m^2/s^2] (filter)
+  Health health = Health::kLost;
+  int excluded_winch = -1;                                   ///< 0-based, -1 = none
+  Eigen::VectorXd residual_m;   ///< per winch: z_w (compensated) - L_w(p_OM) [m]; 0 for an unusable reading
+  Eigen::VectorXd length_m;     ///< per winch: z_w, the stretch-compensated lengths used [m]
+  int iterations = 0;           ///< Ceres iterations, summed over this sample's fits
+  int fits = 0;                 ///< least-squares solves for this sample (1 when all is well)
+  double solve_time_us = 0.0;   ///< wall-clock time of update() [us]
+};
+
+class Estimator {
+ public:
+  /// Unused filter history: a gap longer than this between fixes restarts the filter.
+  static constexpr double kMaxFilterGapS = 0.5;
+  /// Position variance reported before any fix [m^2] ("unknown": 1 m std dev).
+  static constexpr double kNoFixVariance_m2 = 1.0;
+  /// A reading longer than this times the longest winch length in the workspace box is
+  /// unusable (an encoder that wrapped, a garbage tension).
+  static constexpr double kPlausibleLengthFactor = 2.0;
+  /// A fit stopped by Ceres' iteration limit is used only if it moved less than this
+  /// many encoder sigmas from its start (see estimator.cpp, locate()).
+  static constexpr double kTrustedMoveSigma = 100.0;
+
+  /// Uses config.robot, config.estimator and config.limits (max_speed_mps, workspace box:
+  /// its centre is the guess of last resort). Throws std::invalid_argument for unusable
+  /// settings (e.g. a winch with no encoder resolution).
+  explicit Estimator(const config::LcdrConfig& config);
+  ~Estimator();
+  Estimator(const Estimator&) = delete;
+  Estimator& operator=(const Estimator&) = delete;
+
+  /// Estimates from one sample. length_m, tension_n: one entry per winch (encoder length
+  /// [m], measured winch tension [N]); a wrong size gives LOST. Bit w of invalid_winches
+  /// marks winch w's reading as invalid (e.g. the drive's FAULT_ENCODER bit). Never
+  /// throws; the result (valid until the next call) is always finite.
+  const Estimate& update(std::int64_t utime, const Eigen::Ref<const Eigen::VectorXd>& length_m,
+                         const Eigen::Ref<const Eigen::VectorXd>& tension_n,
+                         std::uint32_t invalid_winches = 0);
+
+  /// Forgets the past: the next sample starts from the closed form again.
+  void reset();
+
+  const Estimate& last() const { return out_; }
+  /// True once a fix has been made (and no reset since).
+  bool hasFix() const { return has_fix_; }
+  const model::RobotModel& model() const { return model_; }
+  /// sigma_w per winch [m].
+  const Eigen::VectorXd& sigma() const { return sigma_m_; }
+  const PositionFilter& filter() const { return filter_; }
+  const config::EstimatorConfig& settings() const { return settings_; }
+
+ private:
+  struct Attempt;
+  bool locate(const Eigen::Vector3d& guess, int forced_exclusion, Attempt& out);
+  bool fitAndCheck(const Eigen::Vector3d& start, int excluded, Attempt& a);
+  void writeResiduals(const Eigen::Vector3d& p_OM);
+
+  config::EstimatorConfig settings_;
+  model::RobotModel model_;
+  int n_w_ = 0;
+  double ea_n_ = 0.0;
+  double initial_speed_sigma_mps_ = 1.0;
+  double max_length_m_ = 0.0;       // longest plausible reading
+  Eigen::Vector3d workspace_centre_ = Eigen::Vector3d::Zero();
+  Eigen::VectorXd sigma_m_;         // sigma_w [m]
+  Eigen::VectorXd cables_per_winch_;
+  std::unique_ptr<detail::WinchLengthFit> fit_;
+  PositionFilter filter_;
+
+  // Pre-allocated work space.
+  Eigen::VectorXd z_m_;             // compensated lengths
+  Eigen::VectorXd active_;          // weights of the current fit
+  Eigen::VectorXd predicted_m_;     // L_w(p)
+  Eigen::MatrixX3d J_;              // dL/dp (m_w x 3)
+  Eigen::VectorXd usable_;          // 1 = the winch's reading is usable, 0 = not
+
+  // State between samples.
+  bool has_fix_ = false;
+  bool has_sample_ = false;
+  std::int64_t last_utime_ = 0;
+  std::int64_t last_fix_utime_ = 0;
+  int last_excluded_ = -1;          // winch excluded by the residual test at the last fix
+  Eigen::Vector3d last_p_OM_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d last_v_OM_ = Eigen::Vector3d::Zero();
+  Estimate out_;
+};
+
+}  // namespace lcdr::estimation

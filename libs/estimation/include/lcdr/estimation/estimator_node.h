@@ -1,0 +1,64 @@
+// The estimator process's logic (services/estimator/main.cpp only parses arguments):
+// CABLE_STATE in, POSE_ESTIMATE out, one estimate per valid sample (architecture.md).
+//
+//   - Every CABLE_STATE is validated (validateCableState): num_winches equal to the
+//     robot's, every per-winch array of that size, lengths finite and > 0, speeds finite,
+//     tensions finite and >= 0. A bad one is counted ("rejected_msgs"), reported
+//     (setError) and answered with nothing. A winch with FAULT_ENCODER set is handed to
+//     the Estimator as invalid (excluded, DEGRADED).
+//   - POSE_ESTIMATE: sensor_utime = utime = the CABLE_STATE's utime (the sensor clock, so
+//     lockstep runs are deterministic); solve_time_us is the wall-clock time of the update.
+//   - Counters in HEARTBEAT: estimates, rejected_msgs, degraded, lost (estimates of that
+//     health), plus the Node's own (rx_/tx_ per channel, decode_errors).
+//   - Heartbeat state: STARTING until the first estimate, then RUNNING (OK), DEGRADED
+//     (one winch excluded) or FAULT (LOST: no valid estimate). The heartbeat's utime is
+//     the last sample's utime.
+//   - Event-driven: run() polls the LCM file descriptor; nothing happens between
+//     messages except the heartbeat at rates.heartbeat_rate_hz.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "lcdr/cable_state_t.hpp"
+#include "lcdr/config/config.h"
+#include "lcdr/estimation/estimator.h"
+#include "lcdr/lcmio/node.h"
+#include "lcdr/pose_estimate_t.hpp"
+
+namespace lcdr::estimation {
+
+class EstimatorNode {
+ public:
+  /// Subscribes to CABLE_STATE on `node`. Throws std::invalid_argument for an unusable
+  /// config (see Estimator).
+  EstimatorNode(const config::LcdrConfig& config, lcmio::Node& node);
+
+  /// Handles messages until a stop is requested (lcmio::requestStop or a signal).
+  void run();
+
+  /// Handles one CABLE_STATE as if it had arrived (run() calls it for each message).
+  void onCableState(const cable_state_t& msg);
+
+  /// Empty if `msg` is usable for a robot with `num_winches` winches, else why not
+  /// ("CABLE_STATE rejected: length_m[2] = nan, must be finite and > 0").
+  static std::string validateCableState(const cable_state_t& msg, int num_winches);
+
+  /// Fills a POSE_ESTIMATE from an estimate (seq is set by Node::publish).
+  static void toMessage(const Estimate& estimate, pose_estimate_t& msg);
+
+  const Estimator& estimator() const { return estimator_; }
+
+ private:
+  config::LcdrConfig config_;
+  lcmio::Node& node_;
+  Estimator estimator_;
+  pose_estimate_t msg_;             // reused: its residual array keeps its capacity
+  std::int64_t last_utime_ = 0;     // heartbeat time stamp: the last sample's utime
+  std::int64_t& estimates_;
+  std::int64_t& rejected_;
+  std::int64_t& degraded_;
+  std::int64_t& lost_;
+};
+
+}  // namespace lcdr::estimation

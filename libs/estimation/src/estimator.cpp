@@ -1,0 +1,326 @@
+#include "lcdr/estimation/estimator.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Cholesky>
+
+#include "winch_length_fit.h"
+
+namespace lcdr::estimation {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double initialSpeedSigma(const config::LcdrConfig& config) {
+  // The planner never commands more than max_speed_mps: a 1-sigma prior of that size.
+  return config.limits.max_speed_mps > 0.0 ? config.limits.max_speed_mps : 1.0;
+}
+
+}  // namespace
+
+const char* toString(Health health) {
+  switch (health) {
+    case Health::kOk: return "ok";
+    case Health::kDegraded: return "degraded";
+    case Health::kLost: return "lost";
+  }
+  return "unknown";
+}
+
+// One least-squares fit and its consistency check.
+struct Estimator::Attempt {
+  Eigen::Vector3d p_OM = Eigen::Vector3d::Zero();
+  int excluded = -1;            // winch left out of this fit, -1 = none
+  bool consistent = false;      // every included winch within the fault threshold
+  bool converged = false;       // Ceres converged (not stopped by the iteration limit)
+  double moved_m = 0.0;         // |p_OM - start|
+  double cost = std::numeric_limits<double>::infinity();   // sum over included of (r / sigma)^2
+  double excluded_sigmas = 0.0; // |r_j| / sigma_j of the excluded winch at p_OM
+};
+
+Estimator::Estimator(const config::LcdrConfig& config)
+    : settings_(config.estimator),
+      model_(config.robot),
+      n_w_(model_.numWinches()),
+      ea_n_(config.robot.cable_axial_stiffness_n),
+      initial_speed_sigma_mps_(initialSpeedSigma(config)),
+      workspace_centre_(0.5 * (config.limits.workspace_min_m + config.limits.workspace_max_m)),
+      filter_(config.estimator.accel_noise_mps2, initial_speed_sigma_mps_) {
+  if (!(settings_.encoder_sigma_counts > 0.0) || !std::isfinite(settings_.encoder_sigma_counts)) {
+    throw std::invalid_argument("estimator.encoder_sigma_counts must be > 0, got " +
+                                std::to_string(settings_.encoder_sigma_counts));
+  }
+  if (!(settings_.fault_threshold_sigma > 0.0) || !std::isfinite(settings_.fault_threshold_sigma)) {
+    throw std::invalid_argument("estimator.fault_threshold_sigma must be > 0, got " +
+                                std::to_string(settings_.fault_threshold_sigma));
+  }
+  if (settings_.compensate_stretch && !(ea_n_ > 0.0 && std::isfinite(ea_n_))) {
+    throw std::invalid_argument(
+        "robot.cable_axial_stiffness_n must be > 0 when estimator.compensate_stretch is on, got " +
+        std::to_string(ea_n_));
+  }
+  if (n_w_ > 32) throw std::invalid_argument("Estimator: at most 32 winches (invalid_winches mask)");
+  sigma_m_.resize(n_w_);
+  cables_per_winch_.resize(n_w_);
+  for (int w = 0; w < n_w_; ++w) {
+    const auto& winch = config.robot.winches[static_cast<std::size_t>(w)];
+    if (!(winch.drum_radius_m > 0.0) || winch.encoder_counts_per_rev <= 0) {
+      throw std::invalid_argument("robot.winches[" + std::to_string(w + 1) +
+                                  "]: drum_radius_m and encoder_counts_per_rev must be > 0");
+    }
+    // One count is 2 pi r / counts_per_rev of cable.
+    sigma_m_[w] = settings_.encoder_sigma_counts * 2.0 * M_PI * winch.drum_radius_m /
+                  static_cast<double>(winch.encoder_counts_per_rev);
+    cables_per_winch_[w] = static_cast<double>(model_.winchCables()[static_cast<std::size_t>(w)].size());
+  }
+  // Longest plausible reading: twice the longest winch length anywhere in the workspace
+  // box (a longer one is an encoder that wrapped or a garbage tension, and its square
+  // would overflow the cost).
+  Eigen::VectorXd corner_lengths;
+  const Eigen::Vector3d& lo = config.limits.workspace_min_m;
+  const Eigen::Vector3d& hi = config.limits.workspace_max_m;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Eigen::Vector3d p((corner & 1) ? hi.x() : lo.x(), (corner & 2) ? hi.y() : lo.y(),
+                            (corner & 4) ? hi.z() : lo.z());
+    model_.winchLengths(p, corner_lengths);
+    max_length_m_ = std::max(max_length_m_, kPlausibleLengthFactor * corner_lengths.maxCoeff());
+  }
+  fit_ = std::make_unique<detail::WinchLengthFit>(model_, sigma_m_, settings_.robust_loss_scale,
+                                                  settings_.max_iterations);
+  z_m_ = Eigen::VectorXd::Zero(n_w_);
+  active_ = Eigen::VectorXd::Ones(n_w_);
+  usable_ = Eigen::VectorXd::Ones(n_w_);
+  predicted_m_ = Eigen::VectorXd::Zero(n_w_);
+  J_ = Eigen::MatrixX3d::Zero(n_w_, 3);
+  out_.residual_m = Eigen::VectorXd::Zero(n_w_);
+  out_.length_m = Eigen::VectorXd::Zero(n_w_);
+  reset();
+}
+
+Estimator::~Estimator() = default;
+
+void Estimator::reset() {
+  filter_.reset();
+  has_fix_ = false;
+  has_sample_ = false;
+  last_utime_ = 0;
+  last_fix_utime_ = 0;
+  last_excluded_ = -1;
+  last_p_OM_.setZero();
+  last_v_OM_.setZero();
+}
+
+bool Estimator::fitAndCheck(const Eigen::Vector3d& start, int excluded, Attempt& a) {
+  a = Attempt{};
+  a.excluded = excluded;
+  active_ = usable_;
+  if (excluded >= 0) active_[excluded] = 0.0;
+  Eigen::Vector3d p = start;
+  const detail::FitResult r = fit_->solve(z_m_, active_, p);
+  out_.iterations += r.iterations;
+  ++out_.fits;
+  if (!r.usable) return false;
+  a.converged = r.converged;
+  a.moved_m = (p - start).norm();
+  a.p_OM = p;
+  model_.winchLengths(p, predicted_m_);
+  const double threshold = settings_.fault_threshold_sigma;
+  a.consistent = true;
+  a.cost = 0.0;
+  for (int w = 0; w < n_w_; ++w) {
+    if (usable_[w] == 0.0) continue;
+    const double sigmas = std::abs(z_m_[w] - predicted_m_[w]) / sigma_m_[w];
+    if (w == excluded) {
+      a.excluded_sigmas = sigmas;
+      continue;
+    }
+    a.cost += sigmas * sigmas;
+    if (!(sigmas <= threshold)) a.consistent = false;   // also catches NaN
+  }
+  return a.consistent;
+}
+
+bool Estimator::locate(const Eigen::Vector3d& guess, int forced_exclusion, Attempt& a) {
+  const double threshold = settings_.fault_threshold_sigma;
+  // Ceres drops the curvature correction of a loss with rho'' < 0 (Cauchy's), so near an
+  // optimum where a residual sits at or beyond the loss scale it converges only linearly
+  // and may stop at the iteration limit. Such a fit is trusted only if it stayed near
+  // its start (the prediction, itself consistent with the last lengths): then the
+  // remaining error is a fraction of that small move. One that travelled far may sit
+  // anywhere between a bad guess and the solution, where a wrong exclusion can look
+  // consistent: exclusions are decided on converged fits only.
+  const double trusted_move_m = kTrustedMoveSigma * sigma_m_.minCoeff();
+  const auto acceptable = [trusted_move_m](const Attempt& t) {
+    return t.consistent && (t.converged || t.moved_m <= trusted_move_m);
+  };
+  const auto justifiedExclusion = [threshold](const Attempt& t) {
+    return t.consistent && t.converged && t.excluded_sigmas > threshold;
+  };
+
+  // A reading the caller marked invalid is left out without a search; with it gone there
+  // is no redundancy left to isolate a second fault with any confidence.
+  if (forced_exclusion >= 0) {
+    fitAndCheck(guess, forced_exclusion, a);
+    return acceptable(a);
+  }
+
+  // The winch excluded at the last fix first: one refit while it stays faulty.
+  if (last_excluded_ >= 0) {
+    fitAndCheck(guess, last_excluded_, a);
+    if (justifiedExclusion(a)) return true;
+    if (acceptable(a)) {
+      Attempt all;
+      fitAndCheck(a.p_OM, -1, all);
+      if (acceptable(all)) {   // consistent again: re-admitted
+        a = all;
+        return true;
+      }
+    }
+  }
+
+  fitAndCheck(guess, -1, a);
+  if (acceptable(a)) return true;
+
+  // Leave-one-out: the exclusion that makes the other winches consistent, while the
+  // excluded one is not; the lowest remaining cost if several do.
+  Attempt best, trial;
+  for (int j = 0; j < n_w_; ++j) {
+    fitAndCheck(guess, j, trial);
+    if (!justifiedExclusion(trial)) continue;
+    if (trial.cost < best.cost) best = trial;
+  }
+  if (best.excluded < 0) return false;
+  a = best;
+  return true;
+}
+
+void Estimator::writeResiduals(const Eigen::Vector3d& p_OM) {
+  model_.winchLengths(p_OM, predicted_m_);
+  for (int w = 0; w < n_w_; ++w) {
+    out_.residual_m[w] = usable_[w] != 0.0 ? z_m_[w] - predicted_m_[w] : 0.0;
+  }
+}
+
+const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eigen::VectorXd>& length_m,
+                                  const Eigen::Ref<const Eigen::VectorXd>& tension_n,
+                                  std::uint32_t invalid_winches) {
+  const Clock::time_point t0 = Clock::now();
+  out_.sensor_utime = utime;
+  out_.iterations = 0;
+  out_.fits = 0;
+  out_.excluded_winch = -1;
+
+  if (has_sample_ && utime < last_utime_) reset();   // time went backwards: a new run
+  has_sample_ = true;
+  last_utime_ = utime;
+
+  // 1. Usable readings and stretch compensation: z_w = l_w (1 + T_w / (n_w EA)).
+  const bool sizes_ok = length_m.size() == n_w_ && tension_n.size() == n_w_;
+  int unusable = 0, forced = -1;
+  for (int w = 0; w < n_w_; ++w) {
+    double z = sizes_ok ? length_m[w] : std::numeric_limits<double>::quiet_NaN();
+    if (sizes_ok && settings_.compensate_stretch) {
+      const double t_n = tension_n[w];   // a non-finite tension makes the reading unusable
+      z = std::isfinite(t_n) ? z * (1.0 + std::max(0.0, t_n) / (cables_per_winch_[w] * ea_n_))
+                             : std::numeric_limits<double>::quiet_NaN();
+    }
+    const bool ok = ((invalid_winches >> w) & 1u) == 0u && std::isfinite(z) && z > 0.0 && z <= max_length_m_;
+    usable_[w] = ok ? 1.0 : 0.0;
+    z_m_[w] = ok ? z : 0.0;   // an excluded winch's length never reaches the arithmetic
+    out_.length_m[w] = z_m_[w];
+    if (!ok) {
+      ++unusable;
+      forced = w;
+    }
+  }
+
+  // 2. Initial guess.
+  if (has_fix_ && static_cast<double>(utime - last_fix_utime_) * 1e-6 > kMaxFilterGapS) filter_.reset();
+  if (filter_.initialised()) filter_.predict(utime);
+  Eigen::Vector3d guess = workspace_centre_;
+  bool tracking = false;
+  if (has_fix_) {
+    guess = filter_.initialised() ? filter_.position() : last_p_OM_;
+    tracking = true;
+  } else {
+    const model::ForwardKinematics fk = model_.forwardKinematics(z_m_);   // lower solution
+    if (fk.status == model::FkStatus::kOk) guess = fk.p_OM;
+  }
+
+  // 3-4. Refinement and fault isolation.
+  Attempt a;
+  bool ok = unusable <= 1 && locate(guess, unusable == 1 ? forced : -1, a);
+  if (!ok && tracking && unusable <= 1) {
+    // Re-acquire from the closed form: the mirror solution nearer the prediction, then
+    // (if that was not it) the lower one, the start-up rule.
+    Eigen::Vector3d tried = guess;
+    const Eigen::Vector3d* const nears[2] = {&guess, nullptr};
+    for (const Eigen::Vector3d* p_near : nears) {
+      const model::ForwardKinematics fk = model_.forwardKinematics(z_m_, p_near);
+      if (fk.status != model::FkStatus::kOk || fk.p_OM == tried) continue;
+      tried = fk.p_OM;
+      ok = locate(fk.p_OM, unusable == 1 ? forced : -1, a);
+      if (ok) break;
+    }
+  }
+
+  // 5. Covariance of the fit: (J^T W J)^-1 over the included winches.
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  if (ok) {
+    model_.winchLengthJacobian(a.p_OM, J_);
+    Eigen::Matrix3d info = Eigen::Matrix3d::Zero();
+    for (int w = 0; w < n_w_; ++w) {
+      if (usable_[w] == 0.0 || w == a.excluded) continue;
+      const Eigen::RowVector3d row = J_.row(w);
+      info.noalias() += row.transpose() * row / (sigma_m_[w] * sigma_m_[w]);
+    }
+    const Eigen::LLT<Eigen::Matrix3d> llt(info);
+    if (llt.info() == Eigen::Success) {
+      cov = llt.solve(Eigen::Matrix3d::Identity());
+      cov = 0.5 * (cov + cov.transpose()).eval();
+    }
+    ok = llt.info() == Eigen::Success && cov.allFinite() && a.p_OM.allFinite();
+  }
+
+  // 6. Filter and output.
+  if (ok) {
+    if (!filter_.initialised() || !filter_.update(a.p_OM, cov)) filter_.initialise(utime, a.p_OM, cov);
+    out_.p_OM = a.p_OM;
+    out_.cov_p_OM = cov;
+    out_.v_OM = filter_.velocity();
+    out_.cov_v_OM = filter_.velocityCovariance();
+    out_.excluded_winch = a.excluded;
+    out_.health = a.excluded >= 0 ? Health::kDegraded : Health::kOk;
+    has_fix_ = true;
+    last_fix_utime_ = utime;
+    last_excluded_ = unusable == 0 ? a.excluded : -1;
+  }
+  if (!ok || !out_.v_OM.allFinite() || !out_.cov_v_OM.allFinite()) {
+    out_.health = Health::kLost;
+    out_.excluded_winch = -1;
+    out_.p_OM = last_p_OM_;
+    out_.v_OM = last_v_OM_;
+    if (filter_.initialised() && filter_.covariance().allFinite()) {
+      out_.cov_p_OM = filter_.positionCovariance();
+      out_.cov_v_OM = filter_.velocityCovariance();
+    } else {
+      out_.cov_p_OM = Eigen::Matrix3d::Identity() * kNoFixVariance_m2;
+      const double s = initial_speed_sigma_mps_;
+      out_.cov_v_OM = Eigen::Matrix3d::Identity() * (s * s);
+    }
+  } else {
+    last_p_OM_ = out_.p_OM;
+    last_v_OM_ = out_.v_OM;
+  }
+  writeResiduals(out_.p_OM);
+  if (!out_.residual_m.allFinite()) out_.residual_m.setZero();
+  out_.solve_time_us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+  return out_;
+}
+
+}  // namespace lcdr::estimation

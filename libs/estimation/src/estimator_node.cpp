@@ -1,0 +1,142 @@
+#include "lcdr/estimation/estimator_node.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <Eigen/Core>
+
+#include "lcdr/channels.h"
+#include "lcdr/heartbeat_t.hpp"
+
+namespace lcdr::estimation {
+namespace {
+
+static_assert(static_cast<int>(Health::kOk) == pose_estimate_t::HEALTH_OK, "Health must match HEALTH_*");
+static_assert(static_cast<int>(Health::kDegraded) == pose_estimate_t::HEALTH_DEGRADED, "Health must match HEALTH_*");
+static_assert(static_cast<int>(Health::kLost) == pose_estimate_t::HEALTH_LOST, "Health must match HEALTH_*");
+
+std::string rejection(const std::string& what) { return "CABLE_STATE rejected: " + what; }
+
+template <class T>
+std::string sizeProblem(const char* name, const std::vector<T>& v, int n) {
+  if (static_cast<int>(v.size()) == n) return "";
+  return rejection(std::string(name) + " has " + std::to_string(v.size()) + " entries, expected " +
+                   std::to_string(n));
+}
+
+std::string valueProblem(const char* name, std::size_t i, double value, const char* rule) {
+  std::ostringstream s;
+  s << name << "[" << i << "] = " << value << ", must be " << rule;
+  return rejection(s.str());
+}
+
+}  // namespace
+
+EstimatorNode::EstimatorNode(const config::LcdrConfig& config, lcmio::Node& node)
+    : config_(config),
+      node_(node),
+      estimator_(config),
+      estimates_(node.counters()["estimates"]),
+      rejected_(node.counters()["rejected_msgs"]),
+      degraded_(node.counters()["degraded"]),
+      lost_(node.counters()["lost"]) {
+  msg_.num_winches = static_cast<std::int16_t>(estimator_.model().numWinches());
+  msg_.residual_m.assign(static_cast<std::size_t>(msg_.num_winches), 0.0);
+  node_.subscribe<cable_state_t>(channels::CABLE_STATE, [this](const cable_state_t& m) { onCableState(m); });
+}
+
+std::string EstimatorNode::validateCableState(const cable_state_t& msg, int num_winches) {
+  if (msg.num_winches != num_winches) {
+    return rejection("num_winches = " + std::to_string(msg.num_winches) + ", the robot has " +
+                     std::to_string(num_winches));
+  }
+  for (const std::string& why :
+       {sizeProblem("length_m", msg.length_m, num_winches), sizeProblem("speed_mps", msg.speed_mps, num_winches),
+        sizeProblem("tension_n", msg.tension_n, num_winches), sizeProblem("fault", msg.fault, num_winches),
+        sizeProblem("drive_state", msg.drive_state, num_winches)}) {
+    if (!why.empty()) return why;
+  }
+  for (std::size_t w = 0; w < msg.length_m.size(); ++w) {
+    if (!(std::isfinite(msg.length_m[w]) && msg.length_m[w] > 0.0)) {
+      return valueProblem("length_m", w, msg.length_m[w], "finite and > 0");
+    }
+    if (!std::isfinite(msg.speed_mps[w])) return valueProblem("speed_mps", w, msg.speed_mps[w], "finite");
+    if (!(std::isfinite(msg.tension_n[w]) && msg.tension_n[w] >= 0.0)) {
+      return valueProblem("tension_n", w, msg.tension_n[w], "finite and >= 0");
+    }
+  }
+  return "";
+}
+
+void EstimatorNode::toMessage(const Estimate& e, pose_estimate_t& msg) {
+  msg.utime = e.sensor_utime;   // sensor time: deterministic in lockstep
+  msg.sensor_utime = e.sensor_utime;
+  for (int i = 0; i < 3; ++i) {
+    msg.position_m[i] = e.p_OM[i];
+    msg.velocity_mps[i] = e.v_OM[i];
+    for (int j = 0; j < 3; ++j) msg.covariance_m2[i][j] = e.cov_p_OM(i, j);
+  }
+  msg.health = static_cast<std::int8_t>(e.health);
+  msg.excluded_winch = static_cast<std::int8_t>(e.excluded_winch);
+  msg.num_winches = static_cast<std::int16_t>(e.residual_m.size());
+  msg.residual_m.resize(static_cast<std::size_t>(msg.num_winches));
+  for (int w = 0; w < msg.num_winches; ++w) msg.residual_m[static_cast<std::size_t>(w)] = e.residual_m[w];
+  msg.solver_iterations = e.iterations;
+  msg.solve_time_us = e.solve_time_us;
+}
+
+void EstimatorNode::onCableState(const cable_state_t& msg) {
+  const int n_w = estimator_.model().numWinches();
+  const std::string why = validateCableState(msg, n_w);
+  if (!why.empty()) {
+    ++rejected_;
+    node_.setError(why);
+    return;
+  }
+  last_utime_ = msg.utime;
+  std::uint32_t invalid = 0;
+  for (int w = 0; w < n_w; ++w) {
+    if (msg.fault[static_cast<std::size_t>(w)] & cable_state_t::FAULT_ENCODER) invalid |= 1u << w;
+  }
+  const Eigen::Map<const Eigen::VectorXd> lengths(msg.length_m.data(), n_w);
+  const Eigen::Map<const Eigen::VectorXd> tensions(msg.tension_n.data(), n_w);
+  const Estimate& e = estimator_.update(msg.utime, lengths, tensions, invalid);
+  toMessage(e, msg_);
+  node_.publish(channels::POSE_ESTIMATE, msg_);
+  ++estimates_;
+  switch (e.health) {
+    case Health::kOk:
+      node_.setState(heartbeat_t::STATE_RUNNING);
+      break;
+    case Health::kDegraded:
+      ++degraded_;
+      if (node_.state() != heartbeat_t::STATE_DEGRADED) {
+        node_.setError("estimate DEGRADED: winch " + std::to_string(e.excluded_winch + 1) +
+                       " excluded (inconsistent with the others)");
+      }
+      node_.setState(heartbeat_t::STATE_DEGRADED);
+      break;
+    case Health::kLost:
+      ++lost_;
+      if (node_.state() != heartbeat_t::STATE_FAULT) {
+        node_.setError("estimate LOST: the winch lengths are not consistent with one position");
+      }
+      node_.setState(heartbeat_t::STATE_FAULT);
+      break;
+  }
+}
+
+void EstimatorNode::run() {
+  const double rate_hz = config_.rates.heartbeat_rate_hz;
+  const int timeout_ms = rate_hz > 0.0 ? std::max(1, static_cast<int>(1000.0 / rate_hz)) : 100;
+  node_.publishHeartbeat(last_utime_);
+  while (!lcmio::stopRequested()) {
+    if (node_.handle(timeout_ms) < 0) node_.setError("LCM handle failed");
+    node_.heartbeatIfDue(last_utime_, rate_hz);
+  }
+  node_.setState(heartbeat_t::STATE_STOPPING);
+  node_.publishHeartbeat(last_utime_);
+}
+
+}  // namespace lcdr::estimation

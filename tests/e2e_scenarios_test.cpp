@@ -1,0 +1,79 @@
+// End to end: the real processes (simulator in lockstep, estimator, controller,
+// planner) started by lcdr-launch from deploy/sim.yaml, driven by lcdr-run through the
+// paper's scenarios. Each scenario has its own LCM port (slots 40..49).
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "lcdr/testing/process.h"
+
+namespace lcdr {
+namespace {
+
+const std::string kSourceDir = std::string(LCDR_DEFAULT_CONFIG).substr(0, std::string(LCDR_DEFAULT_CONFIG).rfind('/')) + "/..";
+
+// Reads one number (or null) from metrics.json.
+double metric(const std::string& json, const std::string& key) {
+  const std::regex re("\"" + key + "\": ([-+0-9.eE]+|null)");
+  std::smatch m;
+  if (!std::regex_search(json, m, re)) {
+    ADD_FAILURE() << "no " << key << " in " << json;
+    return std::nan("");
+  }
+  return m[1] == "null" ? std::nan("") : std::stod(m[1]);
+}
+
+std::string runScenario(const std::string& name, int slot) {
+  testing::TempDir dir;
+  const std::string out = dir.path() + "/" + name;
+  testing::ChildProcess run({testing::binary("lcdr-run"), kSourceDir + "/config/scenarios/" + name + ".yaml", "--out",
+                             out, "--lcm-url", testing::privateLcmUrl(slot), "--timeout", "240"},
+                            dir.path() + "/run.log");
+  int code = -1;
+  const bool finished = run.wait(std::chrono::seconds(300), &code);
+  std::ifstream launch(out + "/launch.log");
+  std::stringstream launch_log;
+  launch_log << launch.rdbuf();
+  EXPECT_TRUE(finished) << run.log();
+  EXPECT_EQ(code, 0) << run.log() << "\n--- launch.log ---\n" << launch_log.str();
+  std::ifstream in(out + "/metrics.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::printf("%s metrics:\n%s", name.c_str(), ss.str().c_str());
+  return ss.str();
+}
+
+TEST(EndToEnd, PaperCircleIdealCables) {
+  const std::string m = runScenario("paper_circle", 40);
+  EXPECT_LE(metric(m, "rms_error_m"), 0.05e-3);
+  EXPECT_GE(metric(m, "min_tension_n"), 20.0 - 1e-6);   // Fig. 9: every tension above t_min
+  EXPECT_GT(metric(m, "steps"), 4900);                  // the whole 5 s circle was seen
+  EXPECT_EQ(metric(m, "missed_deadlines"), 0);
+}
+
+TEST(EndToEnd, PaperCircleElasticCables) {
+  const std::string m = runScenario("paper_circle_elastic", 41);
+  EXPECT_LE(metric(m, "rms_error_m"), 0.5e-3);
+  EXPECT_GT(metric(m, "min_tension_n"), 0.0);   // no slack cable
+  EXPECT_GT(metric(m, "steps"), 4900);
+}
+
+TEST(EndToEnd, PaperDisturbanceSettlesWithinPoint3Seconds) {
+  const std::string m = runScenario("paper_disturbance", 42);
+  EXPECT_LE(metric(m, "settling_time_s"), 0.3);
+  EXPECT_GT(metric(m, "disturbance_peak_error_m"), 0.5e-3);   // the step did push
+}
+
+TEST(EndToEnd, ElasticDisturbanceSettlesWithinPoint3Seconds) {
+  const std::string m = runScenario("disturbance_elastic", 43);
+  EXPECT_LE(metric(m, "settling_time_s"), 0.3);
+  EXPECT_GT(metric(m, "disturbance_peak_error_m"), 0.5e-3);
+  EXPECT_GT(metric(m, "min_tension_n"), 0.0);
+}
+
+}  // namespace
+}  // namespace lcdr

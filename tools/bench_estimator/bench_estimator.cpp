@@ -1,0 +1,374 @@
+// lcdr-bench-estimator: time per pose estimate, on the paper's circle.
+//
+// Samples, precomputed before any timing: the paper's circle (Eq. 23-26, lcdr-model.md §7)
+// at 1 kHz over its 5 s (5001 samples, in trajectory order as the estimator meets them at
+// the control rate), winch lengths of the inverse kinematics (Eq. 3-9) quantised to whole
+// encoder counts (robot.winches[*].encoder_counts_per_rev, drum radius). Tensions are 0
+// (ideal cables: the stretch compensation multiplies by 1, at the same cost).
+//
+// Methods:
+//   closed_form     RobotModel::forwardKinematics (trilateration, Eq. 10-11) of the three
+//                   fk_winches, nearer the previous sample's solution;
+//   estimator       Estimator::update: Ceres refinement over all 6 winches, fault check,
+//                   covariance, Kalman filter (the whole per-sample work of lcdr-estimator);
+//   estimator_stuck the same with winch 4's encoder frozen at its first reading: DEGRADED,
+//                   one refit of the 5 good winches per sample (after one leave-one-out
+//                   search when the fault first shows).
+//
+// Sequence: an accuracy check (estimator vs circle: max error, health counts; exit 2 if the
+// estimate is not OK and within kMaxErrorM everywhere), Google Benchmark (one update per
+// iteration, cycling through the samples), then a summary of medians of individually
+// timed updates (steady_clock, clock overhead subtracted) against the targets
+// (estimator <= 20 us, closed form <= 0.3 us median). A miss is reported, not an error.
+//
+// Usage: lcdr-bench-estimator [--quick] [--config=PATH] [--benchmark_* flags...]
+// Exit status: 0 done (targets met or not), 1 bad arguments or set-up, 2 accuracy failed.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+#include <Eigen/Core>
+
+#include "lcdr/config/config.h"
+#include "lcdr/estimation/estimator.h"
+#include "lcdr/model/robot_model.h"
+#include "lcdr/trajectory/circle.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using lcdr::estimation::Estimator;
+using lcdr::estimation::Health;
+
+constexpr double kSampleRateHz = 1000.0;
+constexpr std::int64_t kSamplePeriodUs = 1000;
+constexpr double kTargetEstimatorUs = 20.0;
+constexpr double kTargetClosedFormUs = 0.3;
+// Quantisation is +-0.5 count = 3.8 um per winch; the fit error is a few um.
+constexpr double kMaxErrorM = 20e-6;
+constexpr int kStuckWinch = 3;   // 0-based: winch 4, the first lower drum
+
+struct Samples {
+  std::vector<Eigen::Vector3d> p_OM;     // truth
+  std::vector<Eigen::VectorXd> length_m; // quantised winch lengths
+  Eigen::VectorXd zero_tension;
+};
+
+Samples makeCircleSamples(const lcdr::config::LcdrConfig& config, const lcdr::model::RobotModel& model) {
+  const auto circle = lcdr::trajectory::paperCircle();
+  const int count = static_cast<int>(std::lround(circle.duration_s() * kSampleRateHz)) + 1;
+  Samples s;
+  s.zero_tension = Eigen::VectorXd::Zero(model.numWinches());
+  Eigen::VectorXd L;
+  for (int i = 0; i < count; ++i) {
+    const Eigen::Vector3d p = circle.evaluate(i / kSampleRateHz).p_OM;
+    model.winchLengths(p, L);
+    for (int w = 0; w < model.numWinches(); ++w) {
+      const auto& winch = config.robot.winches[static_cast<std::size_t>(w)];
+      const double counts_per_m = winch.encoder_counts_per_rev / (2.0 * M_PI * winch.drum_radius_m);
+      L[w] = std::round(L[w] * counts_per_m) / counts_per_m;
+    }
+    s.p_OM.push_back(p);
+    s.length_m.push_back(L);
+  }
+  return s;
+}
+
+Samples withStuckEncoder(Samples s, int winch) {
+  const double frozen = s.length_m.front()[winch];
+  for (auto& L : s.length_m) L[winch] = frozen;
+  return s;
+}
+
+// One method, run sample after sample (wrapping around with time still increasing).
+class Runner {
+ public:
+  virtual ~Runner() = default;
+  virtual void step() = 0;
+};
+
+class ClosedFormRunner : public Runner {
+ public:
+  ClosedFormRunner(const lcdr::model::RobotModel& model, const Samples& samples)
+      : model_(model), samples_(samples), p_near_(samples.p_OM.front()) {}
+  void step() override {
+    const auto fk = model_.forwardKinematics(samples_.length_m[i_], &p_near_);
+    p_near_ = fk.p_OM;
+    benchmark::DoNotOptimize(p_near_.data());
+    if (++i_ == samples_.length_m.size()) i_ = 0;
+  }
+
+ private:
+  const lcdr::model::RobotModel& model_;
+  const Samples& samples_;
+  Eigen::Vector3d p_near_;
+  std::size_t i_ = 0;
+};
+
+class EstimatorRunner : public Runner {
+ public:
+  EstimatorRunner(const lcdr::config::LcdrConfig& config, const Samples& samples)
+      : estimator_(config), samples_(samples) {}
+  void step() override {
+    const auto& e = estimator_.update(utime_, samples_.length_m[i_], samples_.zero_tension);
+    benchmark::DoNotOptimize(e.p_OM.data());
+    last_solve_time_us_ = e.solve_time_us;
+    utime_ += kSamplePeriodUs;
+    if (++i_ == samples_.length_m.size()) i_ = 0;
+  }
+  double lastSolveTimeUs() const { return last_solve_time_us_; }
+
+ private:
+  Estimator estimator_;
+  const Samples& samples_;
+  std::int64_t utime_ = 0;
+  std::size_t i_ = 0;
+  double last_solve_time_us_ = 0.0;
+};
+
+struct Method {
+  std::string name;
+  std::string label;
+  std::function<std::unique_ptr<Runner>()> make;
+  double target_us;   // <= 0: no target
+};
+
+// ---- Accuracy check ----------------------------------------------------------------------
+
+struct Accuracy {
+  double max_error_m = 0.0;
+  int ok = 0, degraded = 0, lost = 0, wrong_exclusion = 0;
+  double mean_iterations = 0.0;
+};
+
+Accuracy checkAccuracy(const lcdr::config::LcdrConfig& config, const Samples& samples, int expected_excluded) {
+  Estimator estimator(config);
+  Accuracy a;
+  std::int64_t utime = 0;
+  long iterations = 0;
+  for (std::size_t i = 0; i < samples.length_m.size(); ++i, utime += kSamplePeriodUs) {
+    const auto& e = estimator.update(utime, samples.length_m[i], samples.zero_tension);
+    a.max_error_m = std::max(a.max_error_m, (e.p_OM - samples.p_OM[i]).norm());
+    iterations += e.iterations;
+    if (e.health == Health::kOk) ++a.ok;
+    if (e.health == Health::kDegraded) ++a.degraded;
+    if (e.health == Health::kLost) ++a.lost;
+    if (e.health == Health::kDegraded && e.excluded_winch != expected_excluded) ++a.wrong_exclusion;
+  }
+  a.mean_iterations = static_cast<double>(iterations) / static_cast<double>(samples.length_m.size());
+  return a;
+}
+
+// ---- Timing -------------------------------------------------------------------------------
+
+struct Timing {
+  double median_ns = 0.0, mean_ns = 0.0, p90_ns = 0.0, p99_ns = 0.0;
+};
+
+double percentile(std::vector<double>& samples, double fraction) {
+  const auto k = static_cast<std::size_t>(fraction * static_cast<double>(samples.size() - 1));
+  std::nth_element(samples.begin(), samples.begin() + static_cast<std::ptrdiff_t>(k), samples.end());
+  return samples[k];
+}
+
+double clockOverheadNs() {
+  std::vector<double> samples(100000);
+  for (double& s : samples) {
+    const auto t0 = Clock::now();
+    const auto t1 = Clock::now();
+    s = std::chrono::duration<double, std::nano>(t1 - t0).count();
+  }
+  return percentile(samples, 0.5);
+}
+
+Timing summarise(std::vector<double>& samples) {
+  Timing t;
+  double sum = 0.0;
+  for (double s : samples) sum += s;
+  t.mean_ns = sum / static_cast<double>(samples.size());
+  t.p99_ns = percentile(samples, 0.99);
+  t.p90_ns = percentile(samples, 0.90);
+  t.median_ns = percentile(samples, 0.5);
+  return t;
+}
+
+// One warm-up pass, then `passes` passes, each update timed alone.
+Timing timeUpdates(const Method& method, std::size_t count, int passes, double overhead_ns) {
+  auto runner = method.make();
+  std::vector<double> samples;
+  samples.reserve(count * static_cast<std::size_t>(passes));
+  for (int pass = 0; pass <= passes; ++pass) {
+    for (std::size_t i = 0; i < count; ++i) {
+      const auto t0 = Clock::now();
+      runner->step();
+      const auto t1 = Clock::now();
+      if (pass > 0) samples.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() - overhead_ns);
+    }
+  }
+  return summarise(samples);
+}
+
+// The estimator's own solve_time_us (what POSE_ESTIMATE reports), over one pass.
+Timing selfReported(const lcdr::config::LcdrConfig& config, const Samples& samples) {
+  EstimatorRunner runner(config, samples);
+  std::vector<double> out;
+  for (std::size_t i = 0; i < samples.length_m.size(); ++i) runner.step();   // warm-up
+  for (std::size_t i = 0; i < samples.length_m.size(); ++i) {
+    runner.step();
+    out.push_back(runner.lastSolveTimeUs() * 1e3);
+  }
+  return summarise(out);
+}
+
+std::string formatTime(double ns) {
+  char buffer[32];
+  if (ns < 10000.0) {
+    std::snprintf(buffer, sizeof buffer, "%8.3f us", ns * 1e-3);
+  } else {
+    std::snprintf(buffer, sizeof buffer, "%8.1f us", ns * 1e-3);
+  }
+  return buffer;
+}
+
+// ---- Command line ---------------------------------------------------------------------------
+
+struct Options {
+  bool quick = false;
+  std::string config_path = LCDR_DEFAULT_CONFIG;
+  bool text_to_stderr = false;
+  std::vector<char*> benchmark_argv;
+};
+
+bool startsWith(const std::string& s, const std::string& prefix) { return s.compare(0, prefix.size(), prefix) == 0; }
+
+Options parseOptions(int argc, char** argv) {
+  static std::string quick_min_time = "--benchmark_min_time=0.02";
+  Options options;
+  const char* env = std::getenv("LCDR_BENCH_QUICK");
+  options.quick = env != nullptr && *env != '\0' && std::string(env) != "0";
+  bool has_min_time = false;
+  options.benchmark_argv.push_back(argv[0]);
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--quick") {
+      options.quick = true;
+    } else if (startsWith(arg, "--config=")) {
+      options.config_path = arg.substr(9);
+    } else if (arg == "--config" && i + 1 < argc) {
+      options.config_path = argv[++i];
+    } else {
+      if (startsWith(arg, "--benchmark_min_time")) has_min_time = true;
+      if (startsWith(arg, "--benchmark_format=") && arg != "--benchmark_format=console") options.text_to_stderr = true;
+      options.benchmark_argv.push_back(argv[i]);
+    }
+  }
+  if (options.quick && !has_min_time) options.benchmark_argv.push_back(quick_min_time.data());
+  options.benchmark_argv.push_back(nullptr);
+  return options;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options = parseOptions(argc, argv);
+  int bench_argc = static_cast<int>(options.benchmark_argv.size()) - 1;
+  benchmark::Initialize(&bench_argc, options.benchmark_argv.data());
+  if (benchmark::ReportUnrecognizedArguments(bench_argc, options.benchmark_argv.data())) {
+    std::fprintf(stderr, "usage: %s [--quick] [--config=PATH] [--benchmark_* flags]\n", argv[0]);
+    return 1;
+  }
+  FILE* out = options.text_to_stderr ? stderr : stdout;
+
+  lcdr::config::LcdrConfig config;
+  std::unique_ptr<lcdr::model::RobotModel> model;
+  Samples circle, stuck;
+  try {
+    config = lcdr::config::loadConfig(options.config_path);
+    model = std::make_unique<lcdr::model::RobotModel>(config.robot);
+    circle = makeCircleSamples(config, *model);
+    stuck = withStuckEncoder(circle, kStuckWinch);
+    Estimator probe(config);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "lcdr-bench-estimator: set-up failed: %s\n", e.what());
+    return 1;
+  }
+
+  std::fprintf(out, "lcdr-bench-estimator: paper circle, %zu samples at %.0f Hz, quantised encoders, config %s%s\n",
+               circle.length_m.size(), kSampleRateHz, options.config_path.c_str(), options.quick ? " (quick)" : "");
+
+  // 1. Accuracy check.
+  const Accuracy good = checkAccuracy(config, circle, -1);
+  const Accuracy bad = checkAccuracy(config, stuck, kStuckWinch);
+  std::fprintf(out, "\nAccuracy against the circle (max |p - p_true|):\n");
+  std::fprintf(out, "  healthy encoders   max error %6.2f um, OK %d, DEGRADED %d, LOST %d, iterations/sample %.2f\n",
+               good.max_error_m * 1e6, good.ok, good.degraded, good.lost, good.mean_iterations);
+  std::fprintf(out, "  winch %d stuck      max error %6.2f um, OK %d, DEGRADED %d (wrong winch %d), LOST %d, "
+               "iterations/sample %.2f\n",
+               kStuckWinch + 1, bad.max_error_m * 1e6, bad.ok, bad.degraded, bad.wrong_exclusion, bad.lost,
+               bad.mean_iterations);
+  if (!(good.max_error_m <= kMaxErrorM) || good.ok != static_cast<int>(circle.length_m.size())) {
+    std::fprintf(stderr, "lcdr-bench-estimator: accuracy check FAILED (healthy encoders: max error must be <= %.0f um, "
+                 "every estimate OK); no timing is meaningful\n", kMaxErrorM * 1e6);
+    return 2;
+  }
+  std::fflush(out);
+
+  const std::vector<Method> methods = {
+      {"closed_form", "RobotModel::forwardKinematics, 3 upper winches", [&] {
+         return std::unique_ptr<Runner>(new ClosedFormRunner(*model, circle)); }, kTargetClosedFormUs},
+      {"estimator", "Estimator::update, Ceres over 6 winches + filter", [&] {
+         return std::unique_ptr<Runner>(new EstimatorRunner(config, circle)); }, kTargetEstimatorUs},
+      {"estimator_stuck", "Estimator::update, winch 4 stuck (DEGRADED)", [&] {
+         return std::unique_ptr<Runner>(new EstimatorRunner(config, stuck)); }, 0.0},
+  };
+
+  // 2. Google Benchmark.
+  for (const Method& m : methods) {
+    benchmark::RegisterBenchmark(m.name.c_str(), [&m](benchmark::State& state) {
+      auto runner = m.make();
+      for (auto _ : state) runner->step();
+      state.SetItemsProcessed(state.iterations());
+      state.SetLabel(m.label);
+    })->Unit(benchmark::kMicrosecond);
+  }
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  std::fflush(stdout);
+
+  // 3. Summary.
+  const int passes = options.quick ? 1 : 5;
+  const double overhead_ns = clockOverheadNs();
+  std::fprintf(out, "\nTime per update: each timed with steady_clock, %d pass%s over the circle after one warm-up "
+               "pass, clock overhead %.0f ns subtracted\n", passes, passes == 1 ? "" : "es", overhead_ns);
+  std::fprintf(out, "  %-16s %11s %11s %11s %11s   target\n", "method", "median", "mean", "p90", "p99");
+  bool all_met = true;
+  for (const Method& m : methods) {
+    const Timing t = timeUpdates(m, circle.length_m.size(), passes, overhead_ns);
+    std::string verdict = "-";
+    if (m.target_us > 0.0) {
+      const bool met = t.median_ns <= m.target_us * 1e3;
+      all_met = all_met && met;
+      char buffer[64];
+      std::snprintf(buffer, sizeof buffer, "<= %.1f us median: %s", m.target_us, met ? "MET" : "MISSED");
+      verdict = buffer;
+    }
+    std::fprintf(out, "  %-16s %s %s %s %s   %s\n", m.name.c_str(), formatTime(t.median_ns).c_str(),
+                 formatTime(t.mean_ns).c_str(), formatTime(t.p90_ns).c_str(), formatTime(t.p99_ns).c_str(),
+                 verdict.c_str());
+  }
+  const Timing self = selfReported(config, circle);
+  std::fprintf(out, "  %-16s %s %s %s %s   (Estimate::solve_time_us, as published)\n", "self-reported",
+               formatTime(self.median_ns).c_str(), formatTime(self.mean_ns).c_str(), formatTime(self.p90_ns).c_str(),
+               formatTime(self.p99_ns).c_str());
+  std::fprintf(out, "  overall: %s\n", all_met ? "all targets met" : "some targets MISSED");
+  return 0;
+}
