@@ -91,8 +91,14 @@ estimator:
   robust_loss_scale: 3.0              # Cauchy loss scale, in encoder sigmas
   max_iterations: 10                  # Ceres iterations per update
   fault_threshold_sigma: 40.0         # residual beyond this many sigmas: that winch is excluded (stuck/jumping encoder)
-  accel_noise_mps2: 20.0              # Kalman filter process noise (white acceleration)
+  accel_noise_mps2: 5.0               # Kalman filter process noise (white acceleration); higher = noisier velocity
   compensate_stretch: true            # encoder length + T L / EA: the geometric length under tension T
+  # The estimator's model is a translating platform. Elastic cables on torque-driven
+  # drums let the platform tilt by a few mrad whenever the tension solve asks the two
+  # cables of a pair for different tensions (only a tilt can make them differ), which
+  # changes winch lengths by up to ~0.3 mm: that is model error, not encoder noise.
+  model_sigma_m: 0.0                  # added in quadrature to the encoder sigma
+  elastic_model_sigma_m: 3.0e-4       # model_sigma_m when the estimator runs for elastic cables
 
 planner:
   check_step_s: 0.002                 # every path is checked (box, tensions) at this interval

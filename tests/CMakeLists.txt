@@ -24,5 +24,7 @@ lcdr_add_test(e2e
   TIMEOUT 600
   CASES
     EndToEnd.PaperCircleIdealCables
-    EndToEnd.PaperDisturbanceSettlesWithinPoint3Seconds)
+    EndToEnd.PaperCircleElasticCables
+    EndToEnd.PaperDisturbanceSettlesWithinPoint3Seconds
+    EndToEnd.ElasticDisturbanceIsRejectedWithoutSlack)
 add_dependencies(lcdr-test-e2e lcdr-run lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner)

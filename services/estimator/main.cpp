@@ -49,7 +49,10 @@ int main(int argc, char** argv) {
   try {
     config = config::loadConfig(config_path);
     if (cable_model == "ideal") config.estimator.compensate_stretch = false;
-    if (cable_model == "elastic") config.estimator.compensate_stretch = true;
+    if (cable_model == "elastic") {
+      config.estimator.compensate_stretch = true;
+      config.estimator.model_sigma_m = config.estimator.elastic_model_sigma_m;
+    }
     estimation::Estimator probe(config);   // refuses unusable estimator settings up front
   } catch (const config::ConfigError& e) {
     std::cerr << "lcdr-estimator: " << e.what() << "\n";

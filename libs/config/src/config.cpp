@@ -344,6 +344,8 @@ EstimatorConfig parseEstimator(MapReader& r) {
   } catch (const YAML::Exception&) {
     fail(r.key("compensate_stretch"), "must be true or false, got " + describe(n));
   }
+  e.model_sigma_m = r.nonNegative("model_sigma_m");
+  e.elastic_model_sigma_m = r.nonNegative("elastic_model_sigma_m");
   return e;
 }
 

@@ -74,8 +74,10 @@ Estimator::Estimator(const config::LcdrConfig& config)
                                   "]: drum_radius_m and encoder_counts_per_rev must be > 0");
     }
     // One count is 2 pi r / counts_per_rev of cable.
-    sigma_m_[w] = settings_.encoder_sigma_counts * 2.0 * M_PI * winch.drum_radius_m /
-                  static_cast<double>(winch.encoder_counts_per_rev);
+    // Encoder resolution and unmodelled effects (estimator.model_sigma_m) in quadrature.
+    sigma_m_[w] = std::hypot(settings_.encoder_sigma_counts * 2.0 * M_PI * winch.drum_radius_m /
+                                 static_cast<double>(winch.encoder_counts_per_rev),
+                             settings_.model_sigma_m);
     cables_per_winch_[w] = static_cast<double>(model_.winchCables()[static_cast<std::size_t>(w)].size());
   }
   // Longest plausible reading: twice the longest winch length anywhere in the workspace
