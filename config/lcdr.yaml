@@ -93,12 +93,14 @@ estimator:
   fault_threshold_sigma: 40.0         # residual beyond this many sigmas: that winch is excluded (stuck/jumping encoder)
   accel_noise_mps2: 5.0               # Kalman filter process noise (white acceleration); higher = noisier velocity
   compensate_stretch: true            # encoder length + T L / EA: the geometric length under tension T
-  # The estimator's model is a translating platform. Elastic cables on torque-driven
-  # drums let the platform tilt by a few mrad whenever the tension solve asks the two
-  # cables of a pair for different tensions (only a tilt can make them differ), which
-  # changes winch lengths by up to ~0.3 mm: that is model error, not encoder noise.
-  model_sigma_m: 0.0                  # added in quadrature to the encoder sigma
-  elastic_model_sigma_m: 3.0e-4       # model_sigma_m when the estimator runs for elastic cables
+  # Elastic cables on torque-driven drums: the two cables of a pair share a free length, so
+  # they carry the different tensions the moment balance needs only through a small tilt of
+  # the platform (a few mrad off-centre), which changes winch lengths by up to ~0.3 mm. The
+  # estimator predicts that tilt from the measured winch tensions (moment balance) and
+  # removes its length change (libs/estimation, tiltCorrection).
+  compensate_tilt: true               # with compensate_stretch
+  model_sigma_m: 0.0                  # unmodelled length error, added in quadrature to the encoder sigma
+  elastic_model_sigma_m: 3.0e-4       # model_sigma_m for elastic cables (dynamic tilt, drum oscillation)
 
 planner:
   check_step_s: 0.002                 # every path is checked (box, tensions) at this interval

@@ -26,6 +26,7 @@ lcdr_add_test(estimation
     test/estimator_test.cpp
     test/position_filter_test.cpp
   DEPS
+    lcdr::control
     lcdr::estimation
     lcdr::physics
     lcdr::trajectory)

@@ -344,6 +344,12 @@ EstimatorConfig parseEstimator(MapReader& r) {
   } catch (const YAML::Exception&) {
     fail(r.key("compensate_stretch"), "must be true or false, got " + describe(n));
   }
+  const YAML::Node tilt = r.required("compensate_tilt");
+  try {
+    e.compensate_tilt = tilt.as<bool>();
+  } catch (const YAML::Exception&) {
+    fail(r.key("compensate_tilt"), "must be true or false, got " + describe(tilt));
+  }
   e.model_sigma_m = r.nonNegative("model_sigma_m");
   e.elastic_model_sigma_m = r.nonNegative("elastic_model_sigma_m");
   return e;

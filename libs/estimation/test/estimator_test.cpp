@@ -10,13 +10,16 @@
 #include <vector>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "lcdr/config/config.h"
+#include "lcdr/control/controller.h"
 #include "lcdr/estimation/estimator.h"
 #include "lcdr/model/robot_model.h"
 #include "lcdr/physics/platform_sim.h"
 #include "lcdr/trajectory/circle.h"
+#include "lcdr/trajectory/piecewise_polynomial.h"
 
 namespace lcdr::estimation {
 namespace {
@@ -302,6 +305,9 @@ TEST(Estimator, StretchCompensationUsesTheMeanTensionOfEachDrum) {
   c.sim.quantize_encoders = true;
   c.sim.encoder_noise_counts = 0.0;
   c.sim.tension_noise_n = 0.0;
+  // The simulator's reset gives each cable its own free length (so that the static
+  // tensions hold without a tilt); the tilt correction assumes one free length per drum.
+  c.estimator.compensate_tilt = false;
   physics::PlatformSim sim(c, config::CableModel::kElastic);
   Estimator est(c);
   const double ea = c.robot.cable_axial_stiffness_n;
@@ -333,6 +339,58 @@ TEST(Estimator, StretchCompensationUsesTheMeanTensionOfEachDrum) {
           << "winch " << w << " at " << p.transpose();
     }
   }
+}
+
+// With elastic cables on shared drums the platform tilts by a few mrad along the circle
+// (the pairs can take the unequal tensions of Eq. 22 only through a tilt). The tilt
+// predicted from the measured winch tensions must remove most of the length error this
+// causes in the translation-only model. The loop is closed on the true pose, so the
+// motion is the same with and without the correction.
+TEST(Estimator, TiltCorrectionRemovesTheElasticPlatformsTiltError) {
+  auto run = [](bool compensate_tilt, double* max_tilt_error) {
+    auto c = defaultConfig();
+    c.estimator.compensate_stretch = true;
+    c.estimator.compensate_tilt = compensate_tilt;
+    c.estimator.model_sigma_m = c.estimator.elastic_model_sigma_m;
+    physics::PlatformSim sim(c, config::CableModel::kElastic);
+    sim.reset(Eigen::Vector3d(0, 0, -0.4), physics::InitialTensions::kStatic);
+    control::Controller controller(c);
+    Estimator est(c);
+    const auto circle = trajectory::paperCircle();
+    controller.setTrajectory(
+        trajectory::PiecewisePolynomial::hermiteFit([&](double t) { return circle.evaluate(t); }, 5.0, 0.01), 0, 1);
+    double sum_sq = 0.0, worst_tilt = 0.0;
+    int n = 0;
+    for (int k = 0; k <= 5000; ++k) {
+      const physics::SensorReading& s = sim.sense();
+      const Estimate& e = est.update(k * 1000, s.length_m, s.tension_n);
+      sum_sq += (e.p_OM - sim.truth().p_OM).squaredNorm();
+      ++n;
+      if (compensate_tilt) {
+        const Eigen::AngleAxisd aa(sim.truth().q_OM);
+        worst_tilt = std::max(worst_tilt, (e.tilt_rad - aa.angle() * aa.axis()).head<2>().norm());
+      }
+      control::Estimate ce;
+      ce.sensor_utime = k * 1000;
+      ce.p_OM = sim.truth().p_OM;
+      ce.v_OM = sim.truth().v_OM;
+      const control::Output& out = controller.step(ce);
+      physics::ActuatorCommand cmd{out.cable_tension_n, out.winch_tension_n, out.winch_speed_ff_mps,
+                                   out.winch_accel_ff_mps2};
+      sim.setCommand(cmd);
+      sim.step();
+    }
+    if (max_tilt_error != nullptr) *max_tilt_error = worst_tilt;
+    return std::sqrt(sum_sq / n);
+  };
+  double tilt_error = 0.0;
+  const double with = run(true, &tilt_error);
+  const double without = run(false, nullptr);
+  std::printf("elastic circle, RMS estimation error: %.3g m with the tilt correction, %.3g m without; "
+              "worst tilt prediction error %.3g rad\n", with, without, tilt_error);
+  EXPECT_LT(with, 10e-6);            // a few encoder counts
+  EXPECT_GT(without, 3.0 * with);    // the correction is what makes the difference
+  EXPECT_LT(tilt_error, 2e-4);       // predicted tilt vs the simulator's (about x and y)
 }
 
 // ---- Faults -------------------------------------------------------------------------------

@@ -99,6 +99,7 @@ struct EstimatorConfig {
   double fault_threshold_sigma = 0.0;   ///< a winch whose residual exceeds this many sigma is excluded
   double accel_noise_mps2 = 0.0;        ///< Kalman filter process noise (white acceleration) [m/s^2]
   bool compensate_stretch = true;       ///< add T L / EA to encoder lengths (elastic cables)
+  bool compensate_tilt = true;          ///< with compensate_stretch: remove the tilt's length change
   double model_sigma_m = 0.0;           ///< unmodelled length error per winch, added in quadrature [m]
   double elastic_model_sigma_m = 0.0;   ///< model_sigma_m for elastic cables (the platform tilts) [m]
 };

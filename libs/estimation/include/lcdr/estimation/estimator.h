@@ -82,6 +82,7 @@ struct Estimate {
   std::int64_t sensor_utime = 0;                             ///< [us] the sample's utime
   Eigen::Vector3d p_OM = Eigen::Vector3d::Zero();            ///< position of M in {O} [m]
   Eigen::Vector3d v_OM = Eigen::Vector3d::Zero();            ///< velocity of M in {O} [m/s] (filter)
+  Eigen::Vector3d tilt_rad = Eigen::Vector3d::Zero();        ///< predicted platform tilt (elastic cables) [rad]
   Eigen::Matrix3d cov_p_OM = Eigen::Matrix3d::Zero();        ///< covariance of p_OM [m^2]
   Eigen::Matrix3d cov_v_OM = Eigen::Matrix3d::Zero();        ///< covariance of v_OM [m^2/s^2] (filter)
   Health health = Health::kLost;
@@ -154,6 +155,12 @@ class Estimator {
 
   // Pre-allocated work space.
   Eigen::VectorXd z_m_;             // compensated lengths
+  // Tilt compensation (elastic cables), see tiltCorrection().
+  bool tiltCorrection(const Eigen::Vector3d& p_OM, const Eigen::Ref<const Eigen::VectorXd>& tension_n);
+  static constexpr double kMaxTiltRad = 0.05;   // a larger predicted tilt is not trusted
+  Eigen::Matrix3Xd tilt_e_;
+  Eigen::VectorXd tilt_dl_m_;
+  int tilt_pair_winch_[3] = {0, 0, 0};
   Eigen::VectorXd active_;          // weights of the current fit
   Eigen::VectorXd predicted_m_;     // L_w(p)
   Eigen::MatrixX3d J_;              // dL/dp (m_w x 3)
