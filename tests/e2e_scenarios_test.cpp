@@ -44,6 +44,9 @@ std::string runScenario(const std::string& name, int slot) {
   std::stringstream ss;
   ss << in.rdbuf();
   std::printf("%s metrics:\n%s", name.c_str(), ss.str().c_str());
+  // A datagram or two may be lost on the way to the recorder under load; more would
+  // make the figures meaningless.
+  EXPECT_LT(metric(ss.str(), "incomplete_steps"), 50) << ss.str();
   return ss.str();
 }
 

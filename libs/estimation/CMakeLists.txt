@@ -39,5 +39,6 @@ lcdr_add_test(estimator_process
     lcdr::config
     lcdr::lcmio
     lcdr::model
+    lcdr::tension
     lcdr::test_support)
 add_dependencies(lcdr-test-estimator_process lcdr-estimator)

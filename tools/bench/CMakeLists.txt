@@ -1,3 +1,5 @@
+add_subdirectory(common)
+
 # Benchmarks. lcdr-bench-tension: time per solve of Eq. 22, our TensionSolver against
 # NLopt SLSQP (the fmincon analogue), on the paper's circle and random workspace points.
 lcdr_add_executable(bench-tension
@@ -6,6 +8,7 @@ lcdr_add_executable(bench-tension
     slsqp_baseline.cpp
   DEPS
     benchmark::benchmark
+    lcdr::bench_common
     lcdr::config
     lcdr::model
     lcdr::tension

@@ -27,7 +27,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
 #include <exception>
 #include <map>
 #include <random>
@@ -37,6 +36,8 @@
 #include <benchmark/benchmark.h>
 #include <Eigen/Core>
 
+#include "lcdr/bench/options.h"
+#include "lcdr/bench/timing.h"
 #include "lcdr/config/config.h"
 #include "lcdr/model/robot_model.h"
 #include "lcdr/tension/tension_solver.h"
@@ -48,6 +49,7 @@ namespace {
 using lcdr::model::Matrix6Xd;
 using lcdr::model::Vector6d;
 using Clock = std::chrono::steady_clock;
+using lcdr::bench::Timing;
 
 constexpr double kAgreementTolN = 1e-5;     // SLSQP vs ours on the circle (the bound)
 constexpr double kWarmColdTolN = 1e-8;      // ours warm vs ours cold: same optimum, rounding only
@@ -57,6 +59,7 @@ constexpr double kSampleRateHz = 1000.0;    // circle sampling, as the control l
 constexpr int kRandomDraws = 5000;
 constexpr std::uint64_t kRandomSeed = 20240601;
 constexpr double kMaxRandomAccelMps2 = 5.0;
+constexpr char kQuickMinTimeS[] = "0.02";   // --benchmark_min_time of --quick, unless given
 
 // ---- Problem sets ---------------------------------------------------------------------
 
@@ -264,30 +267,6 @@ void benchSolve(benchmark::State& state, const ProblemSet* set, Method method, B
 
 // ---- 3. Medians of individually timed solves --------------------------------------------
 
-struct Timing {
-  double median_ns = 0.0;
-  double mean_ns = 0.0;
-  double p90_ns = 0.0;
-  double p99_ns = 0.0;
-};
-
-double percentile(std::vector<double>& samples, double fraction) {
-  const auto k = static_cast<std::size_t>(fraction * static_cast<double>(samples.size() - 1));
-  std::nth_element(samples.begin(), samples.begin() + k, samples.end());
-  return samples[k];
-}
-
-// Median cost of one steady_clock::now() pair, subtracted from every sample.
-double clockOverheadNs() {
-  std::vector<double> samples(100000);
-  for (double& s : samples) {
-    const auto t0 = Clock::now();
-    const auto t1 = Clock::now();
-    s = std::chrono::duration<double, std::nano>(t1 - t0).count();
-  }
-  return percentile(samples, 0.5);
-}
-
 // One warm-up pass, then `passes` passes over the set in order, each solve timed alone.
 Timing timeSolves(const ProblemSet& set, Method method, const Bounds& bounds, int passes,
                   double overhead_ns) {
@@ -306,14 +285,7 @@ Timing timeSolves(const ProblemSet& set, Method method, const Bounds& bounds, in
       }
     }
   }
-  Timing timing;
-  double sum = 0.0;
-  for (double s : samples) sum += s;
-  timing.mean_ns = sum / static_cast<double>(samples.size());
-  timing.p99_ns = percentile(samples, 0.99);
-  timing.p90_ns = percentile(samples, 0.90);
-  timing.median_ns = percentile(samples, 0.5);
-  return timing;
+  return lcdr::bench::summarise(samples);
 }
 
 std::string formatTime(double ns) {
@@ -326,57 +298,12 @@ std::string formatTime(double ns) {
   return buffer;
 }
 
-// ---- Command line -----------------------------------------------------------------------
-
-struct Options {
-  bool quick = false;
-  std::string config_path = LCDR_DEFAULT_CONFIG;
-  bool text_to_stderr = false;          // --benchmark_format=json|csv owns stdout
-  std::vector<char*> benchmark_argv;    // what Google Benchmark gets
-};
-
-bool startsWith(const std::string& s, const std::string& prefix) {
-  return s.compare(0, prefix.size(), prefix) == 0;
-}
-
-Options parseOptions(int argc, char** argv) {
-  static std::string quick_min_time = "--benchmark_min_time=0.02";
-  Options options;
-  const char* env = std::getenv("LCDR_BENCH_QUICK");
-  options.quick = env != nullptr && *env != '\0' && std::string(env) != "0";
-  bool has_min_time = false;
-  options.benchmark_argv.push_back(argv[0]);
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--quick") {
-      options.quick = true;
-    } else if (startsWith(arg, "--config=")) {
-      options.config_path = arg.substr(9);
-    } else if (arg == "--config" && i + 1 < argc) {
-      options.config_path = argv[++i];
-    } else {
-      if (startsWith(arg, "--benchmark_min_time")) has_min_time = true;
-      if (startsWith(arg, "--benchmark_format=") && arg != "--benchmark_format=console") {
-        options.text_to_stderr = true;
-      }
-      options.benchmark_argv.push_back(argv[i]);
-    }
-  }
-  if (options.quick && !has_min_time) options.benchmark_argv.push_back(quick_min_time.data());
-  options.benchmark_argv.push_back(nullptr);
-  return options;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  Options options = parseOptions(argc, argv);
-  int bench_argc = static_cast<int>(options.benchmark_argv.size()) - 1;
-  benchmark::Initialize(&bench_argc, options.benchmark_argv.data());
-  if (benchmark::ReportUnrecognizedArguments(bench_argc, options.benchmark_argv.data())) {
-    std::fprintf(stderr, "usage: %s [--quick] [--config=PATH] [--benchmark_* flags]\n", argv[0]);
-    return 1;
-  }
+  lcdr::bench::Options options =
+      lcdr::bench::parseOptions(argc, argv, LCDR_DEFAULT_CONFIG, kQuickMinTimeS);
+  if (!lcdr::bench::initializeBenchmark(options)) return 1;
   FILE* out = options.text_to_stderr ? stderr : stdout;
 
   Bounds bounds;
@@ -465,7 +392,7 @@ int main(int argc, char** argv) {
 
   // 3. Summary from individually timed solves.
   const int passes = options.quick ? 1 : 5;
-  const double overhead_ns = clockOverheadNs();
+  const double overhead_ns = lcdr::bench::clockOverheadNs();
   Timing timing[2][4];
   for (int s = 0; s < 2; ++s) {
     for (int m = 0; m < 4; ++m) timing[s][m] = timeSolves(sets[s], kMethods[m], bounds, passes,

@@ -5,6 +5,7 @@ lcdr_add_executable(bench-estimator
     bench_estimator.cpp
   DEPS
     benchmark::benchmark
+    lcdr::bench_common
     lcdr::config
     lcdr::estimation
     lcdr::model

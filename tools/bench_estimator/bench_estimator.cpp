@@ -28,7 +28,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
 #include <exception>
 #include <functional>
 #include <memory>
@@ -38,6 +37,8 @@
 #include <benchmark/benchmark.h>
 #include <Eigen/Core>
 
+#include "lcdr/bench/options.h"
+#include "lcdr/bench/timing.h"
 #include "lcdr/config/config.h"
 #include "lcdr/estimation/estimator.h"
 #include "lcdr/model/robot_model.h"
@@ -48,6 +49,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using lcdr::estimation::Estimator;
 using lcdr::estimation::Health;
+using lcdr::bench::Timing;
+using lcdr::bench::summarise;
 
 constexpr double kSampleRateHz = 1000.0;
 constexpr std::int64_t kSamplePeriodUs = 1000;
@@ -56,6 +59,7 @@ constexpr double kTargetClosedFormUs = 0.3;
 // Quantisation is +-0.5 count = 3.8 um per winch; the fit error is a few um.
 constexpr double kMaxErrorM = 20e-6;
 constexpr int kStuckWinch = 3;   // 0-based: winch 4, the first lower drum
+constexpr char kQuickMinTimeS[] = "0.02";   // --benchmark_min_time of --quick, unless given
 
 struct Samples {
   std::vector<Eigen::Vector3d> p_OM;     // truth
@@ -170,37 +174,6 @@ Accuracy checkAccuracy(const lcdr::config::LcdrConfig& config, const Samples& sa
 
 // ---- Timing -------------------------------------------------------------------------------
 
-struct Timing {
-  double median_ns = 0.0, mean_ns = 0.0, p90_ns = 0.0, p99_ns = 0.0;
-};
-
-double percentile(std::vector<double>& samples, double fraction) {
-  const auto k = static_cast<std::size_t>(fraction * static_cast<double>(samples.size() - 1));
-  std::nth_element(samples.begin(), samples.begin() + static_cast<std::ptrdiff_t>(k), samples.end());
-  return samples[k];
-}
-
-double clockOverheadNs() {
-  std::vector<double> samples(100000);
-  for (double& s : samples) {
-    const auto t0 = Clock::now();
-    const auto t1 = Clock::now();
-    s = std::chrono::duration<double, std::nano>(t1 - t0).count();
-  }
-  return percentile(samples, 0.5);
-}
-
-Timing summarise(std::vector<double>& samples) {
-  Timing t;
-  double sum = 0.0;
-  for (double s : samples) sum += s;
-  t.mean_ns = sum / static_cast<double>(samples.size());
-  t.p99_ns = percentile(samples, 0.99);
-  t.p90_ns = percentile(samples, 0.90);
-  t.median_ns = percentile(samples, 0.5);
-  return t;
-}
-
 // One warm-up pass, then `passes` passes, each update timed alone.
 Timing timeUpdates(const Method& method, std::size_t count, int passes, double overhead_ns) {
   auto runner = method.make();
@@ -239,53 +212,11 @@ std::string formatTime(double ns) {
   return buffer;
 }
 
-// ---- Command line ---------------------------------------------------------------------------
-
-struct Options {
-  bool quick = false;
-  std::string config_path = LCDR_DEFAULT_CONFIG;
-  bool text_to_stderr = false;
-  std::vector<char*> benchmark_argv;
-};
-
-bool startsWith(const std::string& s, const std::string& prefix) { return s.compare(0, prefix.size(), prefix) == 0; }
-
-Options parseOptions(int argc, char** argv) {
-  static std::string quick_min_time = "--benchmark_min_time=0.02";
-  Options options;
-  const char* env = std::getenv("LCDR_BENCH_QUICK");
-  options.quick = env != nullptr && *env != '\0' && std::string(env) != "0";
-  bool has_min_time = false;
-  options.benchmark_argv.push_back(argv[0]);
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    if (arg == "--quick") {
-      options.quick = true;
-    } else if (startsWith(arg, "--config=")) {
-      options.config_path = arg.substr(9);
-    } else if (arg == "--config" && i + 1 < argc) {
-      options.config_path = argv[++i];
-    } else {
-      if (startsWith(arg, "--benchmark_min_time")) has_min_time = true;
-      if (startsWith(arg, "--benchmark_format=") && arg != "--benchmark_format=console") options.text_to_stderr = true;
-      options.benchmark_argv.push_back(argv[i]);
-    }
-  }
-  if (options.quick && !has_min_time) options.benchmark_argv.push_back(quick_min_time.data());
-  options.benchmark_argv.push_back(nullptr);
-  return options;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  Options options = parseOptions(argc, argv);
-  int bench_argc = static_cast<int>(options.benchmark_argv.size()) - 1;
-  benchmark::Initialize(&bench_argc, options.benchmark_argv.data());
-  if (benchmark::ReportUnrecognizedArguments(bench_argc, options.benchmark_argv.data())) {
-    std::fprintf(stderr, "usage: %s [--quick] [--config=PATH] [--benchmark_* flags]\n", argv[0]);
-    return 1;
-  }
+  lcdr::bench::Options options = lcdr::bench::parseOptions(argc, argv, LCDR_DEFAULT_CONFIG, kQuickMinTimeS);
+  if (!lcdr::bench::initializeBenchmark(options)) return 1;
   FILE* out = options.text_to_stderr ? stderr : stdout;
 
   lcdr::config::LcdrConfig config;
@@ -346,7 +277,7 @@ int main(int argc, char** argv) {
 
   // 3. Summary.
   const int passes = options.quick ? 1 : 5;
-  const double overhead_ns = clockOverheadNs();
+  const double overhead_ns = lcdr::bench::clockOverheadNs();
   std::fprintf(out, "\nTime per update: each timed with steady_clock, %d pass%s over the circle after one warm-up "
                "pass, clock overhead %.0f ns subtracted\n", passes, passes == 1 ? "" : "es", overhead_ns);
   std::fprintf(out, "  %-16s %11s %11s %11s %11s   target\n", "method", "median", "mean", "p90", "p99");

@@ -2,6 +2,8 @@
 // on a private LCM port, publishes CABLE_STATE and reads POSE_ESTIMATE and HEARTBEAT.
 // Every child process is stopped when the test ends, pass or fail.
 #include <chrono>
+#include <fstream>
+#include <iterator>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -17,6 +19,7 @@
 #include "lcdr/lcmio/node.h"
 #include "lcdr/model/robot_model.h"
 #include "lcdr/pose_estimate_t.hpp"
+#include "lcdr/tension/tension_solver.h"
 #include "lcdr/testing/process.h"
 
 namespace lcdr {
@@ -72,7 +75,8 @@ class EstimatorProcessTest : public ::testing::Test {
   }
 
   // Elastic encoders (the default config compensates stretch): the unstretched pay-out
-  // under 40 N per winch. With stretched = false, the geometric length (ideal cables).
+  // under the static-hold tensions at p_OM (moment-balanced, so the tilt correction
+  // predicts no tilt). With stretched = false, the geometric length (ideal cables).
   cable_state_t cableState(const Eigen::Vector3d& p_OM, std::int64_t utime, bool stretched = true) const {
     Eigen::VectorXd L;
     model_.winchLengths(p_OM, L);
@@ -83,10 +87,17 @@ class EstimatorProcessTest : public ::testing::Test {
     m.num_winches = 6;
     m.length_m.assign(L.data(), L.data() + 6);
     m.speed_mps.assign(6, 0.0);
-    m.tension_n.assign(6, 40.0);   // compensate_stretch is on: lengths stretch by T L / EA
+    tension::TensionSolver solver(9, config_.limits.t_min_n, config_.limits.t_max_n);
+    Eigen::VectorXd t, tw;
+    if (!solver.solve(model_.wrenchMatrix(p_OM), model_.requiredWrench(Eigen::Vector3d::Zero()), t).ok()) {
+      ADD_FAILURE() << "no static tensions at " << p_OM.transpose();
+      t = Eigen::VectorXd::Constant(9, 20.0);
+    }
+    model_.winchTensions(t, tw);
+    m.tension_n.assign(tw.data(), tw.data() + 6);   // compensate_stretch is on: lengths stretch by T L / EA
     for (int w = 0; w < 6 && stretched; ++w) {
       const double cables = static_cast<double>(model_.winchCables()[static_cast<std::size_t>(w)].size());
-      m.length_m[static_cast<std::size_t>(w)] /= 1.0 + 40.0 / (cables * config_.robot.cable_axial_stiffness_n);
+      m.length_m[static_cast<std::size_t>(w)] /= 1.0 + tw[w] / (cables * config_.robot.cable_axial_stiffness_n);
     }
     m.fault.assign(6, 0);
     m.drive_state.assign(6, cable_state_t::DRIVE_NONE);
@@ -102,7 +113,20 @@ TEST_F(EstimatorProcessTest, AnswersEveryCableStateWithItsSensorTime) {
   const std::string url = testing::privateLcmUrl(kAnswers);
   Recorder rec;
   auto node = listen(url, rec);
-  auto est = start(url, "estimator.log");
+  // Elastic readings of a translating platform with the tilt correction off: the
+  // correction would rightly read the unequal pair tensions off the centre as a tilt
+  // these synthetic lengths do not have (it is tested against the simulator in the
+  // library tests).
+  const std::string cfg = dir_.path() + "/no_tilt.yaml";
+  {
+    std::ifstream in(LCDR_DEFAULT_CONFIG);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string key = "compensate_tilt: true";
+    ASSERT_NE(text.find(key), std::string::npos);
+    text.replace(text.find(key), key.size(), "compensate_tilt: false");
+    std::ofstream(cfg) << text;
+  }
+  auto est = start(url, "estimator.log", {"--config", cfg});
   ASSERT_TRUE(pump(*node, [&] { return !rec.beats.empty(); })) << "no HEARTBEAT; log:\n" << est->log();
   EXPECT_EQ(rec.beats.front().state, heartbeat_t::STATE_STARTING);
 

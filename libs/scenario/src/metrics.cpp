@@ -26,6 +26,10 @@ Metrics computeMetrics(const std::vector<StepRecord>& steps, std::int64_t from_u
   m.max_tension_n = -std::numeric_limits<double>::infinity();
   for (const StepRecord& s : steps) {
     if (s.utime < from_utime || s.utime > to_utime) continue;
+    if (!s.has_truth || !s.has_status) {
+      ++m.incomplete_steps;
+      continue;
+    }
     const double e = (s.p_desired - s.p_true).norm();
     sum_sq += e * e;
     sum_sq_est += (s.p_estimated - s.p_true).squaredNorm();
@@ -44,10 +48,12 @@ Metrics computeMetrics(const std::vector<StepRecord>& steps, std::int64_t from_u
     // Peak of |error| after the step, then the last time it is above 2% of that peak.
     double peak = 0.0;
     for (const StepRecord& s : steps) {
+      if (!s.has_truth || !s.has_status) continue;
       if (s.utime >= *disturbance_utime && s.utime <= to_utime) peak = std::max(peak, (s.p_desired - s.p_true).norm());
     }
     double last_above = 0.0;
     for (const StepRecord& s : steps) {
+      if (!s.has_truth || !s.has_status) continue;
       if (s.utime < *disturbance_utime || s.utime > to_utime) continue;
       if ((s.p_desired - s.p_true).norm() > 0.02 * peak) last_above = (s.utime - *disturbance_utime) * 1e-6;
     }
@@ -73,6 +79,7 @@ std::string toJson(const Metrics& m, const std::string& scenario_name) {
   o << "{\n";
   o << "  \"scenario\": \"" << scenario_name << "\",\n";
   o << "  \"steps\": " << m.steps << ",\n";
+  o << "  \"incomplete_steps\": " << m.incomplete_steps << ",\n";
   o << "  \"rms_error_m\": " << num(m.rms_error_m) << ",\n";
   o << "  \"max_error_m\": " << num(m.max_error_m) << ",\n";
   o << "  \"rms_estimation_error_m\": " << num(m.rms_estimation_error_m) << ",\n";
@@ -103,6 +110,7 @@ void writeStepsCsv(const std::vector<StepRecord>& steps, const std::string& path
          "min_tension_n,max_tension_n\n";
   char line[512];
   for (const StepRecord& s : steps) {
+    if (!s.has_truth || !s.has_status) continue;   // a record lost on the way
     std::snprintf(line, sizeof line, "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g,%.6g\n", s.utime * 1e-6,
                   s.p_true.x(), s.p_true.y(), s.p_true.z(), s.p_desired.x(), s.p_desired.y(), s.p_desired.z(),
                   s.p_estimated.x(), s.p_estimated.y(), s.p_estimated.z(), s.min_tension_n, s.max_tension_n);

@@ -159,12 +159,14 @@ RunResult runScenario(const RunOptions& options) {
     s.p_true = Eigen::Vector3d(t.position_m[0], t.position_m[1], t.position_m[2]);
     s.min_tension_n = *std::min_element(t.tension_n.begin(), t.tension_n.end());
     s.max_tension_n = *std::max_element(t.tension_n.begin(), t.tension_n.end());
+    s.has_truth = true;
   });
   node.subscribe<controller_status_t>(channels::CONTROLLER_STATUS, [&](const controller_status_t& c) {
     StepRecord& s = steps[c.sensor_utime];
     s.utime = c.sensor_utime;
     s.p_desired = Eigen::Vector3d(c.desired_position_m[0], c.desired_position_m[1], c.desired_position_m[2]);
     s.p_estimated = Eigen::Vector3d(c.estimated_position_m[0], c.estimated_position_m[1], c.estimated_position_m[2]);
+    s.has_status = true;
   });
   node.subscribe<planner_status_t>(channels::PLANNER_STATUS, [&](const planner_status_t& p) {
     if (p.request_id != 1) return;

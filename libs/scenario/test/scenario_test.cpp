@@ -72,10 +72,15 @@ TEST(Metrics, TrackingErrorTensionsAndSettling) {
     s.p_estimated = s.p_true;
     s.min_tension_n = 20.0 + t;
     s.max_tension_n = 100.0 - t;
+    s.has_truth = s.has_status = true;
     steps.push_back(s);
   }
+  // A step whose CONTROLLER_STATUS was lost (all zero) must not count as an error.
+  steps[2000].p_desired.setZero();
+  steps[2000].has_status = false;
   const Metrics m = computeMetrics(steps, 500'000, 3'000'000, 1'000'000);
-  EXPECT_EQ(m.steps, 2501);
+  EXPECT_EQ(m.steps, 2500);
+  EXPECT_EQ(m.incomplete_steps, 1);
   EXPECT_DOUBLE_EQ(m.max_error_m, 1e-3);
   EXPECT_DOUBLE_EQ(m.min_tension_n, 20.5);
   EXPECT_DOUBLE_EQ(m.max_tension_n, 99.5);
@@ -83,7 +88,7 @@ TEST(Metrics, TrackingErrorTensionsAndSettling) {
   ASSERT_TRUE(m.settling_time_s.has_value());
   EXPECT_NEAR(*m.settling_time_s, std::log(50.0) / 20.0, 1e-3);
   // RMS of the exponential over the window, by its closed form (sampled at 1 kHz).
-  const double rms = std::sqrt((1e-6 / 40.0) * 1000.0 / 2501.0);
+  const double rms = std::sqrt((1e-6 / 40.0) * 1000.0 / 2500.0);
   EXPECT_NEAR(m.rms_error_m, rms, 0.02 * rms);
   EXPECT_EQ(m.rms_estimation_error_m, 0.0);
 }

@@ -20,10 +20,13 @@ struct StepRecord {
   Eigen::Vector3d p_desired = Eigen::Vector3d::Zero();
   Eigen::Vector3d p_estimated = Eigen::Vector3d::Zero();
   double min_tension_n = 0.0, max_tension_n = 0.0;   ///< true tensions of the step
+  bool has_truth = false;    ///< SIM_TRUTH of the step was received
+  bool has_status = false;   ///< CONTROLLER_STATUS of the step was received
 };
 
 struct Metrics {
   int steps = 0;                       ///< steps inside the mission window
+  int incomplete_steps = 0;            ///< steps left out: SIM_TRUTH or CONTROLLER_STATUS not received
   double rms_error_m = 0.0;            ///< |p_desired - p_true| over the mission
   double max_error_m = 0.0;
   double rms_estimation_error_m = 0.0; ///< |p_estimated - p_true|
@@ -36,7 +39,9 @@ struct Metrics {
   double sim_realtime_factor = 0.0;
 };
 
-/// Computes the tracking, tension and settling figures over [from_utime, to_utime]. The
+/// Computes the tracking, tension and settling figures over [from_utime, to_utime], from
+/// the steps with both records (a datagram lost on the way to the recorder must not
+/// read as a 0.4 m error; such steps are counted as incomplete). The
 /// settling time is measured from `disturbance_utime` until |error| stays below 2% of
 /// its peak (lcdr-model.md §6), with the error taken relative to the error just before
 /// the step (so the tiny tracking error does not count).
