@@ -91,7 +91,10 @@ estimator:
   robust_loss_scale: 3.0              # Cauchy loss scale, in encoder sigmas
   max_iterations: 10                  # Ceres iterations per update
   fault_threshold_sigma: 40.0         # residual beyond this many sigmas: that winch is excluded (stuck/jumping encoder)
-  accel_noise_mps2: 5.0               # Kalman filter process noise (white acceleration); higher = noisier velocity
+  # Kalman filter process noise (white acceleration). With elastic cables the loop is
+  # sensitive to it: 15..25 settle the paper's disturbance in 0.22 s; 10..12 leave a slow
+  # tail above 2 % of the peak; <= 2 (lag) or >= 30 (velocity noise) destabilise it.
+  accel_noise_mps2: 20.0
   compensate_stretch: true            # encoder length + T L / EA: the geometric length under tension T
   # Elastic cables on torque-driven drums: the two cables of a pair share a free length, so
   # they carry the different tensions the moment balance needs only through a small tilt of

@@ -26,5 +26,5 @@ lcdr_add_test(e2e
     EndToEnd.PaperCircleIdealCables
     EndToEnd.PaperCircleElasticCables
     EndToEnd.PaperDisturbanceSettlesWithinPoint3Seconds
-    EndToEnd.ElasticDisturbanceIsRejectedWithoutSlack)
+    EndToEnd.ElasticDisturbanceSettlesWithinPoint3Seconds)
 add_dependencies(lcdr-test-e2e lcdr-run lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner)

@@ -71,18 +71,11 @@ TEST(EndToEnd, PaperDisturbanceSettlesWithinPoint3Seconds) {
   EXPECT_GT(metric(m, "disturbance_peak_error_m"), 0.5e-3);   // the step did push
 }
 
-// With elastic cables the step is rejected without a slack cable and the error falls
-// from ~1.8 mm to the estimation error within 0.3 s, but it does not stay below 2% of the
-// peak (36 um) that soon: while the push is on, the platform tilts by a few mrad (the
-// shared drums can only give a pair unequal tensions through a tilt) and the
-// translation-only estimator is biased by ~0.1 mm. The settling time is reported in
-// metrics.json; this test checks what is met (see the issue note).
-TEST(EndToEnd, ElasticDisturbanceIsRejectedWithoutSlack) {
+TEST(EndToEnd, ElasticDisturbanceSettlesWithinPoint3Seconds) {
   const std::string m = runScenario("disturbance_elastic", 43);
-  EXPECT_GT(metric(m, "disturbance_peak_error_m"), 0.5e-3);
-  EXPECT_LT(metric(m, "disturbance_peak_error_m"), 3e-3);
-  EXPECT_GT(metric(m, "min_tension_n"), 0.0);   // no slack cable
-  EXPECT_LE(metric(m, "rms_error_m"), 0.5e-3);
+  EXPECT_LE(metric(m, "settling_time_s"), 0.3);
+  EXPECT_GT(metric(m, "disturbance_peak_error_m"), 0.5e-3);   // the step did push
+  EXPECT_GT(metric(m, "min_tension_n"), 0.0);                 // no slack cable
 }
 
 }  // namespace
