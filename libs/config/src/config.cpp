@@ -85,6 +85,15 @@ class MapReader {
     return static_cast<int>(v);
   }
 
+  bool boolean(const std::string& name) {
+    const YAML::Node n = required(name);
+    try {
+      return n.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(key(name), "must be true or false, got " + describe(n));
+    }
+  }
+
   std::string string(const std::string& name) {
     const YAML::Node n = required(name);
     if (!n.IsScalar() || n.Scalar().empty()) {
@@ -317,12 +326,7 @@ SimConfig parseSim(MapReader& r) {
   } else {
     fail(r.key("cable_model"), "must be 'ideal' or 'elastic', got '" + model + "'");
   }
-  const YAML::Node q = r.required("quantize_encoders");
-  try {
-    sim.quantize_encoders = q.as<bool>();
-  } catch (const YAML::Exception&) {
-    fail(r.key("quantize_encoders"), "must be true or false, got " + describe(q));
-  }
+  sim.quantize_encoders = r.boolean("quantize_encoders");
   sim.encoder_noise_counts = r.nonNegative("encoder_noise_counts");
   sim.speed_noise_mps = r.nonNegative("speed_noise_mps");
   sim.tension_noise_n = r.nonNegative("tension_noise_n");
@@ -338,18 +342,8 @@ EstimatorConfig parseEstimator(MapReader& r) {
   e.max_iterations = r.integer("max_iterations", 1);
   e.fault_threshold_sigma = r.positive("fault_threshold_sigma");
   e.accel_noise_mps2 = r.positive("accel_noise_mps2");
-  const YAML::Node n = r.required("compensate_stretch");
-  try {
-    e.compensate_stretch = n.as<bool>();
-  } catch (const YAML::Exception&) {
-    fail(r.key("compensate_stretch"), "must be true or false, got " + describe(n));
-  }
-  const YAML::Node tilt = r.required("compensate_tilt");
-  try {
-    e.compensate_tilt = tilt.as<bool>();
-  } catch (const YAML::Exception&) {
-    fail(r.key("compensate_tilt"), "must be true or false, got " + describe(tilt));
-  }
+  e.compensate_stretch = r.boolean("compensate_stretch");
+  e.compensate_tilt = r.boolean("compensate_tilt");
   e.model_sigma_m = r.nonNegative("model_sigma_m");
   e.elastic_model_sigma_m = r.nonNegative("elastic_model_sigma_m");
   return e;

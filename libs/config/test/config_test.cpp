@@ -141,6 +141,11 @@ TEST(Config, UnknownCableModel) {
   expectError("cable_model: ideal", "cable_model: rubber", {"sim.cable_model must be 'ideal' or 'elastic', got 'rubber'"});
 }
 
+TEST(Config, BooleanMustBeTrueOrFalse) {
+  expectError("compensate_tilt: true", "compensate_tilt: maybe",
+              {"estimator.compensate_tilt must be true or false, got 'maybe'"});
+}
+
 TEST(Config, MissingSection) {
   expectError("\nrates:(.|\n)*", "\n", {"rates is missing"});
   expectError("\nsim:(.|\n)*", "\n", {"sim is missing"});
