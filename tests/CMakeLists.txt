@@ -19,7 +19,7 @@ add_dependencies(lcdr-test-sim_process lcdr-sim)
 # The paper's scenarios through the real processes (lcdr-run -> lcdr-launch -> the chain).
 lcdr_add_test(e2e
   SOURCES e2e_scenarios_test.cpp
-  DEPS lcdr::test_support
+  DEPS lcdr::test_support PkgConfig::LCM
   LABELS e2e
   TIMEOUT 600
   CASES

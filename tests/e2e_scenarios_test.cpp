@@ -3,11 +3,13 @@
 // paper's scenarios. Each scenario has its own LCM port (slots 40..49).
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
 
 #include "lcdr/testing/process.h"
 
@@ -44,6 +46,20 @@ std::string runScenario(const std::string& name, int slot) {
   std::stringstream ss;
   ss << in.rdbuf();
   std::printf("%s metrics:\n%s", name.c_str(), ss.str().c_str());
+  // Every run is recorded with lcm-logger: all channels, every step.
+  std::map<std::string, int> events;
+  {
+    lcm::LogFile log(out + "/run.lcmlog", "r");
+    EXPECT_TRUE(log.good()) << "no run.lcmlog";
+    for (const lcm::LogEvent* e = log.good() ? log.readNextEvent() : nullptr; e != nullptr; e = log.readNextEvent()) {
+      ++events[e->channel];
+    }
+  }
+  for (const char* channel : {"CABLE_STATE", "CABLE_CMD", "POSE_ESTIMATE", "CONTROLLER_STATUS", "SIM_TRUTH",
+                              "TRAJECTORY", "MISSION_REQUEST", "PLANNER_STATUS", "HEARTBEAT"}) {
+    EXPECT_GT(events[channel], 0) << channel << " not recorded";
+  }
+  EXPECT_GE(events["SIM_TRUTH"], metric(ss.str(), "steps")) << "the log misses steps";
   // A datagram or two may be lost on the way to the recorder under load; more would
   // make the figures meaningless.
   EXPECT_LT(metric(ss.str(), "incomplete_steps"), 50) << ss.str();

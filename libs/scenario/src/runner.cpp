@@ -182,8 +182,13 @@ RunResult runScenario(const RunOptions& options) {
                                    "--set", std::string("CABLE_MODEL=") + config::toString(scenario.cable_model),
                                    "--set", "START_POS=" + vec(scenario.start_pos_m), "--set", "SIM_MODE=lockstep",
                                    "--set", "DURATION=0"};
-  log("lcdr-run: %s: launching %s on %s (log: %s/launch.log)\n", scenario.name.c_str(), options.manifest.c_str(),
-      url.c_str(), options.out_dir.c_str());
+  // Record everything on the bus with the real lcm-logger (--lcm-url=: the short -l is
+  // broken in LCM 1.3.1), started before the deployment so no message is missed.
+  const std::string log_path = options.out_dir + "/run.lcmlog";
+  Deployment recorder({LCDR_LCM_LOGGER, "--lcm-url=" + url, "--force", "--quiet", log_path},
+                      options.out_dir + "/logger.log");
+  log("lcdr-run: %s: launching %s on %s (log: %s/launch.log, recording %s)\n", scenario.name.c_str(),
+      options.manifest.c_str(), url.c_str(), options.out_dir.c_str(), log_path.c_str());
   Deployment deployment(argv, options.out_dir + "/launch.log");
 
   const auto wall_start = std::chrono::steady_clock::now();
@@ -267,9 +272,11 @@ RunResult runScenario(const RunOptions& options) {
         break;
     }
   }
-  // Let the last answers arrive, then stop the deployment.
+  // Let the last answers arrive, then stop the deployment and the recorder.
   for (int i = 0; i < 10; ++i) node.handle(5);
   deployment.stop();
+  for (int i = 0; i < 20; ++i) node.handle(5);   // the deployment's last heartbeats reach the log
+  recorder.stop();
   (void)completed;
   (void)disturbance_sent;
 
