@@ -185,8 +185,23 @@ RunResult runScenario(const RunOptions& options) {
   // Record everything on the bus with the real lcm-logger (--lcm-url=: the short -l is
   // broken in LCM 1.3.1), started before the deployment so no message is missed.
   const std::string log_path = options.out_dir + "/run.lcmlog";
-  Deployment recorder({LCDR_LCM_LOGGER, "--lcm-url=" + url, "--force", "--quiet", log_path},
+  Deployment recorder({LCDR_LCM_LOGGER, "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20", log_path},
                       options.out_dir + "/logger.log");
+  // Wait until it records: announce the run on LCDR_RUN until the log file has data.
+  {
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    const std::string hello = "lcdr-run " + scenario.name;
+    std::error_code ec;
+    while (!(std::filesystem::exists(log_path, ec) && std::filesystem::file_size(log_path, ec) > 0)) {
+      if (!recorder.running() || std::chrono::steady_clock::now() > give_up) {
+        result.exit_code = 2;
+        result.message = "lcm-logger did not start recording, see " + options.out_dir + "/logger.log";
+        return result;
+      }
+      node.lcm().publish("LCDR_RUN", hello.data(), static_cast<unsigned>(hello.size()));
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
   log("lcdr-run: %s: launching %s on %s (log: %s/launch.log, recording %s)\n", scenario.name.c_str(),
       options.manifest.c_str(), url.c_str(), options.out_dir.c_str(), log_path.c_str());
   Deployment deployment(argv, options.out_dir + "/launch.log");
