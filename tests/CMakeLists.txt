@@ -7,6 +7,7 @@
 #   20..29  planner process tests (libs/planning/test/: 20, 21; tools/mission/test/: 25, 26)
 #   30..39  controller process tests (libs/control/test/)
 #   40..59  end-to-end tests (tests/)
+#   50..51  record and replay (tests/record_replay_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
 
 add_subdirectory(support)
@@ -28,3 +29,11 @@ lcdr_add_test(e2e
     EndToEnd.PaperDisturbanceSettlesWithinPoint3Seconds
     EndToEnd.ElasticDisturbanceSettlesWithinPoint3Seconds)
 add_dependencies(lcdr-test-e2e lcdr-run lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner)
+
+# lcdr-launch --record (lcm-logger) and lcm-logplayer replay (slots 50, 51).
+lcdr_add_test(record_replay
+  SOURCES record_replay_test.cpp
+  DEPS lcdr::test_support lcdr::lcmio PkgConfig::LCM
+  TIMEOUT 120)
+add_dependencies(lcdr-test-record_replay lcdr-launch lcdr-sim)
+target_compile_definitions(lcdr-test-record_replay PRIVATE LCDR_LCM_LOGPLAYER="${LCM_LOGPLAYER_EXECUTABLE}")

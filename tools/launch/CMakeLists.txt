@@ -6,3 +6,4 @@ lcdr_add_executable(launch
   DEPS
     lcdr::launch
     CLI11::CLI11)
+target_compile_definitions(lcdr-launch PRIVATE LCDR_LCM_LOGGER="${LCM_LOGGER_EXECUTABLE}")

@@ -47,6 +47,8 @@ int main(int argc, char** argv) {
   app.add_option("--bin-dir", settings.bin_dir, "where bare lcdr-* commands are found, ${LCDR_BIN}")
       ->capture_default_str();
   app.add_flag("--dry-run", dry_run, "print the resolved commands and exit");
+  std::string record;
+  app.add_option("--record", record, "record every channel with lcm-logger into this log file");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -59,6 +61,7 @@ int main(int argc, char** argv) {
     settings.sets = parseSetArguments(sets);
     settings.environment = currentEnvironment();
     deployment = resolveDeployment(loadManifest(manifest_path), settings);
+    if (!record.empty()) addRecorder(deployment, record, LCDR_LCM_LOGGER);
   } catch (const ManifestError& e) {
     std::cerr << "lcdr-launch: " << e.what() << "\n";
     return 2;

@@ -366,6 +366,16 @@ Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& set
   return d;
 }
 
+void addRecorder(Deployment& deployment, const std::string& log_path, const std::string& logger) {
+  ProcessSpec spec;
+  spec.name = "recorder";
+  // --lcm-url= (the short -l is broken in LCM 1.3.1); all channels.
+  spec.argv = {logger, "--lcm-url=" + deployment.lcm_url, "--force", "--quiet", log_path};
+  spec.env.push_back(std::string(kLcmUrlVariable) + "=" + deployment.lcm_url);
+  spec.required = false;   // a recorder that dies is reported; the robot keeps running
+  deployment.processes.insert(deployment.processes.begin(), std::move(spec));
+}
+
 std::string shellQuote(const std::string& word) {
   if (word.empty()) return "''";
   bool safe = true;

@@ -110,6 +110,10 @@ struct Deployment {
 /// Expands and resolves `manifest` with `settings`. Throws ManifestError.
 Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& settings);
 
+/// Adds `logger` (lcm-logger) recording every channel of the deployment's URL into
+/// `log_path` as the first process, not required: `lcdr-launch --record FILE`.
+void addRecorder(Deployment& deployment, const std::string& log_path, const std::string& logger);
+
 /// The resolved commands, one line per process, shell-quoted so they can be pasted
 /// (what `lcdr-launch --dry-run` prints):
 ///   lcm_url: udpm://239.255.76.67:7667?ttl=0
