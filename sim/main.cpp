@@ -9,20 +9,20 @@
 #include <CLI/CLI.hpp>
 
 #include "lcdr/cli/args.h"
+#include "lcdr/cli/service.h"
 #include "lcdr/config/config.h"
 #include "lcdr/lcmio/node.h"
 #include "lcdr/simulator/simulator_node.h"
 
 int main(int argc, char** argv) {
   using namespace lcdr;
-  CLI::App app{"lcdr-sim: ODE physics simulator of the LCDR cable robot (CABLE_CMD in, CABLE_STATE out)"};
-  std::string config_path = LCDR_DEFAULT_CONFIG;
+  CLI::App app{"lcdr-sim: ODE physics simulator of the LCDR cable robot (CABLE_CMD in, CABLE_STATE out)", "lcdr-sim"};
+  cli::ServiceArgs args{LCDR_DEFAULT_CONFIG, "", "sim"};
+  cli::addServiceOptions(app, args);
   std::string mode = "realtime", cable_model, start_pos = "0,0,-0.4", initial = "static";
-  std::string lcm_url, name = "sim";
   double duration_s = 0.0, lockstep_timeout_ms = 0.0;
   std::string dist_force, dist_torque;
   double dist_start_s = -1.0, dist_duration_s = 0.0;
-  app.add_option("--config", config_path, "robot configuration (YAML)")->capture_default_str();
   app.add_option("--mode", mode, "realtime (paced to the wall clock) or lockstep (wait for each CABLE_CMD)")
       ->check(CLI::IsMember({"realtime", "lockstep"}))
       ->capture_default_str();
@@ -41,14 +41,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--disturbance-force", dist_force, "its force FX,FY,FZ [N] in {O}");
   app.add_option("--disturbance-torque", dist_torque, "its torque TX,TY,TZ [N m] in {O}");
-  app.add_option("--lcm-url", lcm_url, "LCM URL (default: $LCM_DEFAULT_URL, else loopback ttl=0)");
-  app.add_option("--name", name, "process name in HEARTBEAT")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  if (const auto code = cli::parse(app, argc, argv, args)) return *code;
 
   simulator::SimOptions options;
   config::LcdrConfig config;
   try {
-    config = config::loadConfig(config_path);
+    config = config::loadConfig(args.config_path);
     options.mode = mode == "lockstep" ? simulator::TimeMode::kLockstep : simulator::TimeMode::kRealtime;
     options.cable_model = config.sim.cable_model;
     if (cable_model == "elastic") options.cable_model = config::CableModel::kElastic;
@@ -69,15 +67,15 @@ int main(int argc, char** argv) {
     }
   } catch (const config::ConfigError& e) {
     std::cerr << "lcdr-sim: " << e.what() << "\n";
-    return 2;
+    return cli::kExitUsage;
   } catch (const cli::ArgumentError& e) {
     std::cerr << "lcdr-sim: " << e.what() << "\n";
-    return 2;
+    return cli::kExitUsage;
   }
 
   try {
     lcmio::installStopSignals();
-    lcmio::Node node(name, lcmio::lcmUrl(lcm_url));
+    lcmio::Node node(args.name, lcmio::lcmUrl(args.lcm_url));
     simulator::SimulatorNode sim(config, options, node);
     std::fprintf(stderr, "lcdr-sim: %s, %s cables, start (%g, %g, %g), on %s\n", mode.c_str(),
                  config::toString(options.cable_model), options.start_pos.x(), options.start_pos.y(),
@@ -91,7 +89,7 @@ int main(int argc, char** argv) {
                  static_cast<long long>(sim.guard().rejected()), static_cast<long long>(stats.overruns));
   } catch (const std::exception& e) {
     std::cerr << "lcdr-sim: " << e.what() << "\n";
-    return 1;
+    return cli::kExitRuntime;
   }
   return 0;
 }

@@ -1,1 +1,1 @@
-lcdr_add_executable(controller SOURCES main.cpp DEPS lcdr::control CLI11::CLI11)
+lcdr_add_executable(controller SOURCES main.cpp DEPS lcdr::cli lcdr::control)

@@ -1,2 +1,2 @@
 # lcdr-estimator: the pose estimator process; the logic is in libs/estimation.
-lcdr_add_executable(estimator SOURCES main.cpp DEPS lcdr::estimation lcdr::config lcdr::lcmio CLI11::CLI11)
+lcdr_add_executable(estimator SOURCES main.cpp DEPS lcdr::cli lcdr::estimation lcdr::lcmio)

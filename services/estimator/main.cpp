@@ -12,38 +12,25 @@
 
 #include <CLI/CLI.hpp>
 
+#include "lcdr/cli/service.h"
 #include "lcdr/config/config.h"
 #include "lcdr/estimation/estimator_node.h"
 #include "lcdr/lcmio/node.h"
 
-namespace {
-constexpr int kExitRuntime = 1;
-constexpr int kExitUsage = 2;
-}  // namespace
-
 int main(int argc, char** argv) {
   using namespace lcdr;
-  CLI::App app{"lcdr-estimator: platform position from the winch lengths (CABLE_STATE in, POSE_ESTIMATE out)"};
-  std::string config_path = LCDR_DEFAULT_CONFIG;
-  std::string lcm_url, name = "estimator", cable_model;
-  app.add_option("--config", config_path, "robot configuration (YAML)")->capture_default_str();
+  CLI::App app{"lcdr-estimator: platform position from the winch lengths (CABLE_STATE in, POSE_ESTIMATE out)",
+               "lcdr-estimator"};
+  cli::ServiceArgs args{LCDR_DEFAULT_CONFIG, "", "estimator"};
+  cli::addServiceOptions(app, args);
+  std::string cable_model;
   app.add_option("--cable-model", cable_model,
                  "what the encoders measure: ideal (inextensible cables, the geometric length: no stretch "
                  "compensation) or elastic (the unstretched pay-out: compensate); default: "
                  "estimator.compensate_stretch of the config")
       ->check(CLI::IsMember({"ideal", "elastic"}));
-  app.add_option("--lcm-url", lcm_url, "LCM URL (default: $LCM_DEFAULT_URL, else loopback ttl=0)");
-  app.add_option("--name", name, "process name in HEARTBEAT")->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);   // prints the help, or the error to stderr
-    return code == 0 ? 0 : kExitUsage;
-  }
-  if (name.empty()) {
-    std::cerr << "lcdr-estimator: --name must not be empty\n";
-    return kExitUsage;
-  }
+  if (const auto code = cli::parse(app, argc, argv, args)) return *code;
+  const std::string& config_path = args.config_path;
 
   config::LcdrConfig config;
   try {
@@ -56,15 +43,15 @@ int main(int argc, char** argv) {
     estimation::Estimator probe(config);   // refuses unusable estimator settings up front
   } catch (const config::ConfigError& e) {
     std::cerr << "lcdr-estimator: " << e.what() << "\n";
-    return kExitUsage;
+    return cli::kExitUsage;
   } catch (const std::invalid_argument& e) {
     std::cerr << "lcdr-estimator: " << config_path << ": " << e.what() << "\n";
-    return kExitUsage;
+    return cli::kExitUsage;
   }
 
   try {
     lcmio::installStopSignals();
-    lcmio::Node node(name, lcmio::lcmUrl(lcm_url));
+    lcmio::Node node(args.name, lcmio::lcmUrl(args.lcm_url));
     estimation::EstimatorNode estimator(config, node);
     std::fprintf(stderr, "lcdr-estimator: %d winches, sigma %.3g m, stretch compensation %s, on %s\n",
                  estimator.estimator().model().numWinches(), estimator.estimator().sigma()[0],
@@ -76,7 +63,7 @@ int main(int argc, char** argv) {
                  static_cast<long long>(c.value("lost")), static_cast<long long>(c.value("rejected_msgs")));
   } catch (const std::exception& e) {
     std::cerr << "lcdr-estimator: " << e.what() << "\n";
-    return kExitRuntime;
+    return cli::kExitRuntime;
   }
   return 0;
 }

@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "lcdr/cli/service.h"
 #include "lcdr/config/config.h"
 #include "lcdr/lcmio/node.h"
 #include "lcdr/planning/planner_node.h"
@@ -15,30 +16,22 @@
 int main(int argc, char** argv) {
   using namespace lcdr;
   CLI::App app{"lcdr-planner: plans and checks the LCDR's missions (MISSION_REQUEST in, TRAJECTORY and "
-               "PLANNER_STATUS out)"};
-  std::string config_path = LCDR_DEFAULT_CONFIG;
-  std::string lcm_url, name = "planner";
-  app.add_option("--config", config_path, "robot configuration (YAML)")->capture_default_str();
-  app.add_option("--lcm-url", lcm_url, "LCM URL (default: $LCM_DEFAULT_URL, else loopback ttl=0)");
-  app.add_option("--name", name, "process name in HEARTBEAT")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
-
-  config::LcdrConfig config;
-  try {
-    config = config::loadConfig(config_path);
-  } catch (const config::ConfigError& e) {
-    std::cerr << "lcdr-planner: " << e.what() << "\n";
-    return 2;
-  }
+               "PLANNER_STATUS out)", "lcdr-planner"};
+  cli::ServiceArgs args{LCDR_DEFAULT_CONFIG, "", "planner"};
+  cli::addServiceOptions(app, args);
+  if (const auto code = cli::parse(app, argc, argv, args)) return *code;
+  const auto loaded = cli::loadConfigOrReport("lcdr-planner", args.config_path);
+  if (!loaded) return cli::kExitUsage;
+  const config::LcdrConfig& config = *loaded;
 
   try {
     lcmio::installStopSignals();
-    lcmio::Node node(name, lcmio::lcmUrl(lcm_url));
+    lcmio::Node node(args.name, lcmio::lcmUrl(args.lcm_url));
     planning::PlannerNodeOptions options;
     // Trajectory ids above those of any earlier run of the planner (see Planner).
     options.first_trajectory_id = lcmio::wallUtime();
     planning::PlannerNode planner(config, node, options);
-    std::fprintf(stderr, "lcdr-planner: '%s' on %s\n", name.c_str(), node.url().c_str());
+    std::fprintf(stderr, "lcdr-planner: '%s' on %s\n", args.name.c_str(), node.url().c_str());
     planner.run();
     std::fprintf(stderr, "lcdr-planner: %lld requests, %lld accepted, %lld rejected, %lld rejected messages\n",
                  static_cast<long long>(node.counters().value("requests")),
@@ -47,10 +40,10 @@ int main(int argc, char** argv) {
                  static_cast<long long>(node.counters().value("rejected_msgs")));
   } catch (const config::ConfigError& e) {
     std::cerr << "lcdr-planner: " << e.what() << "\n";
-    return 2;
+    return cli::kExitUsage;
   } catch (const std::exception& e) {
     std::cerr << "lcdr-planner: " << e.what() << "\n";
-    return 1;
+    return cli::kExitRuntime;
   }
   return 0;
 }

@@ -138,7 +138,8 @@ void ControllerNode::publish(const Output& out) {
   const int m = static_cast<int>(out.cable_tension_n.size());
   const int n_w = static_cast<int>(out.winch_tension_n.size());
 
-  cable_cmd_t cmd{};
+  // Members, so that after the first step the 1 kHz loop allocates nothing here.
+  cable_cmd_t& cmd = cmd_msg_;
   cmd.utime = out.sensor_utime;
   cmd.sensor_utime = out.sensor_utime;
   cmd.mode = static_cast<std::int8_t>(out.mode);
@@ -151,7 +152,7 @@ void ControllerNode::publish(const Output& out) {
   cmd.solve_status = static_cast<std::int8_t>(out.solve_status);
   node_.publish(channels::CABLE_CMD, cmd);
 
-  controller_status_t st{};
+  controller_status_t& st = status_msg_;
   st.utime = out.sensor_utime;
   st.sensor_utime = out.sensor_utime;
   st.mode = static_cast<std::int8_t>(out.mode);

@@ -126,7 +126,9 @@ void SimulatorNode::publishStep() {
   const int n_w = sim_.model().numWinches();
   const int m = sim_.model().numCables();
 
-  cable_state_t state{};
+  // The messages are members: after the first step their arrays have capacity and the
+  // 1 kHz loop allocates nothing here.
+  cable_state_t& state = last_state_;
   state.utime = step_utime_us_;
   state.source = cable_state_t::SOURCE_SIMULATOR;
   state.actuator_mode = guard_.actuatorMode();
@@ -143,9 +145,8 @@ void SimulatorNode::publishStep() {
   state.rejected_cmds = static_cast<std::int32_t>(guard_.rejected());
   state.missed_deadlines = static_cast<std::int32_t>(stats_.missed_deadlines);
   node_.publish(channels::CABLE_STATE, state);
-  last_state_ = state;
 
-  sim_truth_t t{};
+  sim_truth_t& t = truth_msg_;
   t.utime = step_utime_us_;
   for (int i = 0; i < 3; ++i) {
     t.position_m[i] = truth.p_OM[i];

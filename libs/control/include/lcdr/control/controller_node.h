@@ -15,7 +15,9 @@
 #include <cstdint>
 #include <string>
 
+#include "lcdr/cable_cmd_t.hpp"
 #include "lcdr/cable_state_t.hpp"
+#include "lcdr/controller_status_t.hpp"
 #include "lcdr/config/config.h"
 #include "lcdr/control/controller.h"
 #include "lcdr/control_mode_t.hpp"
@@ -58,6 +60,8 @@ class ControllerNode {
   std::int64_t& rejected_;
   std::int64_t& steps_;
   std::int64_t& stale_;
+  cable_cmd_t cmd_msg_{};
+  controller_status_t status_msg_{};
 };
 
 }  // namespace lcdr::control

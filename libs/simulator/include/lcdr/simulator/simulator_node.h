@@ -27,6 +27,7 @@
 #include "lcdr/lcmio/node.h"
 #include "lcdr/physics/platform_sim.h"
 #include "lcdr/sim_disturbance_t.hpp"
+#include "lcdr/sim_truth_t.hpp"
 
 namespace lcdr::simulator {
 
@@ -97,7 +98,8 @@ class SimulatorNode {
   SimStats stats_;
   std::int64_t& rejected_disturbances_;
   std::int64_t& republished_;
-  cable_state_t last_state_{};
+  cable_state_t last_state_{};   // the step's CABLE_STATE (also what is repeated)
+  sim_truth_t truth_msg_{};
 };
 
 }  // namespace lcdr::simulator

@@ -1,0 +1,33 @@
+// The command line every LCDR process shares: --config, --lcm-url, --name, and one rule
+// for exit codes (0 help, 2 bad arguments or config, 1 run-time failure).
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "lcdr/config/config.h"
+
+namespace lcdr::cli {
+
+inline constexpr int kExitRuntime = 1;
+inline constexpr int kExitUsage = 2;
+
+struct ServiceArgs {
+  std::string config_path;   ///< defaults to the repository's config/lcdr.yaml
+  std::string lcm_url;       ///< empty: $LCM_DEFAULT_URL, else the loopback default
+  std::string name;          ///< process name in HEARTBEAT
+};
+
+/// Adds --config, --lcm-url and --name to `app`, with `args`' values as defaults.
+void addServiceOptions(CLI::App& app, ServiceArgs& args);
+
+/// Parses; returns an exit code to return from main() (0 after --help, kExitUsage on an
+/// error, which CLI11 has printed), or nothing to go on. Also refuses an empty --name.
+std::optional<int> parse(CLI::App& app, int argc, char** argv, const ServiceArgs& args);
+
+/// Loads the config; on a ConfigError prints "<program>: <message>" and returns nothing.
+std::optional<config::LcdrConfig> loadConfigOrReport(const std::string& program, const std::string& path);
+
+}  // namespace lcdr::cli

@@ -1,0 +1,36 @@
+#include "lcdr/cli/service.h"
+
+#include <iostream>
+
+namespace lcdr::cli {
+
+void addServiceOptions(CLI::App& app, ServiceArgs& args) {
+  app.add_option("--config", args.config_path, "robot configuration (YAML)")->capture_default_str();
+  app.add_option("--lcm-url", args.lcm_url, "LCM URL (default: $LCM_DEFAULT_URL, else loopback ttl=0)");
+  app.add_option("--name", args.name, "process name in HEARTBEAT")->capture_default_str();
+}
+
+std::optional<int> parse(CLI::App& app, int argc, char** argv, const ServiceArgs& args) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);   // prints the help, or the error to stderr
+    return code == 0 ? 0 : kExitUsage;
+  }
+  if (args.name.empty()) {
+    std::cerr << app.get_name() << ": --name must not be empty\n";
+    return kExitUsage;
+  }
+  return std::nullopt;
+}
+
+std::optional<config::LcdrConfig> loadConfigOrReport(const std::string& program, const std::string& path) {
+  try {
+    return config::loadConfig(path);
+  } catch (const config::ConfigError& e) {
+    std::cerr << program << ": " << e.what() << "\n";
+    return std::nullopt;
+  }
+}
+
+}  // namespace lcdr::cli
