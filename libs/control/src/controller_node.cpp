@@ -109,7 +109,7 @@ void ControllerNode::onCableState(const cable_state_t& msg) {
 }
 
 void ControllerNode::onTrajectory(const trajectory_t& msg) {
-  if (msg.trajectory_id == controller_.output().trajectory_id && msg.trajectory_id != 0) return;   // re-sent
+  if (msg.trajectory_id != 0 && msg.trajectory_id == last_trajectory_id_) return;   // the planner's 1 Hz re-send
   trajectory::PiecewisePolynomial traj;
   const std::string why = parseTrajectory(msg, config_, traj);
   if (!why.empty()) {
@@ -117,6 +117,7 @@ void ControllerNode::onTrajectory(const trajectory_t& msg) {
     return;
   }
   controller_.setTrajectory(traj, msg.start_utime, msg.trajectory_id);
+  last_trajectory_id_ = msg.trajectory_id;
   node_.counters()["trajectories"]++;
 }
 

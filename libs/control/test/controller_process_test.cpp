@@ -110,6 +110,19 @@ TEST_F(ControllerProcess, AnswersEachEstimateAndTracksATrajectory) {
   EXPECT_EQ(st.trajectory_id, 5);
   EXPECT_NEAR(st.desired_position_m[0], -0.025, 1e-12);   // half way at tau = 0.5 s
   EXPECT_NEAR(st.tracking_error_m[0], -0.025, 1e-12);
+
+  // An operator HOLD sticks: the planner's 1 Hz re-send of the same trajectory does not
+  // put the controller back into TRACK.
+  control_mode_t hold{};
+  hold.mode = control_mode_t::MODE_HOLD;
+  hold.reason = "operator";
+  node_->publish(channels::CONTROL_MODE, hold);
+  drain(30);
+  node_->publish(channels::TRAJECTORY, t);
+  drain(30);
+  const cable_cmd_t* c3 = exchange(estimate(502000));
+  ASSERT_NE(c3, nullptr);
+  EXPECT_EQ(c3->mode, cable_cmd_t::MODE_HOLD);
 }
 
 TEST_F(ControllerProcess, RejectsBadInputAndKeepsRunning) {

@@ -133,7 +133,6 @@ RunResult runScenario(const RunOptions& options) {
   std::int64_t latest_utime = -1, first_utime = -1, missed = 0;
   std::int64_t first_wall = 0, last_wall = 0;
   std::optional<planner_status_t> answer;
-  bool completed = false;
   std::optional<trajectory_t> traj;
   node.subscribe<cable_state_t>(channels::CABLE_STATE, [&](const cable_state_t& s) {
     const std::int64_t now = lcmio::monotonicUtime();
@@ -171,7 +170,6 @@ RunResult runScenario(const RunOptions& options) {
   node.subscribe<planner_status_t>(channels::PLANNER_STATUS, [&](const planner_status_t& p) {
     if (p.request_id != 1) return;
     if (p.status == planner_status_t::STATUS_ACCEPTED || p.status == planner_status_t::STATUS_REJECTED) answer = p;
-    if (p.status == planner_status_t::STATUS_COMPLETED) completed = true;
   });
   node.subscribe<trajectory_t>(channels::TRAJECTORY, [&](const trajectory_t& t) {
     if (!traj || traj->trajectory_id != t.trajectory_id) traj = t;
@@ -214,7 +212,6 @@ RunResult runScenario(const RunOptions& options) {
   std::optional<std::int64_t> disturbance_utime;
   std::int64_t traj_start = 0, traj_end = 0, run_end = 0;
   double next_progress = 0.0;
-  bool disturbance_sent = false;
 
   while (phase != Phase::kDone) {
     node.handle(10);
@@ -273,7 +270,6 @@ RunResult runScenario(const RunOptions& options) {
             dist.duration_s = d.duration_s;
             for (int i = 0; i < 3; ++i) dist.force_n[i] = d.force_n[i];
             node.publish(channels::SIM_DISTURBANCE, dist);
-            disturbance_sent = true;
             log("lcdr-run: disturbance (%g, %g, %g) N scheduled at sim t = %.4f s\n", d.force_n.x(), d.force_n.y(),
                 d.force_n.z(), *disturbance_utime * 1e-6);
           }
@@ -292,8 +288,6 @@ RunResult runScenario(const RunOptions& options) {
   deployment.stop();
   for (int i = 0; i < 20; ++i) node.handle(5);   // the deployment's last heartbeats reach the log
   recorder.stop();
-  (void)completed;
-  (void)disturbance_sent;
 
   std::vector<StepRecord> records;
   records.reserve(steps.size());

@@ -56,6 +56,7 @@ class ControllerNode {
   std::int64_t last_estimate_sensor_utime_ = 0;
   bool have_estimate_ = false;
   std::int64_t last_answered_utime_ = -1;
+  std::int64_t last_trajectory_id_ = 0;   // the trajectory already handed to the controller
   std::int64_t stale_us_ = 0;
   std::int64_t& rejected_;
   std::int64_t& steps_;
