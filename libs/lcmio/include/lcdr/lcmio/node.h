@@ -66,8 +66,11 @@ class Node {
     std::int64_t& rx = counters_["rx_" + channel];
     std::int64_t& bad = counters_["decode_errors"];
     auto sub = std::make_unique<RawHandler>();
-    sub->fn = [this, channel, handler, &rx, &bad](const lcm::ReceiveBuffer* rbuf) {
-      Msg msg{};
+    // One message object per subscription, decoded into again and again: its arrays keep
+    // their capacity, so a steady stream of messages allocates nothing here.
+    auto buffer = std::make_shared<Msg>();
+    sub->fn = [this, channel, handler, &rx, &bad, buffer](const lcm::ReceiveBuffer* rbuf) {
+      Msg& msg = *buffer;
       int ok = -1;
       try {
         ok = msg.decode(rbuf->data, 0, rbuf->data_size);
