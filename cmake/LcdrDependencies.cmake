@@ -9,6 +9,7 @@ pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 find_program(LCM_GEN_EXECUTABLE lcm-gen REQUIRED)
 find_program(LCM_LOGGER_EXECUTABLE lcm-logger REQUIRED)   # lcdr-run records every run
 find_program(LCM_LOGPLAYER_EXECUTABLE lcm-logplayer REQUIRED)
+find_program(GNUPLOT_EXECUTABLE gnuplot REQUIRED)                # lcdr-report draws its plots with it
 find_file(LCM_JAR lcm.jar PATHS /usr/share/java NO_DEFAULT_PATH)
 
 # ODE (double precision in Debian: ode/precision.h defines dDOUBLE) has no CMake package.

@@ -17,6 +17,7 @@ set(LCDR_LCM_TYPES
   mission_request_t
   planner_status_t
   pose_estimate_t
+  run_marker_t
   sim_disturbance_t
   sim_truth_t
   trajectory_segment_t

@@ -8,6 +8,7 @@
 #   30..39  controller process tests (libs/control/test/)
 #   40..59  end-to-end tests (tests/)
 #   50..51  record and replay (tests/record_replay_test.cpp)
+#   52      record, replay, report (tests/operations_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
 
 add_subdirectory(support)
@@ -28,7 +29,7 @@ lcdr_add_test(e2e
     EndToEnd.PaperCircleElasticCables
     EndToEnd.PaperDisturbanceSettlesWithinPoint3Seconds
     EndToEnd.ElasticDisturbanceSettlesWithinPoint3Seconds)
-add_dependencies(lcdr-test-e2e lcdr-run lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner)
+add_dependencies(lcdr-test-e2e lcdr-run lcdr-report lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner)
 
 # lcdr-launch --record (lcm-logger) and lcm-logplayer replay (slots 50, 51).
 lcdr_add_test(record_replay
@@ -37,3 +38,12 @@ lcdr_add_test(record_replay
   TIMEOUT 120)
 add_dependencies(lcdr-test-record_replay lcdr-launch lcdr-sim)
 target_compile_definitions(lcdr-test-record_replay PRIVATE LCDR_LCM_LOGPLAYER="${LCM_LOGPLAYER_EXECUTABLE}")
+
+# lcdr-run records, lcdr-replay replays through the libraries, lcdr-report reports (slot 52).
+lcdr_add_test(operations
+  SOURCES operations_test.cpp
+  DEPS lcdr::test_support
+  LABELS e2e
+  TIMEOUT 300)
+add_dependencies(lcdr-test-operations lcdr-run lcdr-replay lcdr-report lcdr-launch lcdr-sim lcdr-estimator
+                 lcdr-controller lcdr-planner)

@@ -2,11 +2,13 @@
 // planner) started by lcdr-launch from deploy/sim.yaml, driven by lcdr-run through the
 // paper's scenarios. Each scenario has its own LCM port (slots 40..49).
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -46,10 +48,12 @@ std::string runScenario(const std::string& name, int slot) {
   std::stringstream ss;
   ss << in.rdbuf();
   std::printf("%s metrics:\n%s", name.c_str(), ss.str().c_str());
-  // Every run is recorded with lcm-logger, all channels. Under a loaded CI machine
-  // lcm-logger loses datagrams (its UDP receive buffer overflows while the other tests
-  // hold both cores), so this checks every periodic channel is there and most steps are;
-  // lossless recording is an open point of the operations issue.
+  // Every run is recorded with lcm-logger, all channels, and the report is made from the
+  // recording. The recorder runs under SCHED_FIFO where allowed (launch/recorder.h) and
+  // then keeps up with the lockstep chain (0 lost in our runs); on a machine loaded far
+  // beyond the tests' own load it may still lose a few messages, which the analysis
+  // counts (lost_messages) and leaves out (incomplete_steps). More than 1 % would make the
+  // figures meaningless.
   std::map<std::string, int> events;
   {
     lcm::LogFile log(out + "/run.lcmlog", "r");
@@ -59,14 +63,27 @@ std::string runScenario(const std::string& name, int slot) {
     }
   }
   for (const char* channel : {"CABLE_STATE", "CABLE_CMD", "POSE_ESTIMATE", "CONTROLLER_STATUS", "SIM_TRUTH",
-                              "TRAJECTORY", "PLANNER_STATUS", "HEARTBEAT", "LCDR_RUN"}) {
+                              "TRAJECTORY", "PLANNER_STATUS", "HEARTBEAT", "RUN_MARKER"}) {
     EXPECT_GT(events[channel], 0) << channel << " not recorded";
   }
-  EXPECT_GE(events["SIM_TRUTH"], 0.5 * metric(ss.str(), "steps")) << "the log misses most steps";
-  std::printf("%s: the log holds %d SIM_TRUTH of %g steps\n", name.c_str(), events["SIM_TRUTH"], metric(ss.str(), "steps"));
-  // A datagram or two may be lost on the way to the recorder under load; more would
-  // make the figures meaningless.
-  EXPECT_LT(metric(ss.str(), "incomplete_steps"), 50) << ss.str();
+  const bool realtime_recorder = run.log().find("recorder under SCHED_FIFO") != std::string::npos;
+  EXPECT_LT(metric(ss.str(), "incomplete_steps"), 0.01 * metric(ss.str(), "steps")) << ss.str();
+  EXPECT_LT(metric(ss.str(), "lost_messages"), 0.01 * events["SIM_TRUTH"] * 5) << ss.str();
+  std::printf("%s: the log holds %d SIM_TRUTH of %g steps (real-time recorder: %s)\n", name.c_str(),
+              events["SIM_TRUTH"], metric(ss.str(), "steps"), realtime_recorder ? "yes" : "no");
+  // The report: every plot, and report.md showing them.
+  std::vector<std::string> pngs = {"fig7_path_xy.png", "fig8_error.png", "fig9_tensions.png", "estimator_error.png",
+                                   "latency_histogram.png"};
+  if (!std::isnan(metric(ss.str(), "settling_time_s"))) pngs.push_back("fig10_disturbance.png");
+  std::ifstream md_in(out + "/report.md");
+  std::stringstream md;
+  md << md_in.rdbuf();
+  for (const auto& png : pngs) {
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + png)) << png << " missing";
+    EXPECT_GT(std::filesystem::exists(out + "/" + png) ? std::filesystem::file_size(out + "/" + png) : 0u, 5000u)
+        << png;
+    EXPECT_NE(md.str().find("](" + png + ")"), std::string::npos) << "report.md does not show " << png;
+  }
   return ss.str();
 }
 

@@ -21,6 +21,7 @@
 #include "lcdr/control_mode_t.hpp"
 #include "lcdr/controller_status_t.hpp"
 #include "lcdr/heartbeat_t.hpp"
+#include "lcdr/run_marker_t.hpp"
 #include "lcdr/mission_request_t.hpp"
 #include "lcdr/planner_status_t.hpp"
 #include "lcdr/pose_estimate_t.hpp"
@@ -490,8 +491,9 @@ TEST(LcmTypes, FingerprintsAreDistinct) {
       cable_cmd_t::getHash(),          cable_state_t::getHash(),        control_mode_t::getHash(),
       controller_status_t::getHash(),  heartbeat_t::getHash(),          mission_request_t::getHash(),
       planner_status_t::getHash(),     pose_estimate_t::getHash(),      sim_disturbance_t::getHash(),
-      sim_truth_t::getHash(),          trajectory_segment_t::getHash(), trajectory_t::getHash()};
-  EXPECT_EQ(hashes.size(), 12u);
+      sim_truth_t::getHash(),          trajectory_segment_t::getHash(), trajectory_t::getHash(),
+      run_marker_t::getHash()};
+  EXPECT_EQ(hashes.size(), 13u);
 }
 
 TEST(LcmTypes, OtherTypeIsRejected) {

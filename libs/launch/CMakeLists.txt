@@ -2,9 +2,16 @@
 lcdr_add_library(launch
   SOURCES
     src/manifest.cpp
+    src/recorder.cpp
     src/supervisor.cpp
   PRIVATE_DEPS
+    Threads::Threads
     yaml-cpp)
+find_program(CHRT_EXECUTABLE chrt)   # util-linux: the recorder's real-time priority
+if(NOT CHRT_EXECUTABLE)
+  set(CHRT_EXECUTABLE "")
+endif()
+target_compile_definitions(lcdr_launch PRIVATE LCDR_CHRT="${CHRT_EXECUTABLE}")
 
 # Manifest parsing, validation, expansion; the Supervisor in-process with /bin/sh children.
 lcdr_add_test(launch

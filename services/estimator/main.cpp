@@ -35,11 +35,8 @@ int main(int argc, char** argv) {
   config::LcdrConfig config;
   try {
     config = config::loadConfig(config_path);
-    if (cable_model == "ideal") config.estimator.compensate_stretch = false;
-    if (cable_model == "elastic") {
-      config.estimator.compensate_stretch = true;
-      config.estimator.model_sigma_m = config.estimator.elastic_model_sigma_m;
-    }
+    if (cable_model == "ideal") estimation::applyCableModel(config, config::CableModel::kIdeal);
+    if (cable_model == "elastic") estimation::applyCableModel(config, config::CableModel::kElastic);
     estimation::Estimator probe(config);   // refuses unusable estimator settings up front
   } catch (const config::ConfigError& e) {
     std::cerr << "lcdr-estimator: " << e.what() << "\n";

@@ -1,1 +1,1 @@
-lcdr_add_executable(run SOURCES main.cpp DEPS lcdr::scenario CLI11::CLI11)
+lcdr_add_executable(run SOURCES main.cpp DEPS lcdr::experiment lcdr::config CLI11::CLI11)

@@ -1,5 +1,6 @@
 // lcdr-run SCENARIO.yaml --out DIR [--deploy MANIFEST]: runs one experiment on a
-// deployment (the simulator in lockstep by default) and writes DIR/metrics.json.
+// deployment (the simulator in lockstep by default), records it (DIR/run.lcmlog) and
+// writes its report (DIR/report.md, metrics.json, PNGs; the same as lcdr-report on the log).
 #include <unistd.h>
 
 #include <climits>
@@ -11,16 +12,16 @@
 #include <CLI/CLI.hpp>
 
 #include "lcdr/config/config.h"
-#include "lcdr/scenario/runner.h"
+#include "lcdr/experiment/runner.h"
 
 int main(int argc, char** argv) {
   using namespace lcdr;
   CLI::App app{"lcdr-run: run a scenario (mission, disturbance) on a deployment and write its metrics"};
-  scenario::RunOptions options;
+  experiment::RunOptions options;
   const std::filesystem::path source_dir = std::filesystem::path(LCDR_DEFAULT_CONFIG).parent_path().parent_path();
   options.manifest = (source_dir / "deploy" / "sim.yaml").string();
   app.add_option("scenario", options.scenario_path, "scenario file (config/scenarios/*.yaml)")->required();
-  app.add_option("--out", options.out_dir, "output directory (metrics.json, logs)")->required();
+  app.add_option("--out", options.out_dir, "output directory (run.lcmlog, report.md, metrics.json, PNGs, logs)")->required();
   app.add_option("--deploy", options.manifest, "deployment manifest")->capture_default_str();
   app.add_option("--lcm-url", options.lcm_url, "LCM URL (default: a private loopback port, ttl=0)");
   app.add_option("--timeout", options.timeout_s, "wall-clock limit [s]")->check(CLI::PositiveNumber)->capture_default_str();
@@ -31,12 +32,13 @@ int main(int argc, char** argv) {
   options.bin_dir = n > 0 ? std::filesystem::path(std::string(self, static_cast<std::size_t>(n))).parent_path().string()
                           : std::string(".");
   try {
-    const scenario::RunResult r = scenario::runScenario(options);
+    const experiment::RunResult r = experiment::runScenario(options);
     if (r.exit_code != 0) {
       std::cerr << "lcdr-run: " << r.message << "\n";
       return r.exit_code;
     }
     std::cout << scenario::toJson(r.metrics, options.scenario_path);
+    std::cerr << "lcdr-run: report: " << r.report_md << "\n";
     std::cerr << "lcdr-run: " << r.message << "\n";
   } catch (const config::ConfigError& e) {
     std::cerr << "lcdr-run: " << e.what() << "\n";

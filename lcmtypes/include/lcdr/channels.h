@@ -18,6 +18,7 @@
 //   SIM_TRUTH          lcdr::sim_truth_t           simulator                  tools and tests only
 //   SIM_DISTURBANCE    lcdr::sim_disturbance_t     tools, tests               simulator
 //   HEARTBEAT          lcdr::heartbeat_t           every process (10 Hz)      tools, DDS bridge
+//   RUN_MARKER         lcdr::run_marker_t          lcdr-run                   the recording (lcdr-report, lcdr-replay)
 //
 // lcdr::trajectory_segment_t has no channel: it is the element type of trajectory_t.segments.
 //
@@ -45,6 +46,7 @@ inline constexpr const char* CONTROLLER_STATUS = "CONTROLLER_STATUS";
 inline constexpr const char* SIM_TRUTH = "SIM_TRUTH";
 inline constexpr const char* SIM_DISTURBANCE = "SIM_DISTURBANCE";
 inline constexpr const char* HEARTBEAT = "HEARTBEAT";
+inline constexpr const char* RUN_MARKER = "RUN_MARKER";
 
 // Also reachable as lcdr::channels::kDefaultLcmUrl.
 using lcdr::kDefaultLcmUrl;

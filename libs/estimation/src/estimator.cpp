@@ -394,4 +394,13 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   return out_;
 }
 
+void applyCableModel(config::LcdrConfig& config, config::CableModel model) {
+  if (model == config::CableModel::kIdeal) {
+    config.estimator.compensate_stretch = false;
+  } else {
+    config.estimator.compensate_stretch = true;
+    config.estimator.model_sigma_m = config.estimator.elastic_model_sigma_m;
+  }
+}
+
 }  // namespace lcdr::estimation

@@ -1,5 +1,7 @@
 #include "lcdr/launch/manifest.h"
 
+#include "lcdr/launch/recorder.h"
+
 #include <unistd.h>
 
 #include <cerrno>
@@ -369,8 +371,8 @@ Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& set
 void addRecorder(Deployment& deployment, const std::string& log_path, const std::string& logger) {
   ProcessSpec spec;
   spec.name = "recorder";
-  // --lcm-url= (the short -l is broken in LCM 1.3.1); all channels.
-  spec.argv = {logger, "--lcm-url=" + deployment.lcm_url, "--force", "--quiet", log_path};
+  // All channels, with the help it needs to keep up (recorder.h).
+  spec.argv = recorderCommand(logger, deployment.lcm_url, log_path, defaultChrt()).argv;
   spec.env.push_back(std::string(kLcmUrlVariable) + "=" + deployment.lcm_url);
   spec.required = false;   // a recorder that dies is reported; the robot keeps running
   deployment.processes.insert(deployment.processes.begin(), std::move(spec));

@@ -92,7 +92,8 @@ std::string toJson(const Metrics& m, const std::string& scenario_name) {
   o << "  \"loop_latency_us_p99\": " << num(m.loop_latency_us_p99) << ",\n";
   o << "  \"latency_samples\": " << m.latency_samples << ",\n";
   o << "  \"missed_deadlines\": " << m.missed_deadlines << ",\n";
-  o << "  \"sim_realtime_factor\": " << num(m.sim_realtime_factor) << "\n";
+  o << "  \"sim_realtime_factor\": " << num(m.sim_realtime_factor) << ",\n";
+  o << "  \"lost_messages\": " << m.lost_messages << "\n";
   o << "}\n";
   return o.str();
 }

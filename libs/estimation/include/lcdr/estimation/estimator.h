@@ -177,4 +177,10 @@ class Estimator {
   Estimate out_;
 };
 
+/// Sets the estimator to what the encoders of `model` measure: ideal cables read the
+/// geometric length (no stretch compensation); elastic cables read the unstretched pay-out
+/// (compensate T L / EA, with the elastic model's larger unmodelled error). The estimator
+/// process's --cable-model and lcdr-replay's use this one rule.
+void applyCableModel(config::LcdrConfig& config, config::CableModel model);
+
 }  // namespace lcdr::estimation

@@ -37,6 +37,7 @@ struct Metrics {
   int latency_samples = 0;
   std::int64_t missed_deadlines = 0;
   double sim_realtime_factor = 0.0;
+  std::int64_t lost_messages = 0;      ///< sent but not in the recording (seq gaps, every channel)
 };
 
 /// Computes the tracking, tension and settling figures over [from_utime, to_utime], from

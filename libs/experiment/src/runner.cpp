@@ -1,4 +1,4 @@
-#include "lcdr/scenario/runner.h"
+#include "lcdr/experiment/runner.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -10,23 +10,29 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <thread>
 #include <vector>
 
 #include "lcdr/cable_cmd_t.hpp"
 #include "lcdr/cable_state_t.hpp"
 #include "lcdr/channels.h"
-#include "lcdr/controller_status_t.hpp"
+#include "lcdr/config/config.h"
+#include "lcdr/heartbeat_t.hpp"
+#include "lcdr/launch/recorder.h"
 #include "lcdr/lcmio/node.h"
 #include "lcdr/mission_request_t.hpp"
 #include "lcdr/planner_status_t.hpp"
+#include "lcdr/report/report.h"
+#include "lcdr/run_marker_t.hpp"
+#include "lcdr/runlog/analysis.h"
 #include "lcdr/sim_disturbance_t.hpp"
-#include "lcdr/sim_truth_t.hpp"
 #include "lcdr/trajectory_t.hpp"
 
 extern char** environ;
 
-namespace lcdr::scenario {
+namespace lcdr::experiment {
+using namespace lcdr::scenario;
 namespace {
 
 // The deployment, started as one child (lcdr-launch) and always stopped.
@@ -127,46 +133,22 @@ RunResult runScenario(const RunOptions& options) {
   };
 
   lcmio::Node node("run", url);
-  std::map<std::int64_t, std::int64_t> state_recv_us;   // sensor utime -> wall receive time
-  std::vector<double> latencies_us;
-  std::map<std::int64_t, StepRecord> steps;
-  std::int64_t latest_utime = -1, first_utime = -1, missed = 0;
-  std::int64_t first_wall = 0, last_wall = 0;
+  std::int64_t latest_utime = -1;
   std::optional<planner_status_t> answer;
   std::optional<trajectory_t> traj;
-  node.subscribe<cable_state_t>(channels::CABLE_STATE, [&](const cable_state_t& s) {
-    const std::int64_t now = lcmio::monotonicUtime();
-    state_recv_us[s.utime] = now;
-    if (first_utime < 0) {
-      first_utime = s.utime;
-      first_wall = now;
-    }
-    latest_utime = std::max(latest_utime, s.utime);
-    last_wall = now;
-    missed = s.missed_deadlines;
-  });
-  node.subscribe<cable_cmd_t>(channels::CABLE_CMD, [&](const cable_cmd_t& c) {
-    const auto it = state_recv_us.find(c.sensor_utime);
-    if (it != state_recv_us.end()) {
-      latencies_us.push_back(static_cast<double>(lcmio::monotonicUtime() - it->second));
-      state_recv_us.erase(state_recv_us.begin(), std::next(it));
-    }
-  });
-  node.subscribe<sim_truth_t>(channels::SIM_TRUTH, [&](const sim_truth_t& t) {
-    StepRecord& s = steps[t.utime];
-    s.utime = t.utime;
-    s.p_true = Eigen::Vector3d(t.position_m[0], t.position_m[1], t.position_m[2]);
-    s.min_tension_n = *std::min_element(t.tension_n.begin(), t.tension_n.end());
-    s.max_tension_n = *std::max_element(t.tension_n.begin(), t.tension_n.end());
-    s.has_truth = true;
-  });
-  node.subscribe<controller_status_t>(channels::CONTROLLER_STATUS, [&](const controller_status_t& c) {
-    StepRecord& s = steps[c.sensor_utime];
-    s.utime = c.sensor_utime;
-    s.p_desired = Eigen::Vector3d(c.desired_position_m[0], c.desired_position_m[1], c.desired_position_m[2]);
-    s.p_estimated = Eigen::Vector3d(c.estimated_position_m[0], c.estimated_position_m[1], c.estimated_position_m[2]);
-    s.has_status = true;
-  });
+  node.subscribe<cable_state_t>(channels::CABLE_STATE,
+                                [&](const cable_state_t& s) { latest_utime = std::max(latest_utime, s.utime); });
+  std::set<std::string> alive;   // processes heard on HEARTBEAT
+  node.subscribe<heartbeat_t>(channels::HEARTBEAT, [&](const heartbeat_t& h) { alive.insert(h.name); });
+  double sent_wall = 0.0;
+  run_marker_t marker{};
+  marker.scenario = scenario.name;
+  marker.cable_model = config::toString(scenario.cable_model);
+  const auto mark = [&](std::int8_t event) {
+    marker.event = event;
+    marker.utime = latest_utime;
+    node.publish(channels::RUN_MARKER, marker);
+  };
   node.subscribe<planner_status_t>(channels::PLANNER_STATUS, [&](const planner_status_t& p) {
     if (p.request_id != 1) return;
     if (p.status == planner_status_t::STATUS_ACCEPTED || p.status == planner_status_t::STATUS_REJECTED) answer = p;
@@ -180,15 +162,16 @@ RunResult runScenario(const RunOptions& options) {
                                    "--set", std::string("CABLE_MODEL=") + config::toString(scenario.cable_model),
                                    "--set", "START_POS=" + vec(scenario.start_pos_m), "--set", "SIM_MODE=lockstep",
                                    "--set", "DURATION=0"};
-  // Record everything on the bus with the real lcm-logger (--lcm-url=: the short -l is
-  // broken in LCM 1.3.1), started before the deployment so no message is missed.
+  // Record everything on the bus with the real lcm-logger, started before the deployment
+  // so no message is missed, set up to keep up with a lockstep run (launch/recorder.h).
   const std::string log_path = options.out_dir + "/run.lcmlog";
-  Deployment recorder({LCDR_LCM_LOGGER, "--lcm-url=" + url, "--force", "--quiet", "--flush-interval=20", log_path},
-                      options.out_dir + "/logger.log");
-  // Wait until it records: announce the run on LCDR_RUN until the log file has data.
+  const launch::RecorderCommand recorder_command =
+      launch::recorderCommand(LCDR_LCM_LOGGER, url, log_path, launch::defaultChrt());
+  log("lcdr-run: %s\n", recorder_command.note.c_str());
+  Deployment recorder(recorder_command.argv, options.out_dir + "/logger.log");
+  // Wait until it records: announce the run on RUN_MARKER until the log file has data.
   {
     const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    const std::string hello = "lcdr-run " + scenario.name;
     std::error_code ec;
     while (!(std::filesystem::exists(log_path, ec) && std::filesystem::file_size(log_path, ec) > 0)) {
       if (!recorder.running() || std::chrono::steady_clock::now() > give_up) {
@@ -196,7 +179,7 @@ RunResult runScenario(const RunOptions& options) {
         result.message = "lcm-logger did not start recording, see " + options.out_dir + "/logger.log";
         return result;
       }
-      node.lcm().publish("LCDR_RUN", hello.data(), static_cast<unsigned>(hello.size()));
+      mark(run_marker_t::EVENT_START);
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
@@ -233,15 +216,28 @@ RunResult runScenario(const RunOptions& options) {
     }
     switch (phase) {
       case Phase::kWaitChain:
-        if (t_sim >= scenario.settle_s) {
+        // The mission goes out once the settle time has passed and the planner and the
+        // controller are up (their first HEARTBEAT): on a loaded machine the last process
+        // of the deployment may subscribe later than the simulator's settle time.
+        if (t_sim >= scenario.settle_s && alive.count("planner") && alive.count("controller")) {
           mission_request_t req = missionMessage(scenario.mission, 1);
           req.utime = latest_utime;
           node.publish(channels::MISSION_REQUEST, req);
+          sent_wall = elapsed();
           log("lcdr-run: mission sent at sim t = %.3f s\n", t_sim);
           phase = Phase::kWaitAnswer;
         }
         break;
       case Phase::kWaitAnswer:
+        // No answer at all: the request was not heard (a datagram lost); ask again with
+        // the same request id. (Once answered, it is never sent again.)
+        if (!answer && elapsed() - sent_wall > 2.0) {
+          mission_request_t req = missionMessage(scenario.mission, 1);
+          req.utime = latest_utime;
+          node.publish(channels::MISSION_REQUEST, req);
+          sent_wall = elapsed();
+          log("lcdr-run: no answer from the planner; mission sent again at sim t = %.3f s\n", t_sim);
+        }
         if (answer && answer->status == planner_status_t::STATUS_REJECTED) {
           result.exit_code = 1;
           result.message = "mission rejected: " + answer->reason;
@@ -270,9 +266,15 @@ RunResult runScenario(const RunOptions& options) {
             dist.duration_s = d.duration_s;
             for (int i = 0; i < 3; ++i) dist.force_n[i] = d.force_n[i];
             node.publish(channels::SIM_DISTURBANCE, dist);
+            marker.has_disturbance = true;
+            marker.disturbance_utime = *disturbance_utime;
             log("lcdr-run: disturbance (%g, %g, %g) N scheduled at sim t = %.4f s\n", d.force_n.x(), d.force_n.y(),
                 d.force_n.z(), *disturbance_utime * 1e-6);
           }
+          marker.request_id = 1;
+          marker.window_start_utime = traj_start;
+          marker.window_end_utime = scenario.disturbance ? run_end : traj_end;
+          mark(run_marker_t::EVENT_WINDOW);
           phase = Phase::kRunning;
         }
         break;
@@ -285,25 +287,28 @@ RunResult runScenario(const RunOptions& options) {
   }
   // Let the last answers arrive, then stop the deployment and the recorder.
   for (int i = 0; i < 10; ++i) node.handle(5);
+  mark(run_marker_t::EVENT_END);
   deployment.stop();
   for (int i = 0; i < 20; ++i) node.handle(5);   // the deployment's last heartbeats reach the log
   recorder.stop();
 
-  std::vector<StepRecord> records;
-  records.reserve(steps.size());
-  for (const auto& kv : steps) records.push_back(kv.second);
-  const std::int64_t window_end = scenario.disturbance ? run_end : traj_end;
-  result.metrics = computeMetrics(records, traj_start, window_end, disturbance_utime);
-  result.metrics.loop_latency_us_p50 = percentile(latencies_us, 50);
-  result.metrics.loop_latency_us_p99 = percentile(latencies_us, 99);
-  result.metrics.latency_samples = static_cast<int>(latencies_us.size());
-  result.metrics.missed_deadlines = missed;
-  const double wall = (last_wall - first_wall) * 1e-6;
-  result.metrics.sim_realtime_factor = wall > 0 ? (latest_utime - first_utime) * 1e-6 / wall : 0.0;
-  writeJson(result.metrics, scenario.name, options.out_dir + "/metrics.json");
-  writeStepsCsv(records, options.out_dir + "/steps.csv");
-  result.message = "metrics written to " + options.out_dir + "/metrics.json";
+  // The metrics and the report come from the recording, through the same code as
+  // lcdr-report: what the log holds is what the run measured.
+  log("lcdr-run: analysing %s\n", log_path.c_str());
+  const runlog::Analysis analysis = runlog::analyzeLog(log_path);
+  const config::LcdrConfig config = config::loadConfig(config_path);
+  report::ReportOptions report_options;
+  report_options.out_dir = options.out_dir;
+  report_options.t_min_n = config.limits.t_min_n;
+  report_options.t_max_n = config.limits.t_max_n;
+  const report::ReportResult written = report::writeReport(analysis, report_options);
+  result.metrics = analysis.metrics;
+  result.report_md = written.report_md;
+  if (analysis.metrics.lost_messages > 0)
+    log("lcdr-run: warning: the recorder lost %lld messages (see the report's channel table)\n",
+        static_cast<long long>(analysis.metrics.lost_messages));
+  result.message = "report written to " + written.report_md + " (metrics: " + written.metrics_json + ")";
   return result;
 }
 
-}  // namespace lcdr::scenario
+}  // namespace lcdr::experiment

@@ -1,0 +1,16 @@
+# lcdr::experiment: lcdr-run's logic (launch a deployment, record it, run a scenario,
+# analyse the recording, write the report).
+lcdr_add_library(experiment
+  SOURCES
+    src/runner.cpp
+  DEPS
+    lcdr::scenario
+    lcdr::runlog
+    lcdr::report
+  PRIVATE_DEPS
+    lcdr::config
+    lcdr::launch
+    lcdr::lcmio)
+target_compile_definitions(lcdr_experiment PRIVATE
+  LCDR_DEFAULT_CONFIG="${LCDR_DEFAULT_CONFIG}"
+  LCDR_LCM_LOGGER="${LCM_LOGGER_EXECUTABLE}")

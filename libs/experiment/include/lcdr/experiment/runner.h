@@ -1,0 +1,37 @@
+// lcdr-run's logic: start the recorder (the real lcm-logger, every channel, into
+// DIR/run.lcmlog), launch a deployment (lcdr-launch MANIFEST), wait for the chain to run,
+// send the scenario's mission, apply its disturbance, wait for the mission to end, stop
+// everything, then analyse the recording (runlog::analyzeLog, as lcdr-report does) and
+// write the report (DIR/metrics.json, report.md, the PNGs). Progress on stderr.
+//
+// The runner tells the recording what it did on RUN_MARKER (the scenario, the mission's
+// request id, the metrics window and the disturbance time), so that the log alone is
+// enough to compute the same metrics again.
+#pragma once
+
+#include <string>
+
+#include "lcdr/scenario/metrics.h"
+#include "lcdr/scenario/scenario.h"
+
+namespace lcdr::experiment {
+
+struct RunOptions {
+  std::string scenario_path;
+  std::string out_dir;
+  std::string manifest;       ///< deployment manifest (default deploy/sim.yaml)
+  std::string lcm_url;        ///< empty: $LCM_DEFAULT_URL, else a private loopback port
+  std::string bin_dir;        ///< where lcdr-launch is
+  double timeout_s = 300.0;   ///< wall-clock limit for the whole run
+};
+
+struct RunResult {
+  int exit_code = 0;          ///< 0 ok, 1 mission rejected or chain failure, 2 set-up error or timeout
+  std::string message;
+  scenario::Metrics metrics;
+  std::string report_md;      ///< DIR/report.md, once written
+};
+
+RunResult runScenario(const RunOptions& options);
+
+}  // namespace lcdr::experiment

@@ -1,0 +1,42 @@
+// The recorder: the real lcm-logger, set up so that it keeps up with a lockstep run.
+//
+// Why it needs help: LCM 1.3.1 keeps at most 30 undelivered messages per subscription
+// (lcm_subscription_set_queue_capacity's default, which lcm-logger does not change) and
+// drops the rest in its receive thread. A lockstep run publishes ~20,000 messages per
+// second, so a logger that is not scheduled for 1.5 ms loses messages (measured: 1-2 %
+// of every channel with the chain, a compiler and the logger on 2 cores). Two remedies:
+//   - the logger runs under SCHED_FIFO (chrt) where the system allows it, so that it is
+//     never starved by the chain (0 messages lost in the same conditions);
+//   - its socket asks for an 8 MiB receive buffer (the URL option recv_buf_size; the
+//     kernel caps it at net.core.rmem_max, which scripts/setup raises).
+// The analysis (runlog) counts what is lost anyway, from the publishers' seq numbers.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace lcdr::launch {
+
+/// `url` with recv_buf_size=`bytes` added (udpm:// URLs without one only).
+std::string withReceiveBuffer(const std::string& url, int bytes = 8 << 20);
+
+/// True if this process may start a child under SCHED_FIFO priority `priority` (probed on
+/// a short-lived thread: root without CAP_SYS_NICE, e.g. in a container, may not).
+bool realtimePriorityAllowed(int priority);
+
+struct RecorderCommand {
+  std::vector<std::string> argv;
+  bool realtime = false;    ///< started under chrt -f
+  std::string note;         ///< what was chosen and why, for the user
+};
+
+/// The command that records every channel of `lcm_url` into `log_path` with `logger`
+/// (lcm-logger; --lcm-url=, as the short -l is broken in 1.3.1). `chrt` empty: never
+/// real-time.
+RecorderCommand recorderCommand(const std::string& logger, const std::string& lcm_url, const std::string& log_path,
+                                const std::string& chrt);
+
+/// The chrt found at build time ("" if none).
+std::string defaultChrt();
+
+}  // namespace lcdr::launch

@@ -1,0 +1,51 @@
+// lcdr-report's logic: from the analysis of a run's log (runlog::analyzeLog), the plots in
+// the spirit of the paper's figures (lcdr-model.md §6), drawn by gnuplot into PNGs, the
+// run's metrics.json (the very file lcdr-run writes, from the same analysis) and a
+// report.md that shows the plots and a metrics table.
+//
+//   fig7_path_xy.png        Fig. 7: desired and actual (true) path in the x-y plane
+//   fig8_error.png          Fig. 8: tracking error X_d - X in x, y, z vs time
+//   fig9_tensions.png       Fig. 9: commanded tensions of the upper pairs T_i and lower t_j, with t_min
+//   fig10_disturbance.png   Fig. 10 (disturbance runs only): error after the step, the step and
+//                           the settling time marked
+//   estimator_error.png     estimate - truth (POSE_ESTIMATE vs SIM_TRUTH) vs time
+//   latency_histogram.png   CABLE_STATE -> CABLE_CMD, as the recorder saw it
+// The data behind the plots is kept in DIR/data/ and the gnuplot script as DIR/plots.gp,
+// so a plot can be redrawn or restyled by hand.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "lcdr/runlog/analysis.h"
+
+namespace lcdr::report {
+
+/// Writing the report failed (cannot write DIR, gnuplot failed): exit code 2.
+class ReportError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ReportOptions {
+  std::string out_dir;
+  double t_min_n = 10.0;          ///< limits.t_min of the robot config, drawn on Fig. 9
+  double t_max_n = 300.0;
+  std::string gnuplot;            ///< gnuplot executable; empty: the one found at build time
+};
+
+struct ReportResult {
+  std::vector<std::string> pngs;  ///< paths of the plots written
+  std::string metrics_json;       ///< DIR/metrics.json
+  std::string report_md;          ///< DIR/report.md
+};
+
+/// Writes the report of `analysis` into options.out_dir (created if needed). Throws
+/// ReportError.
+ReportResult writeReport(const runlog::Analysis& analysis, const ReportOptions& options);
+
+/// report.md's text (public for tests).
+std::string markdown(const runlog::Analysis& analysis, const std::vector<std::string>& png_names);
+
+}  // namespace lcdr::report

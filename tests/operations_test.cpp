@@ -1,0 +1,183 @@
+// Record, replay, report (the operations issue), end to end with the real tools:
+//   lcdr-run records a short lockstep run (lcm-logger) and writes its report;
+//   lcdr-replay feeds the recording through the estimator and controller libraries:
+//     identical outputs with the run's config (exit 0), differences with other gains
+//     (exit 1), trouble (exit 2);
+//   lcdr-report on the recording gives every PNG and the same metrics.json as lcdr-run.
+// LCM slot 52 (tests/CMakeLists.txt).
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "lcdr/testing/process.h"
+
+namespace lcdr {
+namespace {
+
+const std::string kSourceDir = LCDR_SOURCE_DIR;
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// One short lockstep run shared by the tests of this file.
+class Operations : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::TempDir();
+    run_dir_ = dir_->path() + "/run";
+    // A short scenario: the paper's circle in 2 s (a quicker version of paper_circle).
+    const std::string scenario = dir_->path() + "/short_circle.yaml";
+    std::ofstream(scenario) << "name: short_circle\n"
+                               "description: the paper's circle, faster, for the operations tests\n"
+                               "cable_model: ideal\n"
+                               "start_pos_m: [0, 0, -0.4]\n"
+                               "settle_s: 0.2\n"
+                               "after_s: 0.2\n"
+                               "mission:\n"
+                               "  kind: circle\n"
+                               "  center_m: [-0.1, 0, -0.4]\n"
+                               "  radius_m: 0.1\n"
+                               "  duration_s: 2.0\n";
+    // The replay tests need a lossless recording (the recorder runs at real-time priority
+    // where allowed and then loses nothing; a machine loaded far beyond these tests may
+    // still cost it a message): a lossy one is recorded again, once.
+    for (int attempt = 0; attempt < 2; ++attempt) {
+      testing::ChildProcess run({testing::binary("lcdr-run"), scenario, "--out", run_dir_, "--lcm-url",
+                                 testing::privateLcmUrl(52), "--timeout", "120"},
+                                dir_->path() + "/run" + std::to_string(attempt) + ".log");
+      int code = -1;
+      run_ok_ = run.wait(std::chrono::seconds(150), &code) && code == 0;
+      run_log_ = run.log();
+      if (!run_ok_ || readFile(run_dir_ + "/metrics.json").find("\"lost_messages\": 0\n") != std::string::npos) break;
+      std::printf("the recording lost messages; recording again\n");
+    }
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  void SetUp() override { ASSERT_TRUE(run_ok_) << run_log_ << "\n" << readFile(run_dir_ + "/launch.log"); }
+
+  static std::string log() { return run_dir_ + "/run.lcmlog"; }
+
+  static testing::TempDir* dir_;
+  static std::string run_dir_;
+  static bool run_ok_;
+  static std::string run_log_;
+};
+testing::TempDir* Operations::dir_ = nullptr;
+std::string Operations::run_dir_;
+bool Operations::run_ok_ = false;
+std::string Operations::run_log_;
+
+// The replay's verdict on a lossless recording: every output identical. (A recorder that
+// lost messages makes the replay see less than the live stages; the run's report says
+// how many, and then this test cannot expect identity.)
+TEST_F(Operations, ReplayWithTheRunsConfigIsBitIdentical) {
+  const std::string metrics = readFile(run_dir_ + "/metrics.json");
+  ASSERT_NE(metrics.find("\"lost_messages\": 0\n"), std::string::npos)
+      << "the recorder lost messages, a replay cannot be identical:\n" << metrics << run_log_;
+  for (const std::string stages : {"estimator", "controller", "estimator+controller"}) {
+    std::string out;
+    const std::string new_log = dir_->path() + "/replay_" + stages + ".lcmlog";
+    const int code = testing::runCommand({testing::binary("lcdr-replay"), log(), "--through", stages, "--out",
+                                          new_log, "--quiet"},
+                                         &out, std::chrono::seconds(60));
+    std::printf("--- lcdr-replay --through %s ---\n%s", stages.c_str(), out.c_str());
+    EXPECT_EQ(code, 0) << stages << ":\n" << out;
+    EXPECT_NE(out.find("outputs identical"), std::string::npos) << out;
+    // Every output of the stage was compared, none differed.
+    std::smatch m;
+    const std::regex row("(POSE_ESTIMATE|CABLE_CMD)\\s+(\\d+)\\s+(\\d+)\\s+(\\d+)\\s+(\\d+)\\s+(\\d+)");
+    int rows = 0;
+    for (auto it = std::sregex_iterator(out.begin(), out.end(), row); it != std::sregex_iterator(); ++it, ++rows) {
+      const long recorded = std::stol((*it)[2]), compared = std::stol((*it)[4]), identical = std::stol((*it)[5]);
+      EXPECT_GT(recorded, 2000) << (*it)[0];
+      EXPECT_EQ(compared, recorded) << (*it)[0];
+      EXPECT_EQ(identical, compared) << (*it)[0];
+      EXPECT_EQ(std::stol((*it)[6]), 0) << (*it)[0];
+    }
+    EXPECT_EQ(rows, stages == "estimator+controller" ? 2 : 1) << out;
+    EXPECT_TRUE(std::filesystem::exists(new_log));
+  }
+}
+
+TEST_F(Operations, ReplayWithOtherGainsReportsTheDifference) {
+  // kp 4800 -> 3000 (still stable: ki < kd kp).
+  std::string config = readFile(kSourceDir + "/config/lcdr.yaml");
+  config = std::regex_replace(config, std::regex("kp: \\[[^\\]]*\\]"), "kp: [3000.0, 3000.0, 3000.0]");
+  const std::string path = dir_->path() + "/gains.yaml";
+  std::ofstream(path) << config;
+  std::string out;
+  const int code = testing::runCommand({testing::binary("lcdr-replay"), log(), "--through", "controller", "--config",
+                                        path, "--quiet"},
+                                       &out, std::chrono::seconds(60));
+  std::printf("%s", out.c_str());
+  EXPECT_EQ(code, 1) << out;
+  EXPECT_NE(out.find("outputs differ"), std::string::npos) << out;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(out, m, std::regex("CABLE_CMD\\s+\\d+\\s+\\d+\\s+\\d+\\s+\\d+\\s+(\\d+).*  ([0-9.e+-]+) tension")))
+      << out;
+  EXPECT_GT(std::stol(m[1]), 1000) << "most commands should change";
+  EXPECT_GT(std::stod(m[2]), 1e-3) << "by more than rounding";
+}
+
+TEST_F(Operations, ReplayTroubleExitsWithTwo) {
+  std::string out;
+  EXPECT_EQ(testing::runCommand({testing::binary("lcdr-replay"), log(), "--through", "planner"}, &out), 2);
+  EXPECT_EQ(testing::runCommand({testing::binary("lcdr-replay"), dir_->path() + "/no_such.lcmlog", "--through",
+                                 "estimator"},
+                                &out),
+            2);
+  const std::string junk = dir_->path() + "/junk.lcmlog";
+  std::ofstream(junk) << "this is not an LCM log\n";
+  EXPECT_EQ(testing::runCommand({testing::binary("lcdr-replay"), junk, "--through", "estimator"}, &out), 2);
+}
+
+TEST_F(Operations, ReportOnTheRecordingMatchesTheRun) {
+  const std::string out_dir = dir_->path() + "/report";
+  std::string out;
+  ASSERT_EQ(testing::runCommand({testing::binary("lcdr-report"), log(), "--out", out_dir}, &out,
+                                std::chrono::seconds(60)),
+            0)
+      << out;
+  EXPECT_EQ(readFile(out_dir + "/metrics.json"), readFile(run_dir_ + "/metrics.json"));
+  const std::string md = readFile(out_dir + "/report.md");
+  for (const char* png : {"fig7_path_xy.png", "fig8_error.png", "fig9_tensions.png", "estimator_error.png",
+                          "latency_histogram.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(out_dir + "/" + png)) << png;
+    EXPECT_NE(md.find(std::string("](") + png + ")"), std::string::npos) << png;
+  }
+  EXPECT_NE(md.find("RMS tracking error"), std::string::npos) << md;
+  // A replayed log is a log like any other.
+  const std::string replayed = dir_->path() + "/replayed.lcmlog";
+  ASSERT_EQ(testing::runCommand({testing::binary("lcdr-replay"), log(), "--through", "estimator", "--out", replayed,
+                                 "--quiet"},
+                                &out, std::chrono::seconds(60)),
+            0)
+      << out;
+  EXPECT_EQ(testing::runCommand({testing::binary("lcdr-report"), replayed, "--out", dir_->path() + "/report2"}, &out,
+                                std::chrono::seconds(60)),
+            0);
+  EXPECT_TRUE(std::filesystem::exists(dir_->path() + "/report2/fig7_path_xy.png"));
+}
+
+TEST_F(Operations, ReportTroubleExitsWithTwo) {
+  std::string out;
+  EXPECT_EQ(testing::runCommand({testing::binary("lcdr-report"), dir_->path() + "/none.lcmlog", "--out",
+                                 dir_->path() + "/r3"},
+                                &out),
+            2);
+  EXPECT_EQ(testing::runCommand({testing::binary("lcdr-report"), log()}, &out), 2);   // --out missing
+}
+
+}  // namespace
+}  // namespace lcdr

@@ -1,0 +1,1 @@
+lcdr_add_executable(replay SOURCES main.cpp DEPS lcdr::replay lcdr::cli CLI11::CLI11)
