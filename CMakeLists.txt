@@ -32,4 +32,5 @@ add_subdirectory(libs)
 add_subdirectory(services)
 add_subdirectory(sim)
 add_subdirectory(tools)
+add_subdirectory(deploy/systemd)   # after the executables: its install rules name them
 add_subdirectory(tests)

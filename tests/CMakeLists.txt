@@ -9,6 +9,7 @@
 #   40..59  end-to-end tests (tests/)
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
+#   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92)
 
 add_subdirectory(support)
 
@@ -37,3 +38,50 @@ lcdr_add_test(record_replay
   TIMEOUT 120)
 add_dependencies(lcdr-test-record_replay lcdr-launch lcdr-sim)
 target_compile_definitions(lcdr-test-record_replay PRIVATE LCDR_LCM_LOGPLAYER="${LCM_LOGPLAYER_EXECUTABLE}")
+
+# lcdr-spy: arguments, --check, and lcm-spy's window under Xvfb against deploy/sim.yaml
+# (slots 90..92). Xvfb, xwd and convert are optional (the window part is skipped without Xvfb).
+if(TARGET lcdr-spy)
+  find_program(LCDR_XVFB_EXECUTABLE Xvfb)
+  find_program(LCDR_XWD_EXECUTABLE xwd)
+  find_program(LCDR_CONVERT_EXECUTABLE convert)
+  foreach(_v LCDR_XVFB_EXECUTABLE LCDR_XWD_EXECUTABLE LCDR_CONVERT_EXECUTABLE)
+    if(NOT ${_v})
+      set(${_v} "")
+    endif()
+  endforeach()
+  lcdr_add_test(spy
+    SOURCES spy_test.cpp
+    DEPS lcdr::test_support lcdr::lcmtypes PkgConfig::LCM
+    TIMEOUT 180)
+  # A realtime deployment (1 kHz) and two JVMs decoding it load both cores: run it alone, so
+  # that the end-to-end runs beside it are not slowed (PaperCircleIdealCables saw 4849 < 4900
+  # steps when they overlapped).
+  set_tests_properties(spy PROPERTIES RUN_SERIAL TRUE)
+  add_dependencies(lcdr-test-spy lcdr-spy lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner)
+  target_compile_definitions(lcdr-test-spy PRIVATE
+    LCDR_XVFB="${LCDR_XVFB_EXECUTABLE}" LCDR_XWD="${LCDR_XWD_EXECUTABLE}" LCDR_CONVERT="${LCDR_CONVERT_EXECUTABLE}")
+endif()
+
+include(GNUInstallDirs)   # CMAKE_INSTALL_FULL_BINDIR, as deploy/systemd uses it
+
+# deploy/systemd: systemd-analyze verify on the build-tree units, and cmake --install into a DESTDIR.
+find_program(LCDR_SYSTEMD_ANALYZE_EXECUTABLE systemd-analyze)
+if(NOT LCDR_SYSTEMD_ANALYZE_EXECUTABLE)
+  set(LCDR_SYSTEMD_ANALYZE_EXECUTABLE "")
+endif()
+lcdr_add_test(systemd_units
+  SOURCES systemd_units_test.cpp
+  DEPS lcdr::test_support
+  TIMEOUT 180)
+add_dependencies(lcdr-test-systemd_units lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
+  lcdr-launch lcdr-mission lcdr-run lcdr-model)
+if(TARGET lcdr-spy)
+  add_dependencies(lcdr-test-systemd_units lcdr-spy)
+endif()
+target_compile_definitions(lcdr-test-systemd_units PRIVATE
+  LCDR_SYSTEMD_ANALYZE="${LCDR_SYSTEMD_ANALYZE_EXECUTABLE}"
+  LCDR_CMAKE_COMMAND="${CMAKE_COMMAND}"
+  LCDR_INSTALL_BINDIR="${CMAKE_INSTALL_FULL_BINDIR}"
+  LCDR_SYSCONF_DIR="${LCDR_SYSCONF_DIR}"
+  LCDR_SYSTEMD_UNIT_DIR="${LCDR_SYSTEMD_UNIT_DIR}")
