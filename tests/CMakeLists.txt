@@ -59,7 +59,10 @@ if(TARGET lcdr-spy)
   # steps when they overlapped).
   set_tests_properties(spy PROPERTIES RUN_SERIAL TRUE)
   add_dependencies(lcdr-test-spy lcdr-spy lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner)
+  file(GLOB _lcm_files ${PROJECT_SOURCE_DIR}/lcmtypes/*.lcm)
+  list(LENGTH _lcm_files _lcm_type_count)
   target_compile_definitions(lcdr-test-spy PRIVATE
+    LCDR_LCM_TYPE_COUNT=${_lcm_type_count}
     LCDR_XVFB="${LCDR_XVFB_EXECUTABLE}" LCDR_XWD="${LCDR_XWD_EXECUTABLE}" LCDR_CONVERT="${LCDR_CONVERT_EXECUTABLE}")
 endif()
 

@@ -217,7 +217,8 @@ TEST(Spy, EveryChannelOfADeploymentDecodes) {
   const int code = runWithStderr({kSpy, "--check", "3", "--lcm-url", url}, &out, 60s);
   std::cout << out;
   EXPECT_EQ(code, 0) << out;
-  EXPECT_TRUE(std::regex_search(out, std::regex("Found (1[2-9]|[2-9][0-9]) LCM types"))) << out;
+  // One type per lcmtypes/*.lcm (lcm.jar and jchart2d.jar hold none).
+  EXPECT_NE(out.find("Found " + std::to_string(LCDR_LCM_TYPE_COUNT) + " LCM types"), std::string::npos) << out;
   for (const auto& [channel, type] : kChannels) {
     EXPECT_TRUE(std::regex_search(out, std::regex("\n" + channel + " +" + type + " +[1-9][0-9]* +0\n")))
         << channel << " is not decoded as " << type << ":\n" << out;
@@ -238,8 +239,8 @@ TEST(Spy, EveryChannelOfADeploymentDecodes) {
   const auto found = waitForLog(spy, std::regex("Found ([0-9]+) LCM types"), 30s, 1);
   ASSERT_TRUE(found.has_value()) << spy.log();
   // lcm.jar and jchart2d.jar hold no LCM types ("Found 0 LCM types" without the project's
-  // jar): all the ones found are the project's 12.
-  EXPECT_EQ(*found, "12") << spy.log();
+  // jar): the ones found are the project's, one per lcmtypes/*.lcm (12).
+  EXPECT_EQ(*found, std::to_string(LCDR_LCM_TYPE_COUNT)) << spy.log();
   // lcdr-spy exec'd java: the pid we started is the JVM, so SIGTERM reaches it.
   const std::string exe = std::filesystem::read_symlink("/proc/" + std::to_string(spy.pid()) + "/exe").string();
   EXPECT_NE(exe.find("java"), std::string::npos) << exe;
