@@ -9,7 +9,7 @@
 #   40..59  end-to-end tests (tests/)
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
-#   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92)
+#   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92), systemd units (tests/systemd_units_test.cpp: 93)
 
 add_subdirectory(support)
 
@@ -68,14 +68,15 @@ endif()
 
 include(GNUInstallDirs)   # CMAKE_INSTALL_FULL_BINDIR, as deploy/systemd uses it
 
-# deploy/systemd: systemd-analyze verify on the build-tree units, and cmake --install into a DESTDIR.
+# deploy/systemd: systemd-analyze verify on the build-tree units, their ExecStart lines run
+# (slot 93), and cmake --install into a DESTDIR.
 find_program(LCDR_SYSTEMD_ANALYZE_EXECUTABLE systemd-analyze)
 if(NOT LCDR_SYSTEMD_ANALYZE_EXECUTABLE)
   set(LCDR_SYSTEMD_ANALYZE_EXECUTABLE "")
 endif()
 lcdr_add_test(systemd_units
   SOURCES systemd_units_test.cpp
-  DEPS lcdr::test_support
+  DEPS lcdr::test_support lcdr::lcmio
   TIMEOUT 180)
 add_dependencies(lcdr-test-systemd_units lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
   lcdr-launch lcdr-mission lcdr-run lcdr-model)

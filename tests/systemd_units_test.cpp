@@ -7,8 +7,19 @@
 // failure, whatever the exit code. Other lines (about the host's own units, or the absence
 // of a running systemd) are printed and not held against the units; in this container there
 // are none. A copy of the template with a bad key checks that the filter sees a finding.
+//
+// This machine runs no systemd, so the units are not started here; instead each ExecStart
+// line of the build-tree units is expanded as systemd does (%i, ${LCDR_CONFIG} as one word,
+// $LCDR_ARGS split at blanks, from the env files) and run on a private bus (LCM slot 93):
+// every process must publish HEARTBEAT under its instance name and exit 0 on SIGTERM (which
+// Restart=on-failure takes as a clean stop).
+#include <signal.h>
+
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <memory>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -16,6 +27,9 @@
 
 #include <gtest/gtest.h>
 
+#include "lcdr/channels.h"
+#include "lcdr/heartbeat_t.hpp"
+#include "lcdr/lcmio/node.h"
 #include "lcdr/testing/process.h"
 
 namespace lcdr {
@@ -122,6 +136,80 @@ TEST(SystemdUnits, UnitsReadTheEnvironmentFileAndRestartOnFailure) {
   const std::string sim = readFile(kInstalledUnits + "/lcdr-sim.target");
   EXPECT_NE(sim.find("Wants=lcdr.target lcdr@sim.service"), std::string::npos) << sim;
   EXPECT_NE(sim.find("Conflicts=lcdr-hardware.target"), std::string::npos) << sim;
+}
+
+// NAME=value lines of a systemd EnvironmentFile (no quotes used in ours).
+std::map<std::string, std::string> readEnvFile(const std::string& path) {
+  std::map<std::string, std::string> env;
+  std::istringstream in(readFile(path));
+  for (std::string l; std::getline(in, l);) {
+    if (l.empty() || l[0] == '#') continue;
+    const auto eq = l.find('=');
+    if (eq != std::string::npos) env[l.substr(0, eq)] = l.substr(eq + 1);
+  }
+  return env;
+}
+
+std::vector<std::string> splitBlanks(const std::string& s) {
+  std::vector<std::string> words;
+  std::istringstream in(s);
+  for (std::string w; in >> w;) words.push_back(w);
+  return words;
+}
+
+TEST(SystemdUnits, ExecStartRunsEachProcessUnderItsName) {
+  const std::string unit = readFile(kBuildTreeUnits + "/lcdr@.service");
+  const auto start = unit.find("\nExecStart=");
+  ASSERT_NE(start, std::string::npos) << unit;
+  const std::string exec = unit.substr(start + 11, unit.find('\n', start + 1) - start - 11);
+  const auto common = readEnvFile(kBuildTreeUnits + "/lcdr.env");
+  ASSERT_EQ(common.count("LCDR_CONFIG"), 1u);
+  ASSERT_EQ(common.count("LCM_DEFAULT_URL"), 1u);
+  const std::string url = testing::privateLcmUrl(93);   // not the env file's deployment bus
+
+  testing::TempDir dir;
+  std::vector<std::unique_ptr<testing::ChildProcess>> processes;
+  for (const auto& name : kProcesses) {
+    auto env = common;
+    if (fs::exists(kBuildTreeUnits + "/" + name + ".env")) {
+      for (const auto& [k, v] : readEnvFile(kBuildTreeUnits + "/" + name + ".env")) env[k] = v;
+    }
+    std::vector<std::string> argv;
+    for (std::string word : splitBlanks(exec)) {
+      for (auto p = word.find("%i"); p != std::string::npos; p = word.find("%i")) word.replace(p, 2, name);
+      if (word == "${LCDR_CONFIG}") {
+        argv.push_back(env["LCDR_CONFIG"]);
+      } else if (word == "$LCDR_ARGS") {
+        for (const auto& a : splitBlanks(env["LCDR_ARGS"])) argv.push_back(a);
+      } else {
+        ASSERT_EQ(word.find('$'), std::string::npos) << "unexpected variable in " << exec;
+        argv.push_back(word);
+      }
+    }
+    ASSERT_TRUE(fs::exists(argv[0])) << argv[0];
+    processes.push_back(std::make_unique<testing::ChildProcess>(argv, dir.path() + "/" + name + ".log",
+                                                                std::vector<std::string>{"LCM_DEFAULT_URL=" + url}));
+  }
+
+  std::map<std::string, int> heartbeats;
+  lcmio::Node node("systemd_units_test", url);
+  node.subscribe<heartbeat_t>(channels::HEARTBEAT, [&](const heartbeat_t& h) { ++heartbeats[h.name]; });
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  auto allSeen = [&] {
+    for (const auto& n : kProcesses) {
+      if (heartbeats[n] < 3) return false;
+    }
+    return true;
+  };
+  while (std::chrono::steady_clock::now() < deadline && !allSeen()) node.handle(50);
+  for (std::size_t i = 0; i < kProcesses.size(); ++i) {
+    EXPECT_GE(heartbeats[kProcesses[i]], 3) << kProcesses[i] << ":\n" << processes[i]->log();
+    ASSERT_TRUE(processes[i]->running()) << kProcesses[i] << ":\n" << processes[i]->log();
+  }
+  for (std::size_t i = 0; i < kProcesses.size(); ++i) {
+    EXPECT_EQ(processes[i]->stop(std::chrono::milliseconds(5000)), 0)   // TimeoutStopSec=5
+        << kProcesses[i] << " did not exit 0 on SIGTERM:\n" << processes[i]->log();
+  }
 }
 
 TEST(SystemdUnits, CmakeInstallPutsEverythingInPlaceAndKeepsTheOperatorsFiles) {
