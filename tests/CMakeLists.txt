@@ -9,6 +9,7 @@
 #   40..59  end-to-end tests (tests/)
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   52      record, replay, report (tests/operations_test.cpp)
+#   53..55  lcdr-launch supervision of a real deployment (tests/supervision_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
 #   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92), systemd units (tests/systemd_units_test.cpp: 93)
 
@@ -48,6 +49,13 @@ lcdr_add_test(operations
   TIMEOUT 300)
 add_dependencies(lcdr-test-operations lcdr-run lcdr-replay lcdr-report lcdr-launch lcdr-sim lcdr-estimator
                  lcdr-controller lcdr-planner)
+# lcdr-launch: restart policies, heartbeat watching and --status on the real chain (slots 53..55).
+lcdr_add_test(supervision
+  SOURCES supervision_test.cpp
+  DEPS lcdr::test_support lcdr::lcmio
+  TIMEOUT 180)
+add_dependencies(lcdr-test-supervision lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner)
+
 # lcdr-spy: arguments, --check, and lcm-spy's window under Xvfb against deploy/sim.yaml
 # (slots 90..92). Xvfb, xwd and convert are optional (the window part is skipped without Xvfb).
 if(TARGET lcdr-spy)

@@ -1,9 +1,12 @@
 # Deployment manifests (deploy/*.yaml) and the process supervisor behind lcdr-launch.
 lcdr_add_library(launch
   SOURCES
+    src/health.cpp
     src/manifest.cpp
     src/recorder.cpp
     src/supervisor.cpp
+  DEPS
+    lcdr::lcmtypes
   PRIVATE_DEPS
     Threads::Threads
     yaml-cpp)

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <set>
@@ -21,7 +22,10 @@ constexpr const char* kLcmUrlVariable = "LCM_DEFAULT_URL";
 constexpr long long kMaxStopGraceMs = 600000;
 
 const std::set<std::string> kTopLevelKeys = {"description", "lcm_url", "defaults", "processes", "stop_grace_ms"};
-const std::set<std::string> kProcessKeys = {"name", "command", "required", "restart", "env"};
+const std::set<std::string> kProcessKeys = {"name",      "command",          "required",
+                                            "restart",   "restart_limit",    "restart_backoff_s",
+                                            "heartbeat", "heartbeat_timeout_s", "startup_timeout_s",
+                                            "env"};
 
 std::string listOf(const std::set<std::string>& keys) {
   std::string out;
@@ -157,6 +161,24 @@ class Parser {
     return value;
   }
 
+  // A number in [lo, hi] (YAML scalar), else a ManifestError naming the key.
+  double number(const YAML::Node& node, const std::string& key, double lo, double hi) const {
+    double v = 0.0;
+    std::size_t used = 0;
+    const std::string text = node.IsScalar() ? node.Scalar() : "";
+    try {
+      v = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (text.empty() || used != text.size() || !std::isfinite(v) || v < lo || v > hi) {
+      std::ostringstream range;
+      range << lo << ".." << hi;
+      fail(node, key, "must be a number in " + range.str() + ", got " + shown(node));
+    }
+    return v;
+  }
+
   ProcessEntry process(const YAML::Node& node, std::string key) const {
     if (!node.IsMap()) fail(node, key, "must be a map with name and command, got " + shown(node));
     const YAML::Node name = node["name"];
@@ -187,11 +209,32 @@ class Parser {
     if (node["restart"]) {
       const YAML::Node r = node["restart"];
       const std::string v = r.IsScalar() ? r.Scalar() : "";
-      if (v == "on-failure")
-        fail(r, key + ".restart", "'on-failure' is not supported yet; valid values: never");
-      if (v != "never") fail(r, key + ".restart", "must be one of: never, got " + shown(r));
-      p.restart = RestartPolicy::kNever;
+      if (v == "never") p.restart = RestartPolicy::kNever;
+      else if (v == "on-failure") p.restart = RestartPolicy::kOnFailure;
+      else fail(r, key + ".restart", "must be one of: never, on-failure, got " + shown(r));
     }
+    if (node["restart_limit"]) {
+      const double v = number(node["restart_limit"], key + ".restart_limit", 0.0, 100.0);
+      if (v != static_cast<int>(v))
+        fail(node["restart_limit"], key + ".restart_limit", "must be a whole number, got " + shown(node["restart_limit"]));
+      p.restart_limit = static_cast<int>(v);
+    }
+    if (node["restart_backoff_s"])
+      p.restart_backoff_s = number(node["restart_backoff_s"], key + ".restart_backoff_s", 0.01, 60.0);
+    if ((node["restart_limit"] || node["restart_backoff_s"]) && p.restart != RestartPolicy::kOnFailure)
+      fail(node["restart_limit"] ? node["restart_limit"] : node["restart_backoff_s"], key + ".restart",
+           "must be on-failure for restart_limit or restart_backoff_s to apply");
+    if (node["heartbeat"]) {
+      const YAML::Node h = node["heartbeat"];
+      const std::string v = h.IsScalar() ? h.Scalar() : "";
+      if (v == "true" || v == "True" || v == "TRUE") p.heartbeat = true;
+      else if (v == "false" || v == "False" || v == "FALSE") p.heartbeat = false;
+      else fail(h, key + ".heartbeat", "must be true or false, got " + shown(h));
+    }
+    if (node["heartbeat_timeout_s"])
+      p.heartbeat_timeout_s = number(node["heartbeat_timeout_s"], key + ".heartbeat_timeout_s", 0.2, 60.0);
+    if (node["startup_timeout_s"])
+      p.startup_timeout_s = number(node["startup_timeout_s"], key + ".startup_timeout_s", 0.5, 600.0);
     if (node["env"]) {
       const YAML::Node env = node["env"];
       if (!env.IsMap()) fail(env, key + ".env", "must be a map NAME: value, got " + shown(env));
@@ -354,6 +397,12 @@ Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& set
     ProcessSpec spec;
     spec.name = p.name;
     spec.required = p.required;
+    spec.restart.on_failure = p.restart == RestartPolicy::kOnFailure;
+    spec.restart.limit = p.restart_limit;
+    spec.restart.backoff = std::chrono::milliseconds(static_cast<long>(p.restart_backoff_s * 1000.0));
+    spec.heartbeat_timeout =
+        p.heartbeat ? std::chrono::milliseconds(static_cast<long>(p.heartbeat_timeout_s * 1000.0)) : std::chrono::milliseconds(0);
+    spec.startup_timeout = std::chrono::milliseconds(static_cast<long>(p.startup_timeout_s * 1000.0));
     for (std::size_t k = 0; k < p.command.size(); ++k)
       spec.argv.push_back(expandVariables(p.command[k], vars, key + ".command[" + std::to_string(k) + "]"));
     if (spec.argv[0].empty())
@@ -375,6 +424,7 @@ void addRecorder(Deployment& deployment, const std::string& log_path, const std:
   spec.argv = recorderCommand(logger, deployment.lcm_url, log_path, defaultChrt()).argv;
   spec.env.push_back(std::string(kLcmUrlVariable) + "=" + deployment.lcm_url);
   spec.required = false;   // a recorder that dies is reported; the robot keeps running
+  spec.heartbeat_timeout = std::chrono::milliseconds(0);   // lcm-logger publishes no HEARTBEAT
   deployment.processes.insert(deployment.processes.begin(), std::move(spec));
 }
 
@@ -396,7 +446,9 @@ std::string describeDeployment(const Deployment& deployment) {
   std::string out = "lcm_url: " + deployment.lcm_url + "\n";
   const std::string url_prefix = std::string(kLcmUrlVariable) + "=";
   for (const auto& p : deployment.processes) {
-    out += p.name + (p.required ? " (required):" : " (not required):");
+    out += p.name + (p.required ? " (required" : " (not required");
+    if (p.restart.on_failure) out += ", restart on-failure up to " + std::to_string(p.restart.limit);
+    out += "):";
     for (const auto& e : p.env) {
       if (e.compare(0, url_prefix.size(), url_prefix) == 0) continue;
       const std::size_t eq = e.find('=');

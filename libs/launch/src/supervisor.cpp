@@ -11,6 +11,7 @@
 #include <atomic>
 #include <cerrno>
 #include <csignal>
+#include <cstdio>
 #include <cstring>
 #include <thread>
 
@@ -191,13 +192,154 @@ void Supervisor::spawn(Child& child) {
   child.out_fd = out[0];
   child.running = true;
   child.group_live = true;
+  child.exit.reset();
+  child.started_at = Clock::now();
+  child.last_heartbeat.reset();
+  child.heartbeat_state = -1;
+  child.stalled = false;
+  child.stall_reported = false;
 }
 
 bool Supervisor::poll(milliseconds timeout) {
   if (!started_ || stopping_ || ending_ != Ending::kRunning) return false;
   waitForOutput(timeout);
   reap(/*report=*/true);
+  superviseTimers();
   return ending_ == Ending::kRunning;
+}
+
+namespace {
+
+std::string seconds(milliseconds ms) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f s", ms.count() * 1e-3);
+  return buf;
+}
+
+// heartbeat_t::STATE_* (lcmtypes/heartbeat_t.lcm), without depending on the types here.
+const char* heartbeatStateName(int state) {
+  switch (state) {
+    case 0:
+      return "STARTING";
+    case 1:
+      return "RUNNING";
+    case 2:
+      return "DEGRADED";
+    case 3:
+      return "FAULT";
+    case 4:
+      return "STOPPING";
+    default:
+      return "UNKNOWN";
+  }
+}
+
+}  // namespace
+
+milliseconds restartDelay(const RestartSpec& spec, int restart) {
+  milliseconds d = spec.backoff;
+  for (int i = 1; i < restart && d < spec.max_backoff; ++i) d *= 2;
+  return std::min(d, spec.max_backoff);
+}
+
+void Supervisor::superviseTimers() {
+  const auto now = Clock::now();
+  for (auto& c : children_) {
+    if (c.restart_at && now >= *c.restart_at && ending_ == Ending::kRunning && !stopping_) {
+      c.restart_at.reset();
+      ++c.restarts;
+      if (c.group_live) ::kill(-c.pid, SIGKILL);   // nothing of the old one may linger
+      try {
+        spawn(c);
+        print("lcdr-launch: restarted '" + c.spec.name + "' (pid " + std::to_string(c.pid) + "), restart " +
+              std::to_string(c.restarts) + " of " + std::to_string(c.spec.restart.limit));
+      } catch (const LaunchError& e) {
+        print(std::string("lcdr-launch: ") + e.what());
+        if (c.spec.required && ending_ == Ending::kRunning) {
+          ending_ = Ending::kRequiredFailed;
+          ending_reason_ = std::string("required process could not be restarted: ") + e.what();
+        }
+      }
+      continue;
+    }
+    if (!c.running || c.spec.heartbeat_timeout.count() <= 0 || c.stalled) continue;
+    if (c.last_heartbeat) {
+      const auto silent = std::chrono::duration_cast<milliseconds>(now - *c.last_heartbeat);
+      if (silent > c.spec.heartbeat_timeout) failed(c, "stopped heart-beating (none for " + seconds(silent) + ")");
+    } else {
+      const auto up = std::chrono::duration_cast<milliseconds>(now - c.started_at);
+      if (up > c.spec.startup_timeout) failed(c, "sent no HEARTBEAT within " + seconds(c.spec.startup_timeout) +
+                                                     " of its start");
+    }
+  }
+}
+
+void Supervisor::failed(Child& c, const std::string& what) {
+  const std::string who = "'" + c.spec.name + "' (pid " + std::to_string(c.pid) + ")";
+  if (c.spec.restart.on_failure && c.restarts < c.spec.restart.limit) {
+    // A hung process may not answer SIGTERM: kill it; its exit schedules the restart.
+    print("lcdr-launch: " + who + " " + what + "; killing it to restart it");
+    c.stalled = true;
+    ::kill(-c.pid, SIGKILL);
+    return;
+  }
+  if (c.spec.required) {
+    if (ending_ == Ending::kRunning || ending_ == Ending::kRequiredFinished) {
+      ending_ = Ending::kRequiredFailed;
+      ending_reason_ = "required process " + who + " " + what;
+    }
+    print("lcdr-launch: required process " + who + " " + what +
+          (c.spec.restart.on_failure ? " (restart limit reached)" : "") + "; stopping the deployment");
+    c.stalled = true;
+    return;
+  }
+  if (!c.stall_reported) {
+    print("lcdr-launch: process " + who + " " + what + "; it is not required, the others keep running");
+    c.stall_reported = true;
+  }
+}
+
+void Supervisor::heartbeat(pid_t pid, const std::string& name, int state) {
+  Child* child = nullptr;
+  for (auto& c : children_)
+    if (c.running && c.pid == pid) child = &c;
+  if (child == nullptr)
+    for (auto& c : children_)
+      if (c.running && c.spec.name == name) child = &c;
+  if (child == nullptr || stopping_) return;
+  child->last_heartbeat = Clock::now();
+  if (child->stall_reported) {
+    print("lcdr-launch: '" + child->spec.name + "' is heart-beating again");
+    child->stall_reported = false;
+  }
+  if (state != child->heartbeat_state) {
+    const std::string who = "'" + child->spec.name + "' (pid " + std::to_string(child->pid) + ")";
+    if (child->heartbeat_state >= 0 || state != 0)
+      print("lcdr-launch: " + who + " is " + heartbeatStateName(state) +
+            (child->heartbeat_state >= 0 ? std::string(" (was ") + heartbeatStateName(child->heartbeat_state) + ")"
+                                         : std::string()));
+    child->heartbeat_state = state;
+  }
+}
+
+std::string Supervisor::statusLine() const {
+  std::string line;
+  for (const auto& c : children_) {
+    if (!line.empty()) line += " | ";
+    line += c.spec.name + " ";
+    if (c.running) {
+      line += c.spec.heartbeat_timeout.count() > 0 ? (c.heartbeat_state >= 0 ? heartbeatStateName(c.heartbeat_state)
+                                                                              : "no heartbeat yet")
+                                                   : "running";
+      line += " pid " + std::to_string(c.pid);
+    } else if (c.restart_at) {
+      line += "restarting";
+    } else {
+      line += c.exit ? c.exit->describe() : std::string("not started");
+    }
+    if (c.restarts > 0) line += " (" + std::to_string(c.restarts) + (c.restarts == 1 ? " restart)" : " restarts)");
+  }
+  return line;
 }
 
 void Supervisor::waitForOutput(milliseconds timeout) {
@@ -307,6 +449,19 @@ void Supervisor::onExit(Child& child, ExitStatus status, bool report) {
     print("lcdr-launch: " + who + " " + status.describe());
     return;
   }
+  // Restart on failure, unless the deployment is already ending.
+  if ((!status.success() || child.stalled) && child.spec.restart.on_failure && ending_ == Ending::kRunning) {
+    const std::string how = status.describe() + (child.stalled ? " (it had stopped heart-beating)" : "");
+    if (child.restarts < child.spec.restart.limit) {
+      const milliseconds delay = restartDelay(child.spec.restart, child.restarts + 1);
+      child.restart_at = Clock::now() + delay;
+      print("lcdr-launch: " + who + " " + how + "; restarting it in " + seconds(delay) + " (restart " +
+            std::to_string(child.restarts + 1) + " of " + std::to_string(child.spec.restart.limit) + ")");
+      return;
+    }
+    print("lcdr-launch: " + who + " " + how + "; restart limit (" + std::to_string(child.spec.restart.limit) +
+          ") reached");
+  }
   if (child.spec.required) {
     const std::string reason = "required process " + who + " " + status.describe();
     if (status.success()) {
@@ -327,7 +482,7 @@ void Supervisor::onExit(Child& child, ExitStatus status, bool report) {
   print("lcdr-launch: process " + who + " " + status.describe() +
         "; it is not required, the others keep running");
   bool any_running = false;
-  for (const auto& c : children_) any_running = any_running || c.running;
+  for (const auto& c : children_) any_running = any_running || c.running || c.restart_at.has_value();
   if (!any_running && ending_ == Ending::kRunning) {
     ending_ = Ending::kAllExited;
     ending_reason_ = "every process has exited";
@@ -409,7 +564,9 @@ int Supervisor::exitCode() const {
 
 std::vector<Supervisor::ProcessInfo> Supervisor::processes() const {
   std::vector<ProcessInfo> out;
-  for (const auto& c : children_) out.push_back(ProcessInfo{c.spec.name, c.pid, c.running, c.exit});
+  for (const auto& c : children_)
+    out.push_back(ProcessInfo{c.spec.name, c.pid, c.running, c.exit, c.restarts, c.restart_at.has_value(),
+                              c.heartbeat_state});
   return out;
 }
 

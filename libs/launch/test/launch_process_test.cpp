@@ -172,7 +172,7 @@ TEST_F(LaunchProcessTest, SetUpErrorsExitWith2AndNameTheProblem) {
   std::string out;
   const std::string bad_restart = writeManifest("  - name: a\n    command: [/bin/true]\n    restart: always\n");
   EXPECT_EQ(run({bad_restart, "--dry-run"}, &out), 2);
-  EXPECT_TRUE(contains(out, "lcdr-launch: " + bad_restart + ":5: processes[0] (a).restart must be one of: never, got 'always'"))
+  EXPECT_TRUE(contains(out, "lcdr-launch: " + bad_restart + ":5: processes[0] (a).restart must be one of: never, on-failure, got 'always'"))
       << out;
   EXPECT_EQ(run({bad_restart}, &out), 2);   // also without --dry-run, before anything starts
 

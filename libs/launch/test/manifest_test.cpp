@@ -123,7 +123,7 @@ TEST(Manifest, ProcessErrors) {
   expectError("lcm_url: u://x\nprocesses:\n  - {name: a, command: [x]}\n  - {name: a, command: [y]}\n",
               "processes[1].name 'a' is a duplicate: processes[0] has the same name");
   expectError(withProcess("    comand: [x]\n"),
-              "processes[0] (a).comand is not a known key; valid keys of a process: command, env, name, required, restart");
+              "processes[0] (a).comand is not a known key; valid keys of a process: command, env, heartbeat, heartbeat_timeout_s, name, required, restart, restart_backoff_s, restart_limit, startup_timeout_s");
   expectError(withProcess("    required: false\n"), "processes[0] (a).command is missing");
   expectError(withProcess("    command: lcdr-sim --mode lockstep\n"),
               "processes[0] (a).command must be a list of strings, e.g. [lcdr-sim, --config, \"${LCDR_CONFIG}\"], "
@@ -136,9 +136,17 @@ TEST(Manifest, ProcessErrors) {
   expectError(withProcess("    command: [x]\n    required:\n"),
               "processes[0] (a).required must be true or false, got nothing (null)");
   expectError(withProcess("    command: [x]\n    restart: always\n"),
-              "processes[0] (a).restart must be one of: never, got 'always'");
-  expectError(withProcess("    command: [x]\n    restart: on-failure\n"),
-              "processes[0] (a).restart 'on-failure' is not supported yet; valid values: never");
+              "processes[0] (a).restart must be one of: never, on-failure, got 'always'");
+  expectError(withProcess("    command: [x]\n    restart_limit: 2\n"),
+              "processes[0] (a).restart must be on-failure for restart_limit or restart_backoff_s to apply");
+  expectError(withProcess("    command: [x]\n    restart: on-failure\n    restart_limit: 1.5\n"),
+              "processes[0] (a).restart_limit must be a whole number, got '1.5'");
+  expectError(withProcess("    command: [x]\n    restart: on-failure\n    restart_backoff_s: -1\n"),
+              "processes[0] (a).restart_backoff_s must be a number in 0.01..60, got '-1'");
+  expectError(withProcess("    command: [x]\n    heartbeat_timeout_s: nan\n"),
+              "processes[0] (a).heartbeat_timeout_s must be a number in 0.2..60, got 'nan'");
+  expectError(withProcess("    command: [x]\n    heartbeat: maybe\n"),
+              "processes[0] (a).heartbeat must be true or false, got 'maybe'");
   expectError(withProcess("    command: [x]\n    env: [A=1]\n"), "processes[0] (a).env must be a map NAME: value, got a list");
   expectError(withProcess("    command: [x]\n    env: {1A: x}\n"), "processes[0] (a).env.1A is not a variable name");
   expectError(withProcess("    command: [x]\n    env: {LCM_DEFAULT_URL: x}\n"),
@@ -375,8 +383,8 @@ TEST(Deployment, DescriptionIsPastableShell) {
 
   Deployment d;
   d.lcm_url = "udpm://239.255.76.67:7667?ttl=0";
-  d.processes.push_back(ProcessSpec{"sim", {"/b/lcdr-sim", "--mode", "lockstep"}, {"LCM_DEFAULT_URL=" + d.lcm_url}, true});
-  d.processes.push_back(ProcessSpec{"echo", {"/bin/sh", "-c", "echo $$"}, {"LCM_DEFAULT_URL=" + d.lcm_url, "A=x y"}, false});
+  d.processes.push_back(ProcessSpec{"sim", {"/b/lcdr-sim", "--mode", "lockstep"}, {"LCM_DEFAULT_URL=" + d.lcm_url}, true, {}, {}, {}});
+  d.processes.push_back(ProcessSpec{"echo", {"/bin/sh", "-c", "echo $$"}, {"LCM_DEFAULT_URL=" + d.lcm_url, "A=x y"}, false, {}, {}, {}});
   EXPECT_EQ(describeDeployment(d),
             "lcm_url: udpm://239.255.76.67:7667?ttl=0\n"
             "sim (required): /b/lcdr-sim --mode lockstep\n"

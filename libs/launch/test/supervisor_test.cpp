@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <functional>
@@ -39,7 +40,7 @@ bool alive(pid_t pid) {
 }
 
 ProcessSpec shell(const std::string& name, const std::string& script, bool required = true) {
-  return ProcessSpec{name, {"/bin/sh", "-c", script}, {}, required};
+  return ProcessSpec{name, {"/bin/sh", "-c", script}, {}, required, {}, {}, {}};
 }
 
 class SupervisorTest : public ::testing::Test {
@@ -103,7 +104,10 @@ TEST_F(SupervisorTest, ChildrenGetTheEnvironmentOverridesAndNoStdin) {
   Supervisor s({ProcessSpec{"env",
                             {"/bin/sh", "-c", "echo \"$LCM_DEFAULT_URL $EXTRA $LCDR_LAUNCH_TEST_INHERITED\"; cat"},
                             {"LCM_DEFAULT_URL=memq://", "EXTRA=extra"},
-                            true}},
+                            true,
+                            {},
+                            {},
+                            {}}},
                options());
   s.start();
   ASSERT_TRUE(pollUntil(s, [&] { return s.ending() != Ending::kRunning; }));   // cat reads /dev/null: EOF
@@ -218,7 +222,7 @@ TEST_F(SupervisorTest, AnExitedChildsLeftoversAreStopped) {
 }
 
 TEST_F(SupervisorTest, StartFailureNamesTheProgramAndStopsTheOthers) {
-  Supervisor s({shell("first", "exec sleep 30"), ProcessSpec{"bad", {"/nonexistent/program"}, {}, true}}, options());
+  Supervisor s({shell("first", "exec sleep 30"), ProcessSpec{"bad", {"/nonexistent/program"}, {}, true, {}, {}, {}}}, options());
   try {
     s.start();
     FAIL() << "no LaunchError";
@@ -232,7 +236,7 @@ TEST_F(SupervisorTest, StartFailureNamesTheProgramAndStopsTheOthers) {
 }
 
 TEST_F(SupervisorTest, BareProgramNotFoundInPath) {
-  Supervisor s({ProcessSpec{"bare", {"no-such-program"}, {}, true}}, options());
+  Supervisor s({ProcessSpec{"bare", {"no-such-program"}, {}, true, {}, {}, {}}}, options());
   try {
     s.start();
     FAIL() << "no LaunchError";
@@ -261,6 +265,116 @@ TEST(ExitStatus, Describes) {
   EXPECT_EQ((ExitStatus{SIGSEGV | 0x80}).describe(), "was killed by SIGSEGV (core dumped)");
   EXPECT_EQ(signalName(SIGKILL), "SIGKILL");
   EXPECT_EQ(signalName(99), "signal 99");
+}
+
+// Runs the supervisor until `done()` or `timeout`; returns false on timeout.
+bool runUntil(Supervisor& s, const std::function<bool()>& done, std::chrono::milliseconds timeout,
+              const std::function<void()>& each = {}) {
+  const auto end = Clock::now() + timeout;
+  while (Clock::now() < end) {
+    if (each) each();
+    const bool running = s.poll(10ms);
+    if (done()) return true;
+    if (!running) return done();
+  }
+  return false;
+}
+
+TEST(RestartDelay, DoublesUpToTheCap) {
+  RestartSpec r;
+  r.backoff = 500ms;
+  r.max_backoff = 3000ms;
+  EXPECT_EQ(restartDelay(r, 1), 500ms);
+  EXPECT_EQ(restartDelay(r, 2), 1000ms);
+  EXPECT_EQ(restartDelay(r, 3), 2000ms);
+  EXPECT_EQ(restartDelay(r, 4), 3000ms);
+  EXPECT_EQ(restartDelay(r, 40), 3000ms);
+}
+
+TEST_F(SupervisorTest, OnFailureRestartsWithBackOffUpToTheLimit) {
+  ProcessSpec failing = shell("flaky", "echo run; exit 3");
+  failing.restart.on_failure = true;
+  failing.restart.limit = 2;
+  failing.restart.backoff = 50ms;
+  Supervisor s({failing, shell("steady", "exec sleep 30")}, options());
+  s.start();
+  const auto t0 = Clock::now();
+  EXPECT_TRUE(runUntil(s, [&] { return s.ending() != Ending::kRunning; }, 5000ms)) << output();
+  const auto took = Clock::now() - t0;
+  s.stop();
+  const std::string out = output();
+  // Three runs: the first and two restarts, 50 ms then 100 ms apart; then the limit.
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n') > 0, true);
+  std::size_t runs = 0;
+  for (std::size_t p = out.find("[flaky] run"); p != std::string::npos; p = out.find("[flaky] run", p + 1)) ++runs;
+  EXPECT_EQ(runs, 3u) << out;
+  EXPECT_NE(out.find("exited with code 3; restarting it in 0.05 s (restart 1 of 2)"), std::string::npos) << out;
+  EXPECT_NE(out.find("exited with code 3; restarting it in 0.10 s (restart 2 of 2)"), std::string::npos) << out;
+  EXPECT_NE(out.find("restart limit (2) reached"), std::string::npos) << out;
+  EXPECT_GE(took, 150ms);
+  EXPECT_EQ(s.ending(), Ending::kRequiredFailed);
+  EXPECT_EQ(s.exitCode(), 1);
+  EXPECT_EQ(s.processes()[0].restarts, 2);
+}
+
+TEST_F(SupervisorTest, OnFailureDoesNotRestartASuccessfulExit) {
+  ProcessSpec done = shell("done", "exit 0");
+  done.restart.on_failure = true;
+  Supervisor s({done}, options());
+  s.start();
+  EXPECT_TRUE(runUntil(s, [&] { return s.ending() != Ending::kRunning; }, 3000ms));
+  s.stop();
+  EXPECT_EQ(s.ending(), Ending::kRequiredFinished) << output();
+  EXPECT_EQ(s.processes()[0].restarts, 0);
+}
+
+TEST_F(SupervisorTest, ASilentProcessIsKilledAndRestartedWhenItsPolicySaysSo) {
+  ProcessSpec watched = shell("watched", "exec sleep 30");
+  watched.heartbeat_timeout = 200ms;
+  watched.startup_timeout = 2000ms;
+  watched.restart.on_failure = true;
+  watched.restart.limit = 1;
+  watched.restart.backoff = 50ms;
+  Supervisor s({watched}, options());
+  s.start();
+  const pid_t first = s.processes()[0].pid;
+  // Heart-beating for 0.5 s: nothing happens.
+  const auto beat_until = Clock::now() + 500ms;
+  EXPECT_FALSE(runUntil(s, [&] { return s.processes()[0].pid != first; }, 500ms, [&] {
+    if (Clock::now() < beat_until) s.heartbeat(s.processes()[0].pid, "watched", 1);
+  }));
+  EXPECT_EQ(s.processes()[0].heartbeat_state, 1);
+  // Then silence: killed, restarted with a new pid.
+  EXPECT_TRUE(runUntil(s, [&] { return s.processes()[0].pid != first && s.processes()[0].running; }, 3000ms))
+      << output();
+  EXPECT_FALSE(alive(first));
+  const std::string out = output();
+  EXPECT_NE(out.find("'watched' (pid " + std::to_string(first) + ") stopped heart-beating"), std::string::npos) << out;
+  EXPECT_NE(out.find("restarted 'watched'"), std::string::npos) << out;
+  // The new one does not heart-beat either and no restart is left: the deployment ends.
+  EXPECT_TRUE(runUntil(s, [&] { return s.ending() != Ending::kRunning; }, 5000ms)) << output();
+  EXPECT_EQ(s.ending(), Ending::kRequiredFailed);
+  EXPECT_NE(output().find("sent no HEARTBEAT within 2.00 s of its start"), std::string::npos) << output();
+  s.stop();
+  EXPECT_EQ(s.exitCode(), 1);
+}
+
+TEST_F(SupervisorTest, ASilentRequiredProcessWithoutPolicyEndsTheDeployment) {
+  ProcessSpec watched = shell("watched", "exec sleep 30");
+  watched.heartbeat_timeout = 200ms;
+  watched.startup_timeout = 300ms;
+  Supervisor s({watched, shell("other", "exec sleep 30")}, options());
+  s.start();
+  const pid_t pid = s.processes()[0].pid;
+  EXPECT_TRUE(runUntil(s, [&] { return s.ending() != Ending::kRunning; }, 3000ms)) << output();
+  s.stop();
+  EXPECT_EQ(s.ending(), Ending::kRequiredFailed);
+  EXPECT_NE(output().find("required process 'watched' (pid " + std::to_string(pid) +
+                          ") sent no HEARTBEAT within 0.30 s of its start; stopping the deployment"),
+            std::string::npos)
+      << output();
+  EXPECT_FALSE(alive(pid));
+  EXPECT_FALSE(alive(s.processes()[1].pid));
 }
 
 }  // namespace

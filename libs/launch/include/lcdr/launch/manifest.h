@@ -27,9 +27,9 @@ class ManifestError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// What to do when a process exits. Only `never` exists so far; `on-failure` (restart
-/// with back-off, up to a limit) is reserved for a later version and refused by name.
-enum class RestartPolicy { kNever };
+/// What to do when a process fails: `never` restart it, or restart it `on-failure`
+/// (a non-zero exit, a signal, or no HEARTBEAT in time) after a back-off, up to a limit.
+enum class RestartPolicy { kNever, kOnFailure };
 
 /// One entry of `processes:`, as written (unexpanded).
 struct ProcessEntry {
@@ -37,6 +37,11 @@ struct ProcessEntry {
   std::vector<std::string> command;                         // argv, command[0] the program
   bool required = true;                                     // its exit ends the deployment
   RestartPolicy restart = RestartPolicy::kNever;
+  int restart_limit = 3;                                    // restart_limit
+  double restart_backoff_s = 0.5;                           // restart_backoff_s, doubled per restart (max 10 s)
+  bool heartbeat = true;                                    // it publishes HEARTBEAT: watch it
+  double heartbeat_timeout_s = 1.0;                         // silent longer than this: failed
+  double startup_timeout_s = 10.0;                          // no first HEARTBEAT within this: failed
   std::vector<std::pair<std::string, std::string>> env;     // extra environment, in order
 };
 

@@ -33,12 +33,30 @@ class LaunchError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// What to do when a process fails (exits non-zero, is killed, or stops heart-beating).
+struct RestartSpec {
+  bool on_failure = false;                          // false: never restart
+  int limit = 3;                                    // restarts allowed in the deployment's life
+  std::chrono::milliseconds backoff{500};           // delay before the first restart, doubled each time
+  std::chrono::milliseconds max_backoff{10000};     // cap of the delay
+};
+
+/// The delay before restart number `restart` (1 = the first): backoff * 2^(restart-1),
+/// capped at max_backoff.
+std::chrono::milliseconds restartDelay(const RestartSpec& spec, int restart);
+
 /// One process to run.
 struct ProcessSpec {
   std::string name;                 // the output prefix "[name] " and the name in reports
   std::vector<std::string> argv;    // argv[0] is the program's path (it must contain a '/')
   std::vector<std::string> env;     // "NAME=VALUE" set over the supervisor's environment
   bool required = true;             // its exit (even with 0) ends the deployment
+  RestartSpec restart;
+  /// HEARTBEAT watching (fed through Supervisor::heartbeat): a process silent for longer
+  /// than heartbeat_timeout, or with no heartbeat within startup_timeout of its start, has
+  /// failed. 0 = not watched (a program that does not publish HEARTBEAT).
+  std::chrono::milliseconds heartbeat_timeout{0};
+  std::chrono::milliseconds startup_timeout{10000};
 };
 
 /// A decoded wait() status.
@@ -76,9 +94,12 @@ class Supervisor {
  public:
   struct ProcessInfo {
     std::string name;
-    pid_t pid = -1;                     // -1 before start()
+    pid_t pid = -1;                     // -1 before start(); the newest after a restart
     bool running = false;
-    std::optional<ExitStatus> exit;     // once reaped
+    std::optional<ExitStatus> exit;     // once reaped (the last exit, after restarts)
+    int restarts = 0;
+    bool restart_pending = false;       // failed; waiting for its back-off to start again
+    int heartbeat_state = -1;           // heartbeat_t::STATE_* of its last HEARTBEAT, -1 none yet
   };
 
   explicit Supervisor(std::vector<ProcessSpec> processes, SupervisorOptions options = {});
@@ -95,6 +116,14 @@ class Supervisor {
   /// deployment; a non-required one is reported and the others keep running). Returns
   /// false once the deployment has ended (see ending()). A signal cuts the wait short.
   bool poll(std::chrono::milliseconds timeout);
+
+  /// A HEARTBEAT from process `pid` (its `name` is used when the pid is not a child's, e.g.
+  /// behind a shell) in state `state` (heartbeat_t::STATE_*), received now.
+  void heartbeat(pid_t pid, const std::string& name, int state);
+
+  /// One line with each process's state: "sim RUNNING pid 12 | estimator DEGRADED pid 13
+  /// (1 restart) | ...".
+  std::string statusLine() const;
 
   /// Stops every process (see the header comment) and reports how each one ended.
   /// `reason` ("received SIGTERM") is printed first if not empty. Idempotent.
@@ -123,9 +152,18 @@ class Supervisor {
     bool running = false;        // not reaped yet
     bool group_live = false;     // its process group may still have members
     std::optional<ExitStatus> exit;
+    int restarts = 0;
+    std::optional<std::chrono::steady_clock::time_point> restart_at;   // a restart is pending
+    std::chrono::steady_clock::time_point started_at;
+    std::optional<std::chrono::steady_clock::time_point> last_heartbeat;
+    int heartbeat_state = -1;
+    bool stalled = false;        // killed for not heart-beating
+    bool stall_reported = false; // (not restartable, not required): reported once
   };
 
   void spawn(Child& child);
+  void superviseTimers();
+  void failed(Child& child, const std::string& what);
   void waitForOutput(std::chrono::milliseconds timeout);
   void readOutput(Child& child, bool drain);
   void closeOutput(Child& child);

@@ -1,0 +1,87 @@
+#include "lcdr/launch/health.h"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace lcdr::launch {
+
+const char* stateName(int state) {
+  switch (state) {
+    case heartbeat_t::STATE_STARTING:
+      return "STARTING";
+    case heartbeat_t::STATE_RUNNING:
+      return "RUNNING";
+    case heartbeat_t::STATE_DEGRADED:
+      return "DEGRADED";
+    case heartbeat_t::STATE_FAULT:
+      return "FAULT";
+    case heartbeat_t::STATE_STOPPING:
+      return "STOPPING";
+    default:
+      return "UNKNOWN";
+  }
+}
+
+void HealthMonitor::add(const heartbeat_t& h, std::int64_t now_us) {
+  Entry& e = entries_[{h.name, h.pid}];
+  e.last = h;
+  Sample s{now_us, {}};
+  const std::size_t n = std::min(h.counter_names.size(), h.counter_values.size());
+  for (std::size_t i = 0; i < n; ++i) s.counters.emplace_back(h.counter_names[i], h.counter_values[i]);
+  e.samples.push_back(std::move(s));
+  while (e.samples.size() > 2 && now_us - e.samples.front().t_us > 2'000'000) e.samples.pop_front();
+}
+
+std::vector<ProcessHealth> HealthMonitor::snapshot(std::int64_t now_us) const {
+  std::vector<ProcessHealth> out;
+  for (const auto& [key, e] : entries_) {
+    ProcessHealth p;
+    p.name = key.first;
+    p.pid = key.second;
+    p.state = e.last.state;
+    p.last_error = e.last.last_error;
+    p.age_s = (now_us - e.samples.back().t_us) * 1e-6;
+    if (e.samples.size() >= 2) {
+      const Sample& a = e.samples.front();
+      const Sample& b = e.samples.back();
+      const double dt = (b.t_us - a.t_us) * 1e-6;
+      if (dt > 0) {
+        p.heartbeat_hz = (e.samples.size() - 1) / dt;
+        std::map<std::string, std::int64_t> before(a.counters.begin(), a.counters.end());
+        for (const auto& [name, value] : b.counters) {
+          if (name.rfind("rx_", 0) != 0 && name.rfind("tx_", 0) != 0) continue;
+          if (name == "tx_HEARTBEAT") continue;
+          const auto it = before.find(name);
+          if (it != before.end()) p.rates.emplace_back(name, (value - it->second) / dt);
+        }
+        std::sort(p.rates.begin(), p.rates.end(), [](const auto& x, const auto& y) { return x.second > y.second; });
+      }
+    }
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+std::string HealthMonitor::table(const std::vector<ProcessHealth>& processes, std::size_t max_rates) {
+  std::string out;
+  char line[512];
+  std::snprintf(line, sizeof line, "%-16s %8s %-9s %8s %7s  %s\n", "process", "pid", "state", "age [s]", "hb [Hz]",
+                "rates [1/s]");
+  out += line;
+  for (const auto& p : processes) {
+    std::string rates;
+    for (std::size_t i = 0; i < p.rates.size() && i < max_rates; ++i) {
+      char r[96];
+      std::snprintf(r, sizeof r, "%s%s %.0f", i ? ", " : "", p.rates[i].first.c_str(), p.rates[i].second);
+      rates += r;
+    }
+    std::snprintf(line, sizeof line, "%-16s %8d %-9s %8.2f %7.1f  %s\n", p.name.c_str(), p.pid, stateName(p.state),
+                  p.age_s, p.heartbeat_hz, rates.c_str());
+    out += line;
+    if (!p.last_error.empty()) out += "    last error: " + p.last_error + "\n";
+  }
+  if (processes.empty()) out += "(no HEARTBEAT heard)\n";
+  return out;
+}
+
+}  // namespace lcdr::launch
