@@ -29,12 +29,14 @@ processes:
     # encoders read the geometric length).
     command: [lcdr-estimator, --config, "${LCDR_CONFIG}", --cable-model, "${CABLE_MODEL}"]
     required: true
-    restart: never
+    restart: on-failure      # harmless: the controller holds on a stale estimate meanwhile
+    restart_limit: 3
   - name: controller
     command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
     required: true
-    restart: never
+    restart: never           # a controller restart is the operator's decision (the sim brakes meanwhile)
   - name: planner
     command: [lcdr-planner, --config, "${LCDR_CONFIG}"]
     required: true
-    restart: never
+    restart: on-failure
+    restart_limit: 3

@@ -8,7 +8,7 @@
 #   30..39  controller process tests (libs/control/test/)
 #   40..59  end-to-end tests (tests/)
 #   50..51  record and replay (tests/record_replay_test.cpp)
-#   52      record, replay, report (tests/operations_test.cpp)
+#   52, 56  record, replay, report (tests/operations_test.cpp)
 #   53..55  lcdr-launch supervision of a real deployment (tests/supervision_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
 #   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92), systemd units (tests/systemd_units_test.cpp: 93)
@@ -48,7 +48,7 @@ lcdr_add_test(operations
   LABELS e2e
   TIMEOUT 300)
 add_dependencies(lcdr-test-operations lcdr-run lcdr-replay lcdr-report lcdr-launch lcdr-sim lcdr-estimator
-                 lcdr-controller lcdr-planner)
+                 lcdr-controller lcdr-planner lcdr-spy)
 # lcdr-launch: restart policies, heartbeat watching and --status on the real chain (slots 53..55).
 lcdr_add_test(supervision
   SOURCES supervision_test.cpp

@@ -4,7 +4,7 @@
 //     identical outputs with the run's config (exit 0), differences with other gains
 //     (exit 1), trouble (exit 2);
 //   lcdr-report on the recording gives every PNG and the same metrics.json as lcdr-run.
-// LCM slot 52 (tests/CMakeLists.txt).
+// LCM slots 52 and 56 (tests/CMakeLists.txt).
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -177,6 +177,49 @@ TEST_F(Operations, ReportTroubleExitsWithTwo) {
                                 &out),
             2);
   EXPECT_EQ(testing::runCommand({testing::binary("lcdr-report"), log()}, &out), 2);   // --out missing
+}
+
+// deploy/replay.yaml: the real lcm-logplayer plays the recording onto another bus; lcm-spy
+// (lcdr-spy --check) decodes every channel on it, a recorder records it, and lcdr-report
+// gives the same tracking figures as for the live run (slot 56).
+TEST_F(Operations, LogplayerReplayIsSeenAsALiveRun) {
+  const std::string url = testing::privateLcmUrl(56);
+  const std::string played = dir_->path() + "/played.lcmlog";
+  testing::ChildProcess launch({testing::binary("lcdr-launch"), kSourceDir + "/deploy/replay.yaml", "--lcm-url", url,
+                                "--set", "LOG=" + log(), "--record", played},
+                               dir_->path() + "/replay_launch.log");
+  std::string spy;
+  const int spy_code =
+      testing::runCommand({testing::binary("lcdr-spy"), "--lcm-url", url, "--check", "1.5"}, &spy, std::chrono::seconds(30));
+  std::printf("%s", spy.c_str());
+  EXPECT_EQ(spy_code, 0) << spy;
+  for (const char* channel : {"CABLE_STATE", "CABLE_CMD", "POSE_ESTIMATE", "CONTROLLER_STATUS", "SIM_TRUTH",
+                              "HEARTBEAT"})
+    EXPECT_NE(spy.find(channel), std::string::npos) << channel << "\n" << spy;
+  int code = -1;
+  ASSERT_TRUE(launch.wait(std::chrono::seconds(60), &code)) << launch.log();
+  EXPECT_EQ(code, 0) << launch.log();   // the log played out: the player's exit ends it
+  std::string out;
+  ASSERT_EQ(testing::runCommand({testing::binary("lcdr-report"), played, "--out", dir_->path() + "/played_report"},
+                                &out, std::chrono::seconds(60)),
+            0)
+      << out;
+  const auto number = [](const std::string& json, const std::string& key) {
+    std::smatch m;
+    return std::regex_search(json, m, std::regex("\"" + key + "\": ([^,\n]+)")) ? m[1].str() : std::string("?");
+  };
+  const std::string live = readFile(run_dir_ + "/metrics.json");
+  const std::string again = readFile(dir_->path() + "/played_report/metrics.json");
+  // The same messages (the player keeps the RUN_MARKER): the same tracking figures.
+  if (number(again, "lost_messages") == "0") {
+    for (const char* key : {"steps", "rms_error_m", "max_error_m", "rms_estimation_error_m", "min_tension_n"})
+      EXPECT_EQ(number(again, key), number(live, key)) << key << "\n" << again;
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir_->path() + "/played_report/fig7_path_xy.png"));
+  // Without LOG, the launcher refuses the manifest (exit 2), naming the variable.
+  EXPECT_EQ(testing::runCommand({testing::binary("lcdr-launch"), kSourceDir + "/deploy/replay.yaml", "--dry-run"},
+                                &out),
+            2);
 }
 
 }  // namespace

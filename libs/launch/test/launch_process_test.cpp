@@ -150,12 +150,14 @@ TEST_F(LaunchProcessTest, DryRunSimManifestWithDefaultsEnvironmentAndSet) {
   EXPECT_TRUE(contains(out, "sim (required): " + bin + "/lcdr-sim --mode lockstep --cable-model ideal --duration 0 "
                                 "--start-pos=0,0,-0.4 --config " LCDR_DEFAULT_CONFIG "\n"))
       << out;
-  EXPECT_TRUE(contains(out, "estimator (required): " + bin + "/lcdr-estimator --config " LCDR_DEFAULT_CONFIG
-                                                            " --cable-model ideal\n"))
+  EXPECT_TRUE(contains(out, "estimator (required, restart on-failure up to 3): " + bin +
+                                "/lcdr-estimator --config " LCDR_DEFAULT_CONFIG " --cable-model ideal\n"))
       << out;
-  for (const char* p : {"controller", "planner"})
-    EXPECT_TRUE(contains(out, std::string(p) + " (required): " + bin + "/lcdr-" + p + " --config " LCDR_DEFAULT_CONFIG "\n"))
-        << out;
+  EXPECT_TRUE(contains(out, "controller (required): " + bin + "/lcdr-controller --config " LCDR_DEFAULT_CONFIG "\n"))
+      << out;
+  EXPECT_TRUE(contains(out, "planner (required, restart on-failure up to 3): " + bin +
+                                "/lcdr-planner --config " LCDR_DEFAULT_CONFIG "\n"))
+      << out;
 
   ASSERT_EQ(run({sim, "--dry-run", "--config", "/tmp/other.yaml", "--set", "SIM_MODE=realtime", "--set", "DURATION=5",
                  "--bin-dir", "/opt/lcdr"},
@@ -165,7 +167,7 @@ TEST_F(LaunchProcessTest, DryRunSimManifestWithDefaultsEnvironmentAndSet) {
   EXPECT_TRUE(contains(out, "sim (required): /opt/lcdr/lcdr-sim --mode realtime --cable-model elastic --duration 5 "
                             "--start-pos=0,0,-0.4 --config /tmp/other.yaml\n"))
       << out;
-  EXPECT_TRUE(contains(out, "planner (required): /opt/lcdr/lcdr-planner --config /tmp/other.yaml\n")) << out;
+  EXPECT_TRUE(contains(out, "planner (required, restart on-failure up to 3): /opt/lcdr/lcdr-planner --config /tmp/other.yaml\n")) << out;
 }
 
 TEST_F(LaunchProcessTest, SetUpErrorsExitWith2AndNameTheProblem) {
