@@ -9,3 +9,5 @@ lcdr_add_library(runlog
     lcdr::scenario
     PkgConfig::LCM
     Eigen3::Eigen)
+
+lcdr_add_test(runlog SOURCES test/runlog_test.cpp DEPS lcdr::runlog lcdr::test_support)

@@ -167,7 +167,10 @@ ReportResult writeReport(const runlog::Analysis& a, const ReportOptions& options
     std::ofstream out = openOut((dir / "data" / "latency.dat").string());
     out << "# bin_center_us count\n";
     if (!a.latencies_us.empty()) {
-      const double hi = std::max(1.0, scenario::percentile(a.latencies_us, 99.9));
+      // Up to the 99.9th percentile, but no wider than 4x the 99th: one outlier must not
+      // squash the histogram into its first bins (p99 and the max are in the title and metrics).
+      const double hi = std::max(1.0, std::min(scenario::percentile(a.latencies_us, 99.9),
+                                               4.0 * scenario::percentile(a.latencies_us, 99)));
       const int bins = 50;
       const double width = hi / bins;
       std::vector<int> count(bins, 0);
@@ -222,6 +225,7 @@ ReportResult writeReport(const runlog::Analysis& a, const ReportOptions& options
        << (a.metrics.settling_time_s ? fmt("%.3f s", *a.metrics.settling_time_s) : std::string("n/a"))
        << ", 2 % of the peak)'\n"
        << "set xlabel 'time since the disturbance step [s]'\nset ylabel 'error [" << du.name << "]'\n"
+       << "set xrange [-0.1:" << std::max(1.0, 3.0 * a.metrics.settling_time_s.value_or(0.3)) << "]\n"
        << "set arrow 1 from 0, graph 0 to 0, graph 1 nohead lw 2 lc rgb 'black'\n"
        << "set label 1 'step' at 0, graph 0.95 offset 0.5,0\n";
     if (a.metrics.settling_time_s) {
@@ -234,7 +238,7 @@ ReportResult writeReport(const runlog::Analysis& a, const ReportOptions& options
        << "     '' using ($1-" << td << "):($13*" << du.factor << ") with lines lw 1.5 title 'e_z', \\\n"
        << "     '' using ($1-" << td << "):($14*" << du.factor << ") with lines lw 2.5 lc rgb 'black' title '|E|', \\\n"
        << "     " << 0.02 * peak * du.factor << " with lines dt 3 lc rgb 'gray40' title '2 % of peak'\n"
-       << "unset arrow 1\nunset arrow 2\nunset label 1\nunset label 2\n";
+       << "unset arrow 1\nunset arrow 2\nunset label 1\nunset label 2\nset xrange [*:*]\n";
     pngs.push_back("fig10_disturbance.png");
   }
   // Estimator error
