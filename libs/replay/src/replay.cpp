@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <map>
@@ -126,8 +127,16 @@ struct Capture {
   lcm::LogFile* out = nullptr;
   const lcm::LogEvent* cause = nullptr;   // the input being handled: its time stamp is the output's
   std::string name;
+  std::map<std::int64_t, std::vector<std::uint8_t>>* pending = nullptr;   // estimates for the controller
   void handle(const lcm::ReceiveBuffer* rbuf, const std::string&) {
     channel->replayed(rbuf->data, static_cast<int>(rbuf->data_size));
+    if (pending != nullptr) {
+      pose_estimate_t m;
+      if (m.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) >= 0) {
+        const auto* bytes = static_cast<const std::uint8_t*>(rbuf->data);
+        (*pending)[m.sensor_utime].assign(bytes, bytes + rbuf->data_size);
+      }
+    }
     if (out != nullptr && cause != nullptr) {
       lcm::LogEvent e{};
       e.timestamp = cause->timestamp;
@@ -196,6 +205,8 @@ ReplayResult replayLog(const ReplayOptions& options) {
   std::int64_t first_ts = -1, last_ts = 0, index = 0;
   std::map<std::int64_t, std::int64_t> last_state_index;   // CABLE_STATE utime -> its last event index
   std::int64_t estimator_join = -1, controller_join = -1;
+  std::set<std::int64_t> recorded_estimates;   // sensor_utime of every recorded POSE_ESTIMATE
+  std::int64_t first_state_utime = INT64_MAX, last_state_utime = INT64_MIN;
   cable_state_t state;
   pose_estimate_t estimate;
   cable_cmd_t cmd;
@@ -213,9 +224,16 @@ ReplayResult replayLog(const ReplayOptions& options) {
     if (e.channel == channels::CABLE_STATE) {
       const bool ok = runlog::decodeEvent(e, state);
       accounting.add(e, ok, ok ? state.seq : 0);
-      if (ok) last_state_index[state.utime] = index;
+      if (ok) {
+        last_state_index[state.utime] = index;
+        first_state_utime = std::min(first_state_utime, state.utime);
+        last_state_utime = std::max(last_state_utime, state.utime);
+      }
     } else if (e.channel == channels::POSE_ESTIMATE) {
-      if (estimator_join < 0 && runlog::decodeEvent(e, estimate)) estimator_join = joinAt(estimate.sensor_utime);
+      if (runlog::decodeEvent(e, estimate)) {
+        recorded_estimates.insert(estimate.sensor_utime);
+        if (estimator_join < 0) estimator_join = joinAt(estimate.sensor_utime);
+      }
     } else if (e.channel == channels::CABLE_CMD) {
       if (controller_join < 0 && runlog::decodeEvent(e, cmd)) controller_join = joinAt(cmd.sensor_utime);
     } else if (e.channel == channels::RUN_MARKER && runlog::decodeEvent(e, marker) && !marker.cable_model.empty()) {
@@ -224,6 +242,7 @@ ReplayResult replayLog(const ReplayOptions& options) {
     ++index;
   });
   result.log_span_s = (last_ts - first_ts) * 1e-6;
+  result.sim_span_s = last_state_utime > first_state_utime ? (last_state_utime - first_state_utime) * 1e-6 : 0.0;
   result.inputs_lost = accounting.totalLost();
   if (estimator_join < 0) estimator_join = 0;
   if (controller_join < 0) controller_join = 0;
@@ -242,8 +261,14 @@ ReplayResult replayLog(const ReplayOptions& options) {
   // Refuse an unusable config before anything is written.
   if (estimator) estimation::Estimator probe(config);
 
-  // Pass 2: the stages on an in-process bus, fed event by event, each from its join point.
-  lcmio::Node node("replay", "memq://");
+  // Pass 2: each stage on an in-process bus of its own, fed event by event from its join
+  // point. With both stages, an estimate is handed to the controller where the recorded
+  // estimate arrived live (its POSE_ESTIMATE event), not at once: a TRAJECTORY or
+  // CONTROL_MODE recorded between a CABLE_STATE and its estimate reached the live
+  // controller first, and must here too. (An estimate whose recorded copy was lost goes at
+  // the next CABLE_STATE.)
+  lcmio::Node estimator_bus("replay-estimator", "memq://");
+  lcmio::Node controller_bus("replay-controller", "memq://");
   std::unique_ptr<estimation::EstimatorNode> estimator_node;
   std::unique_ptr<control::ControllerNode> controller_node;
 
@@ -252,17 +277,44 @@ ReplayResult replayLog(const ReplayOptions& options) {
     out = std::make_unique<lcm::LogFile>(options.out_log, "w");
     if (!out->good()) throw LogError("cannot write the log " + options.out_log);
   }
+  std::map<std::int64_t, std::vector<std::uint8_t>> pending_estimates;   // sensor_utime -> encoded
   std::vector<std::unique_ptr<Capture>> captures;
   for (auto& kv : outputs) {
     auto c = std::make_unique<Capture>();
     c->channel = kv.second.get();
     c->out = out.get();
     c->name = kv.first;
-    node.lcm().subscribe(kv.first, &Capture::handle, c.get());
+    if (kv.first == channels::POSE_ESTIMATE) {
+      if (controller) c->pending = &pending_estimates;
+      estimator_bus.lcm().subscribe(kv.first, &Capture::handle, c.get());
+    } else {
+      controller_bus.lcm().subscribe(kv.first, &Capture::handle, c.get());
+    }
     captures.push_back(std::move(c));
   }
   result.estimator_join_index = estimator ? estimator_join : -1;
   result.controller_join_index = controller ? controller_join : -1;
+
+  const auto drain = [](lcmio::Node& bus) {
+    while (bus.lcm().handleTimeout(0) > 0) {
+    }
+  };
+  // Hands the pending estimates up to `up_to` (sensor time) to the controller: those whose
+  // recorded copy exists only when `recorded_ok`.
+  const auto deliver = [&](std::int64_t up_to, bool include_recorded) {
+    for (auto it = pending_estimates.begin(); it != pending_estimates.end() && it->first <= up_to;) {
+      if (!include_recorded && recorded_estimates.count(it->first)) {
+        ++it;
+        continue;
+      }
+      if (controller_node) {
+        controller_bus.lcm().publish(channels::POSE_ESTIMATE, it->second.data(),
+                                     static_cast<unsigned>(it->second.size()));
+        drain(controller_bus);
+      }
+      it = pending_estimates.erase(it);
+    }
+  };
 
   const double span = std::max<double>(1.0, static_cast<double>(last_ts - first_ts));
   double next_progress = 0.1;
@@ -270,27 +322,43 @@ ReplayResult replayLog(const ReplayOptions& options) {
   runlog::forEachEvent(options.log_path, [&](const lcm::LogEvent& e) {
     const std::int64_t i = index++;
     if (estimator && !estimator_node && i >= estimator_join)
-      estimator_node = std::make_unique<estimation::EstimatorNode>(config, node);
+      estimator_node = std::make_unique<estimation::EstimatorNode>(config, estimator_bus);
     if (controller && !controller_node && i >= controller_join)
-      controller_node = std::make_unique<control::ControllerNode>(config, node);
+      controller_node = std::make_unique<control::ControllerNode>(config, controller_bus);
+    for (auto& c : captures) c->cause = &e;
+    if (estimator && controller && e.channel == channels::POSE_ESTIMATE) {
+      // Where the live controller got estimate k: hand it the replayed one now.
+      if (runlog::decodeEvent(e, estimate)) deliver(estimate.sensor_utime, true);
+      return;
+    }
     if (outputs.count(e.channel)) return;   // replaced by the replay's own
     if (out) {
       lcm::LogEvent copy = e;
       out->writeEvent(&copy);
     }
     if (!inputs.count(e.channel)) return;
-    const bool estimator_input = estimator_node && e.channel == channels::CABLE_STATE;
-    if (!estimator_input && !controller_node) return;   // no live stage had joined yet
-    for (auto& c : captures) c->cause = &e;
-    node.lcm().publish(e.channel, e.data, static_cast<unsigned>(e.datalen));
-    ++result.inputs_fed;
-    while (node.lcm().handleTimeout(0) > 0) {
+    if (e.channel == channels::CABLE_STATE) {
+      if (estimator && controller && runlog::decodeEvent(e, state)) deliver(state.utime - 1, false);
+      if (controller_node) {
+        controller_bus.lcm().publish(e.channel, e.data, static_cast<unsigned>(e.datalen));
+        drain(controller_bus);
+      }
+      if (estimator_node) {
+        estimator_bus.lcm().publish(e.channel, e.data, static_cast<unsigned>(e.datalen));
+        drain(estimator_bus);
+      }
+      if (controller_node || estimator_node) ++result.inputs_fed;
+    } else if (controller_node) {   // TRAJECTORY, CONTROL_MODE, and POSE_ESTIMATE when only the controller replays
+      controller_bus.lcm().publish(e.channel, e.data, static_cast<unsigned>(e.datalen));
+      drain(controller_bus);
+      ++result.inputs_fed;
     }
     if (options.progress && (e.timestamp - first_ts) / span >= next_progress) {
       options.progress((e.timestamp - first_ts) / span);
       next_progress += 0.1;
     }
   });
+  deliver(INT64_MAX, true);   // estimates after the last recorded one
   for (auto& kv : outputs) result.outputs.push_back(kv.second->finish());
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   return result;
@@ -326,9 +394,10 @@ std::string describe(const ReplayResult& r) {
   o << "estimator cable model: " << r.cable_model << "\n";
   if (r.estimator_join_index >= 0) o << "estimator joined at event " << r.estimator_join_index << "\n";
   if (r.controller_join_index >= 0) o << "controller joined at event " << r.controller_join_index << "\n";
-  std::snprintf(line, sizeof line, "%lld inputs replayed in %.2f s (%.1fx the recorded %.2f s)\n",
-                static_cast<long long>(r.inputs_fed), r.wall_s, r.wall_s > 0 ? r.log_span_s / r.wall_s : 0.0,
-                r.log_span_s);
+  std::snprintf(line, sizeof line,
+                "%lld inputs replayed in %.2f s: %.1fx real time (%.2f s of sensor time; the recording took %.2f s)\n",
+                static_cast<long long>(r.inputs_fed), r.wall_s, r.wall_s > 0 ? r.sim_span_s / r.wall_s : 0.0,
+                r.sim_span_s, r.log_span_s);
   o << line;
   o << "(missing: recorded, not replayed; extra: replayed, not in the recording; after: replayed answers to\n"
        " samples the live run was stopped before answering, not counted as differences)\n";

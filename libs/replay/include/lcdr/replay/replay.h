@@ -59,6 +59,7 @@ struct ReplayResult {
   std::int64_t inputs_fed = 0;            ///< messages fed to the stages
   std::int64_t inputs_lost = 0;           ///< seq gaps in the fed channels: the replay saw less than the live stage
   double log_span_s = 0.0;                ///< recorder time the log spans
+  double sim_span_s = 0.0;                ///< sensor time (CABLE_STATE.utime) the log spans
   double wall_s = 0.0;                    ///< time the replay took
   std::string cable_model;                ///< what the estimator was set to, and from where
   /// Where each replayed stage joined (event index of the CABLE_STATE behind its first
