@@ -117,7 +117,8 @@ TEST(Supervision, AKilledChildWithRestartPolicyIsRestartedAndHeartBeatsAgain) {
   testing::ChildProcess launch({testing::binary("lcdr-launch"),
                                 writeManifest(dir.path(), 53,
                                               "    restart: on-failure\n    restart_limit: 2\n"
-                                              "    restart_backoff_s: 0.2\n")},
+                                              "    restart_backoff_s: 0.2\n"),
+                                "--status-interval", "0.5"},
                                dir.path() + "/launch.log");
   for (const char* name : {"sim", "estimator", "controller", "planner"})
     ASSERT_TRUE(hb.waitFor(name, [](pid_t) { return true; }, 15s)) << name << "\n" << launch.log();
@@ -130,6 +131,10 @@ TEST(Supervision, AKilledChildWithRestartPolicyIsRestartedAndHeartBeatsAgain) {
             std::string::npos)
       << launch.log();
   EXPECT_TRUE(launch.running()) << launch.log();
+  // The periodic status line shows the restart.
+  EXPECT_TRUE(waitForText(launch, "planner RUNNING pid " + std::to_string(hb.pid("planner")) + " (1 restart)", 3s))
+      << launch.log();
+  EXPECT_NE(launch.log().find("lcdr-launch: status: sim RUNNING pid"), std::string::npos) << launch.log();
 
   // --status: every process of the deployment, RUNNING, with its rates.
   std::string status;
