@@ -29,14 +29,7 @@ namespace {
 
 using namespace std::chrono_literals;
 
-bool alive(pid_t pid) {
-  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
-  std::string line;
-  if (!std::getline(stat, line)) return false;
-  const std::size_t paren = line.rfind(')');
-  return paren == std::string::npos || paren + 2 >= line.size() ||
-         (line[paren + 2] != 'Z' && line[paren + 2] != 'X');
-}
+bool alive(pid_t pid) { return testing::processAlive(pid); }
 
 // The chain with the simulator in real time; `planner_restart` for the planner's entry.
 std::string writeManifest(const std::string& dir, int slot, const std::string& planner_restart) {

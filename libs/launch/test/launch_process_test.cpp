@@ -34,17 +34,7 @@ enum Slot { kManifestUrl = 60, kEnvUrl = 61, kFlagUrl = 62, kRunUrl = 63 };
 
 const std::string kLauncher = testing::binary("lcdr-launch");
 
-// True while `pid` exists and is not a zombie (reaps it first if it is our child).
-bool alive(pid_t pid) {
-  int status = 0;
-  ::waitpid(pid, &status, WNOHANG);
-  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
-  std::string line;
-  if (!std::getline(stat, line)) return false;
-  const std::size_t paren = line.rfind(')');
-  return paren == std::string::npos || paren + 2 >= line.size() ||
-         (line[paren + 2] != 'Z' && line[paren + 2] != 'X');
-}
+bool alive(pid_t pid) { return testing::processAlive(pid); }
 
 bool waitUntil(const std::function<bool()>& done, std::chrono::milliseconds timeout = 5000ms) {
   const auto deadline = Clock::now() + timeout;

@@ -27,17 +27,7 @@ namespace {
 using namespace std::chrono_literals;
 using Clock = std::chrono::steady_clock;
 
-// True while `pid` exists and is not a zombie (reaps it first if it is our child).
-bool alive(pid_t pid) {
-  int status = 0;
-  ::waitpid(pid, &status, WNOHANG);
-  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
-  std::string line;
-  if (!std::getline(stat, line)) return false;
-  const std::size_t paren = line.rfind(')');
-  return paren == std::string::npos || paren + 2 >= line.size() ||
-         (line[paren + 2] != 'Z' && line[paren + 2] != 'X');
-}
+bool alive(pid_t pid) { return testing::processAlive(pid); }
 
 ProcessSpec shell(const std::string& name, const std::string& script, bool required = true) {
   return ProcessSpec{name, {"/bin/sh", "-c", script}, {}, required, {}, {}, {}};

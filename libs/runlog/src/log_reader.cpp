@@ -19,7 +19,7 @@ std::int64_t forEachEvent(const std::string& path, const std::function<void(cons
   return n;
 }
 
-void ChannelAccounting::add(const lcm::LogEvent& event, bool decoded, std::int64_t seq, const std::string& publisher) {
+ChannelStats& ChannelAccounting::count(const lcm::LogEvent& event) {
   ChannelStats& c = channels_[event.channel];
   if (c.messages == 0) {
     c.channel = event.channel;
@@ -27,6 +27,11 @@ void ChannelAccounting::add(const lcm::LogEvent& event, bool decoded, std::int64
   }
   ++c.messages;
   c.last_timestamp_us = event.timestamp;
+  return c;
+}
+
+void ChannelAccounting::add(const lcm::LogEvent& event, bool decoded, std::int64_t seq, const std::string& publisher) {
+  ChannelStats& c = count(event);
   if (!decoded) {
     ++c.decode_errors;
     return;
@@ -43,15 +48,7 @@ void ChannelAccounting::add(const lcm::LogEvent& event, bool decoded, std::int64
   last_seq_[key] = seq;
 }
 
-void ChannelAccounting::addOther(const lcm::LogEvent& event) {
-  ChannelStats& c = channels_[event.channel];
-  if (c.messages == 0) {
-    c.channel = event.channel;
-    c.first_timestamp_us = event.timestamp;
-  }
-  ++c.messages;
-  c.last_timestamp_us = event.timestamp;
-}
+void ChannelAccounting::addOther(const lcm::LogEvent& event) { count(event); }
 
 std::vector<ChannelStats> ChannelAccounting::stats() const {
   std::vector<ChannelStats> out;

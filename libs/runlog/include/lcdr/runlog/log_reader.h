@@ -60,6 +60,7 @@ class ChannelAccounting {
   std::int64_t totalLost() const;
 
  private:
+  ChannelStats& count(const lcm::LogEvent& event);
   std::map<std::string, ChannelStats> channels_;
   std::map<std::pair<std::string, std::string>, std::int64_t> last_seq_;
 };

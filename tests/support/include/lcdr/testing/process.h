@@ -15,6 +15,9 @@ namespace lcdr::testing {
 /// unique among the tests of the project (documented in tests/README or the caller).
 std::string privateLcmUrl(int slot);
 
+/// True while `pid` exists and is not a zombie (reaps it first if it is our child).
+bool processAlive(pid_t pid);
+
 /// Path of an executable in build/bin.
 std::string binary(const std::string& name);
 
