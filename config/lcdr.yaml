@@ -110,3 +110,23 @@ planner:
   segment_s: 0.01                     # piecewise-polynomial segment length for paths that are not polynomials
   max_duration_s: 600.0
   max_waypoints: 100
+
+# CiA 402 servo drives on CANopen, one per winch, in cyclic synchronous torque mode (mode 10):
+# read by lcdr-drive-gateway (the CANopen master) and by lcdr-sim --drives canopen (the
+# emulated drives). Index i = winch i + 1. Torques 0x6071/0x6077 are per mille of
+# rated_torque_nm (INT16): 2.5 N m on the 20 mm drums is 0.125 N of tension per unit and
+# +-32767 units reach 4096 N, an upper pair at twice t_max. The torque limit 0x6072 is
+# derived: n_k t_max r / G per winch.
+drives:
+  node_ids: [1, 2, 3, 4, 5, 6]
+  gear_ratio: 1.0                     # direct drive [choice]
+  rated_torque_nm: 2.5                # 0x6076 [choice]
+  zero_offset_counts: [0, 0, 0, 0, 0, 0]   # 0x6064 reading at zero cable length (calibration)
+  sdo_timeout_ms: 100.0
+  boot_timeout_ms: 10000.0            # the gateway waits this long for every drive's boot-up/heartbeat
+  heartbeat_producer_ms: 20           # 0x1017 written to every drive
+  heartbeat_timeout_ms: 100.0         # heartbeat consumer: a silent drive -> all drives quick stop
+  tpdo_timeout_cycles: 5              # SYNC cycles without a drive's TPDOs -> all drives quick stop
+  command_timeout_ms: 20.0            # no valid CABLE_CMD this long: hold the last safe torques ...
+  hold_grace_ms: 30.0                 # ... this much longer, then quick stop (brakes)
+  sync_timeout_ms: 100.0              # emulated drives: no SYNC this long -> the drive faults (EMCY 0x8100)

@@ -1,5 +1,8 @@
 # One folder and one target (lcdr::<name>) per library.
 add_subdirectory(actuator)
+add_subdirectory(canopen)
+add_subdirectory(cia402)
+add_subdirectory(drive_gateway)
 add_subdirectory(cli)
 add_subdirectory(config)
 add_subdirectory(control)

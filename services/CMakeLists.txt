@@ -2,3 +2,4 @@
 add_subdirectory(controller)
 add_subdirectory(estimator)
 add_subdirectory(planner)
+add_subdirectory(drive_gateway)

@@ -122,6 +122,24 @@ class MapReader {
     return v;
   }
 
+  // A list of exactly `count` numbers, each checked by `ok` (`valid` says what is valid).
+  std::vector<double> numberList(const std::string& name, std::size_t count,
+                                 const std::function<bool(double)>& ok, const std::string& valid) {
+    const YAML::Node n = required(name);
+    if (!n.IsSequence() || n.size() != count) {
+      fail(key(name), "must be a list of " + std::to_string(count) + " numbers, got " + describe(n));
+    }
+    std::vector<double> v(count);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::string k = key(name) + "[" + std::to_string(i) + "]";
+      v[i] = toNumber(n[i], k);
+      if (!ok(v[i])) fail(k, "must be " + valid + ", got " + fmt(v[i]));
+    }
+    return v;
+  }
+
+  bool has(const std::string& name) const { return node_[name].IsDefined(); }
+
   // Throws on any key of the map that no reader asked for.
   void rejectUnknownKeys() const {
     for (const auto& kv : node_) {
@@ -358,6 +376,45 @@ PlannerConfig parsePlanner(MapReader& r) {
   return p;
 }
 
+DrivesConfig parseDrives(MapReader& r, const RobotConfig& robot, const RatesConfig& rates) {
+  DrivesConfig d;
+  d.present = true;
+  const std::size_t n = robot.winches.size();
+  const auto whole = [](double v) { return v == std::floor(v); };
+  const std::vector<double> ids = r.numberList(
+      "node_ids", n, [&](double v) { return whole(v) && v >= 1 && v <= 127; },
+      "a CANopen node id, a whole number 1..127 (one per robot.winches entry)");
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (ids[i] == ids[j]) {
+        fail(r.key("node_ids") + "[" + std::to_string(i) + "]",
+             "must differ from every other node id, got " + fmt(ids[i]) + " twice");
+      }
+    }
+    d.node_ids.push_back(static_cast<int>(ids[i]));
+  }
+  d.gear_ratio = r.positive("gear_ratio");
+  d.rated_torque_nm = r.positive("rated_torque_nm");
+  d.zero_offset_counts = r.numberList(
+      "zero_offset_counts", n, [&](double v) { return whole(v) && std::abs(v) < 2.0e9; },
+      "a whole number of counts within the INT32 range");
+  d.sdo_timeout_ms = r.positive("sdo_timeout_ms");
+  d.boot_timeout_ms = r.positive("boot_timeout_ms");
+  d.heartbeat_producer_ms = r.number(
+      "heartbeat_producer_ms", [&](double v) { return whole(v) && v >= 1 && v <= 65535; },
+      "a whole number of ms 1..65535 (object 0x1017, UNSIGNED16)");
+  d.heartbeat_timeout_ms = r.number(
+      "heartbeat_timeout_ms", [&](double v) { return v > d.heartbeat_producer_ms; },
+      "> drives.heartbeat_producer_ms (" + fmt(d.heartbeat_producer_ms) + ")");
+  d.tpdo_timeout_cycles = r.integer("tpdo_timeout_cycles", 1);
+  d.command_timeout_ms = r.number(
+      "command_timeout_ms", [&](double v) { return v > 0.0 && v < rates.command_watchdog_ms; },
+      "> 0 and < rates.command_watchdog_ms (" + fmt(rates.command_watchdog_ms) + ")");
+  d.hold_grace_ms = r.positive("hold_grace_ms");
+  d.sync_timeout_ms = r.positive("sync_timeout_ms");
+  return d;
+}
+
 }  // namespace
 
 const char* toString(CableModel model) {
@@ -409,6 +466,13 @@ LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) 
       MapReader r(top.child("planner"), "planner");
       config.planner = parsePlanner(r);
       r.rejectUnknownKeys();
+    }
+    if (top.has("drives")) {   // optional: only the drive gateway and the emulated drives need it
+      MapReader r(top.child("drives"), "drives");
+      config.drives = parseDrives(r, config.robot, config.rates);
+      r.rejectUnknownKeys();
+    } else {
+      top.child("drives");
     }
     top.rejectUnknownKeys();
     return config;

@@ -151,5 +151,39 @@ TEST(Config, MissingSection) {
   expectError("\nsim:(.|\n)*", "\n", {"sim is missing"});
 }
 
+TEST(Config, DrivesSectionLoads) {
+  const LcdrConfig c = loadConfig(LCDR_DEFAULT_CONFIG);
+  ASSERT_TRUE(c.drives.present);
+  EXPECT_EQ(c.drives.node_ids, (std::vector<int>{1, 2, 3, 4, 5, 6}));
+  EXPECT_DOUBLE_EQ(c.drives.rated_torque_nm, 2.5);
+  EXPECT_EQ(c.drives.zero_offset_counts.size(), 6u);
+  EXPECT_LT(c.drives.command_timeout_ms, c.rates.command_watchdog_ms);
+}
+
+TEST(Config, DrivesSectionIsOptional) {
+  const std::string text = defaultText();
+  const auto at = text.find("\ndrives:");
+  ASSERT_NE(at, std::string::npos);
+  const LcdrConfig c = parseConfig(text.substr(0, at + 1), "test.yaml");
+  EXPECT_FALSE(c.drives.present);
+}
+
+TEST(Config, DrivesErrorsNameKeyAndValue) {
+  expectError("node_ids: \\[1, 2, 3, 4, 5, 6\\]", "node_ids: [1, 2, 3, 4, 5]",
+              {"drives.node_ids must be a list of 6 numbers"});
+  expectError("node_ids: \\[1, 2, 3, 4, 5, 6\\]", "node_ids: [1, 2, 3, 4, 5, 128]",
+              {"drives.node_ids[5] must be a CANopen node id", "got 128"});
+  expectError("node_ids: \\[1, 2, 3, 4, 5, 6\\]", "node_ids: [1, 2, 3, 4, 5, 1]",
+              {"drives.node_ids[5] must differ", "got 1 twice"});
+  expectError("rated_torque_nm: 2.5", "rated_torque_nm: -1", {"drives.rated_torque_nm must be > 0, got -1"});
+  expectError("heartbeat_producer_ms: 20", "heartbeat_producer_ms: 70000",
+              {"drives.heartbeat_producer_ms must be a whole number of ms 1..65535", "got 70000"});
+  expectError("command_timeout_ms: 20.0", "command_timeout_ms: 60.0",
+              {"drives.command_timeout_ms must be > 0 and < rates.command_watchdog_ms (50)", "got 60"});
+  expectError("gear_ratio: 1.0", "gear_ratio: 1.0\n  gear_ration: 2", {"drives.gear_ration is not a known key"});
+  expectError("zero_offset_counts: \\[0, 0, 0, 0, 0, 0\\]", "zero_offset_counts: [0, 0, 0.5, 0, 0, 0]",
+              {"drives.zero_offset_counts[2] must be a whole number", "got 0.5"});
+}
+
 }  // namespace
 }  // namespace lcdr::config

@@ -112,6 +112,24 @@ struct PlannerConfig {
   int max_waypoints = 0;
 };
 
+/// CiA 402 servo drives on CANopen, one per winch (libs/drive_gateway, the simulator's
+/// emulated drives). Optional section `drives:`; present = false when it is absent.
+struct DrivesConfig {
+  bool present = false;
+  std::vector<int> node_ids;               ///< CANopen node id of winch i's drive, 1..127, unique
+  double gear_ratio = 1.0;                 ///< motor turns per drum turn
+  double rated_torque_nm = 0.0;            ///< 0x6076, the unit of 0x6071/0x6077 (per mille)
+  std::vector<double> zero_offset_counts;  ///< per winch: position actual 0x6064 at zero cable length
+  double sdo_timeout_ms = 0.0;             ///< per SDO transfer at start-up
+  double boot_timeout_ms = 0.0;            ///< wait this long for every drive's first heartbeat
+  double heartbeat_producer_ms = 0.0;      ///< written to each drive's 0x1017
+  double heartbeat_timeout_ms = 0.0;       ///< heartbeat consumer: no heartbeat this long -> fault
+  int tpdo_timeout_cycles = 0;             ///< SYNC cycles without a drive's TPDOs -> fault
+  double command_timeout_ms = 0.0;         ///< no valid CABLE_CMD this long -> hold the last torques
+  double hold_grace_ms = 0.0;              ///< ... for this long, then quick stop
+  double sync_timeout_ms = 0.0;            ///< emulated drives: no SYNC this long -> drive fault
+};
+
 struct LcdrConfig {
   std::string source;   ///< where it was loaded from (file path or "<string>")
   RobotConfig robot;
@@ -121,6 +139,7 @@ struct LcdrConfig {
   SimConfig sim;
   EstimatorConfig estimator;
   PlannerConfig planner;
+  DrivesConfig drives;
 };
 
 /// Loads and validates a config file. Throws ConfigError (also for an unreadable file).

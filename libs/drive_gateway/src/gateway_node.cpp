@@ -1,0 +1,189 @@
+#include "lcdr/drive_gateway/gateway_node.h"
+
+#include <poll.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <stdexcept>
+
+#include "lcdr/channels.h"
+#include "lcdr/heartbeat_t.hpp"
+
+namespace lcdr::drive_gateway {
+namespace {
+
+constexpr std::size_t kLatencyWindow = 5000;
+
+double percentileOfTail(const std::vector<double>& v, double p, std::size_t window) {
+  if (v.empty()) return 0.0;
+  const std::size_t n = std::min(window, v.size());
+  std::vector<double> tail(v.end() - static_cast<std::ptrdiff_t>(n), v.end());
+  const auto k = static_cast<std::size_t>(std::min<double>(n - 1, p / 100.0 * static_cast<double>(n - 1) + 0.5));
+  std::nth_element(tail.begin(), tail.begin() + static_cast<std::ptrdiff_t>(k), tail.end());
+  return tail[k];
+}
+
+}  // namespace
+
+GatewayNode::GatewayNode(const config::LcdrConfig& config, const GatewayOptions& options, lcmio::Node& node)
+    : config_(config), options_(options), node_(node) {
+  canopen::parseBusSpec(options.bus);   // a bad --bus is a usage error before anything starts
+  node_.subscribe<cable_cmd_t>(channels::CABLE_CMD, [this](const cable_cmd_t& m) { onCommand(m); });
+  node_.subscribe<control_mode_t>(channels::CONTROL_MODE, [this](const control_mode_t& m) { onControlMode(m); });
+  for (const char* c : {"cycles", "states_published", "incomplete_cycles", "accepted_cmds", "rejected_cmds",
+                        "missed_deadlines", "quick_stops", "emcy", "overruns", "nonzero_torque_while_stopped",
+                        "latency_state_to_cmd_us_p50", "latency_state_to_cmd_us_p99", "latency_state_to_rpdo_us_p50",
+                        "latency_state_to_rpdo_us_p99"}) {
+    node_.counters()[c];
+  }
+  state_to_cmd_us_.reserve(1 << 20);
+  state_to_rpdo_us_.reserve(1 << 20);
+}
+
+void GatewayNode::onCommand(const cable_cmd_t& cmd) {
+  if (!gateway_) return;
+  const std::int64_t now = lcmio::monotonicUtime();
+  if (!gateway_->offerCommand(cmd, now)) {
+    node_.setError(gateway_->lastError());
+    return;
+  }
+  for (auto it = publish_times_.rbegin(); it != publish_times_.rend(); ++it) {
+    if (it->first == cmd.sensor_utime) {
+      state_to_cmd_us_.push_back(static_cast<double>(now - it->second));
+      break;
+    }
+  }
+}
+
+void GatewayNode::onControlMode(const control_mode_t& msg) {
+  if (!gateway_) return;
+  if (msg.mode == control_mode_t::MODE_DISABLED) gateway_->requestDisable(msg.reason);
+}
+
+void GatewayNode::publishState() {
+  gateway_->fillState(state_);
+  if (state_.utime == published_utime_) return;
+  for (const DriveStatus& d : gateway_->drives()) {
+    if (!d.ever_tpdo) return;   // nothing measured yet: no sample to publish
+  }
+  node_.publish(channels::CABLE_STATE, state_);
+  published_utime_ = state_.utime;
+  publish_times_.emplace_back(state_.utime, lcmio::monotonicUtime());
+  while (publish_times_.size() > 64) publish_times_.pop_front();
+}
+
+void GatewayNode::updateCounters() {
+  const GatewayCounters& c = gateway_->counters();
+  auto& n = node_.counters();
+  n["cycles"] = c.cycles;
+  n["incomplete_cycles"] = c.incomplete_cycles;
+  n["accepted_cmds"] = c.accepted_cmds;
+  n["rejected_cmds"] = c.rejected_cmds;
+  n["missed_deadlines"] = c.missed_deadlines;
+  n["quick_stops"] = c.quick_stops;
+  n["emcy"] = c.emcy;
+  n["overruns"] = overruns_;
+  n["nonzero_torque_while_stopped"] = c.nonzero_torque_while_stopped;
+  const LatencyFigures l = latency();
+  n["latency_state_to_cmd_us_p50"] = static_cast<std::int64_t>(l.state_to_cmd_p50_us);
+  n["latency_state_to_cmd_us_p99"] = static_cast<std::int64_t>(l.state_to_cmd_p99_us);
+  n["latency_state_to_rpdo_us_p50"] = static_cast<std::int64_t>(l.state_to_rpdo_p50_us);
+  n["latency_state_to_rpdo_us_p99"] = static_cast<std::int64_t>(l.state_to_rpdo_p99_us);
+  if (gateway_->latch() != Latch::kNone || gateway_->holding()) {
+    node_.setState(heartbeat_t::STATE_DEGRADED);
+    node_.setError(gateway_->lastError());
+  } else {
+    node_.setState(heartbeat_t::STATE_RUNNING);
+  }
+}
+
+LatencyFigures GatewayNode::latency() const {
+  LatencyFigures l;
+  l.state_to_cmd_p50_us = percentileOfTail(state_to_cmd_us_, 50, kLatencyWindow);
+  l.state_to_cmd_p99_us = percentileOfTail(state_to_cmd_us_, 99, kLatencyWindow);
+  l.state_to_rpdo_p50_us = percentileOfTail(state_to_rpdo_us_, 50, kLatencyWindow);
+  l.state_to_rpdo_p99_us = percentileOfTail(state_to_rpdo_us_, 99, kLatencyWindow);
+  l.samples = state_to_rpdo_us_.size();
+  return l;
+}
+
+void GatewayNode::run() {
+  node_.setState(heartbeat_t::STATE_STARTING);
+  node_.publishHeartbeat(0);
+  bus_ = canopen::Bus::open(options_.bus, options_.connect_timeout_ms);
+  gateway_ = std::make_unique<DriveGateway>(config_, *bus_);
+  const auto log = [](const std::string& line) {
+    std::fprintf(stderr, "lcdr-drive-gateway: %s\n", line.c_str());
+    std::fflush(stderr);
+  };
+  log("connected to " + options_.bus);
+  gateway_->startup(log);
+  node_.setState(heartbeat_t::STATE_RUNNING);
+
+  const std::int64_t period = gateway_->controlPeriodUs();
+  const double hb_rate = config_.rates.heartbeat_rate_hz;
+  std::int64_t next_tick = lcmio::monotonicUtime();
+  std::int64_t last_counters = 0;
+  pollfd fds[2] = {{bus_->fd(), POLLIN, 0}, {node_.lcm().getFileno(), POLLIN, 0}};
+  std::int64_t& published = node_.counters()["states_published"];
+  while (!lcmio::stopRequested()) {
+    std::int64_t now = lcmio::monotonicUtime();
+    if (now >= next_tick) {
+      if (gateway_->cycleUtime() != published_utime_ && gateway_->counters().cycles > 0) {
+        publishState();   // the cycle's TPDOs did not all come: publish what is known (COMMS bits)
+        ++published;
+      }
+      gateway_->sendCycle(now);
+      const std::int64_t sent = gateway_->lastSentCommandSensorUtime();
+      if (sent >= 0 && sent != recorded_rpdo_utime_) {
+        for (auto it = publish_times_.rbegin(); it != publish_times_.rend(); ++it) {
+          if (it->first == sent) {
+            state_to_rpdo_us_.push_back(static_cast<double>(lcmio::monotonicUtime() - it->second));
+            break;
+          }
+        }
+        recorded_rpdo_utime_ = sent;
+      }
+      if (bus_->closed()) throw std::runtime_error(options_.bus + " closed (the drives are gone)");
+      next_tick += period;
+      if (now - next_tick > period) {   // more than a period late: do not burst
+        ++overruns_;
+        next_tick = now + period;
+      }
+      if (now - last_counters > 100000) {
+        updateCounters();
+        last_counters = now;
+      }
+      node_.heartbeatIfDue(gateway_->cycleUtime(), hb_rate);
+      if (options_.duration_s > 0 && gateway_->cycleUtime() * 1e-6 >= options_.duration_s) break;
+    }
+    now = lcmio::monotonicUtime();
+    const std::int64_t wait_us = std::max<std::int64_t>(0, next_tick - now);
+    timespec ts{static_cast<time_t>(wait_us / 1000000), static_cast<long>((wait_us % 1000000) * 1000)};
+    fds[0].revents = fds[1].revents = 0;
+    const int r = ::ppoll(fds, 2, &ts, nullptr);
+    if (r <= 0) continue;
+    if (fds[0].revents) {
+      canopen::Frame f;
+      while (bus_->read(f, 0) == canopen::Bus::kFrame) {
+        if (gateway_->handleFrame(f, lcmio::monotonicUtime())) {
+          publishState();
+          ++published;
+        }
+      }
+    }
+    if (fds[1].revents) node_.handle(0);
+  }
+  // Leaving: the drives must not keep a torque with nobody watching. Quick stop, a few cycles.
+  gateway_->requestDisable("gateway stopping");
+  for (int i = 0; i < 5 && !bus_->closed(); ++i) {
+    gateway_->sendCycle(lcmio::monotonicUtime());
+    canopen::Frame f;
+    while (bus_->read(f, 1000) == canopen::Bus::kFrame) gateway_->handleFrame(f, lcmio::monotonicUtime());
+  }
+  updateCounters();
+  node_.setState(heartbeat_t::STATE_STOPPING);
+  node_.publishHeartbeat(gateway_->cycleUtime());
+}
+
+}  // namespace lcdr::drive_gateway

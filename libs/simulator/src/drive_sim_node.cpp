@@ -1,0 +1,257 @@
+#include "lcdr/simulator/drive_sim_node.h"
+
+#include <poll.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+
+#include "lcdr/channels.h"
+#include "lcdr/heartbeat_t.hpp"
+
+namespace lcdr::simulator {
+
+DriveFaultInjection parseDriveFault(const std::string& text, int num_winches) {
+  DriveFaultInjection f;
+  const auto bad = [&]() {
+    return std::invalid_argument("--inject-drive-fault must be WINCH:T[:CODE] (WINCH 1.." + std::to_string(num_winches) +
+                                 ", T sim seconds >= 0, CODE hex e.g. 0x2310), got '" + text + "'");
+  };
+  const auto c1 = text.find(':');
+  if (c1 == std::string::npos) throw bad();
+  const auto c2 = text.find(':', c1 + 1);
+  char* end = nullptr;
+  const std::string w = text.substr(0, c1);
+  const long winch = std::strtol(w.c_str(), &end, 10);
+  if (w.empty() || *end || winch < 1 || winch > num_winches) throw bad();
+  const std::string t = text.substr(c1 + 1, c2 == std::string::npos ? std::string::npos : c2 - c1 - 1);
+  const double at = std::strtod(t.c_str(), &end);
+  if (t.empty() || *end || !(at >= 0.0) || at > 1e6) throw bad();
+  if (c2 != std::string::npos) {
+    const std::string c = text.substr(c2 + 1);
+    const unsigned long code = std::strtoul(c.c_str(), &end, 16);
+    if (c.empty() || *end || code == 0 || code > 0xFFFF) throw bad();
+    f.error_code = static_cast<std::uint16_t>(code);
+  }
+  f.winch = static_cast<int>(winch - 1);
+  f.at_s = at;
+  return f;
+}
+
+DriveSimulatorNode::DriveSimulatorNode(const config::LcdrConfig& config, const DriveSimOptions& options,
+                                       lcmio::Node& node)
+    : config_(config),
+      options_(options),
+      node_(node),
+      sim_(config, options.sim.cable_model),
+      scaling_(cia402::winchScalings(config)),
+      disturbance_(options.sim.disturbance) {
+  if (!config.drives.present) throw std::invalid_argument(config.source + ": --drives canopen needs a drives: section");
+  if (options.sim.cable_model != config::CableModel::kElastic) {
+    throw std::invalid_argument(
+        "--drives canopen needs --cable-model elastic: a drive applies a drum torque, the ideal model has no drums");
+  }
+  const int n_w = sim_.model().numWinches();
+  if (static_cast<int>(config.drives.node_ids.size()) != n_w) {
+    throw std::invalid_argument("drives.node_ids must have one entry per winch");
+  }
+  canopen::parseBusSpec(options.bus);
+  sim_.reset(options.sim.start_pos, options.sim.initial);
+  sim_.setBraked(true);   // drives not enabled: holding brakes on
+  command_ = sim_.command();
+  command_.winch_speed_ff_mps.setZero();
+  command_.winch_accel_ff_mps2.setZero();
+  for (int w = 0; w < n_w; ++w) drives_.emplace_back(config.drives.node_ids[static_cast<std::size_t>(w)], scaling_[static_cast<std::size_t>(w)]);
+  control_period_us_ = static_cast<std::int64_t>(std::llround(1e6 / config.rates.control_rate_hz));
+  stats_.control_period_s = control_period_us_ * 1e-6;
+  for (const char* c : {"steps", "syncs", "rx_frames", "tx_frames", "connections", "drive_faults", "rejected_disturbances"}) {
+    node_.counters()[c];
+  }
+  node_.subscribe<sim_disturbance_t>(channels::SIM_DISTURBANCE, [this](const sim_disturbance_t& m) { onDisturbance(m); });
+}
+
+DriveSimulatorNode::~DriveSimulatorNode() = default;
+
+void DriveSimulatorNode::onDisturbance(const sim_disturbance_t& msg) {
+  const std::string why = SimulatorNode::validateDisturbance(msg);
+  if (!why.empty()) {
+    ++node_.counters()["rejected_disturbances"];
+    node_.setError(why);
+    return;
+  }
+  if (msg.clear) {
+    disturbance_.reset();
+    return;
+  }
+  Disturbance d;
+  d.start_s = std::max(msg.start_utime, step_utime_us_) * 1e-6;
+  d.duration_s = msg.duration_s;
+  d.force_n = Eigen::Vector3d(msg.force_n[0], msg.force_n[1], msg.force_n[2]);
+  d.torque_nm = Eigen::Vector3d(msg.torque_nm[0], msg.torque_nm[1], msg.torque_nm[2]);
+  disturbance_ = d;
+}
+
+void DriveSimulatorNode::flush() {
+  if (bus_) {
+    for (const canopen::Frame& f : out_) {
+      if (!bus_->write(f)) break;
+      ++node_.counters()["tx_frames"];
+    }
+  }
+  out_.clear();
+}
+
+void DriveSimulatorNode::applyDrives() {
+  bool all_enabled = true;
+  for (const EmulatedDrive& d : drives_) all_enabled = all_enabled && d.torqueEnabled();
+  sim_.setBraked(!all_enabled);
+  if (all_enabled) {
+    for (std::size_t w = 0; w < drives_.size(); ++w) {
+      command_.winch_tension_n[static_cast<Eigen::Index>(w)] =
+          cia402::drumTensionEquivalent(scaling_[w], drives_[w].motorTorqueNm());
+    }
+    sim_.setCommand(command_);
+  }
+  const double t = sim_.time();
+  if (disturbance_ && t >= disturbance_->start_s - 1e-9 &&
+      (disturbance_->duration_s <= 0.0 || t < disturbance_->start_s + disturbance_->duration_s - 1e-9)) {
+    sim_.setDisturbance(disturbance_->force_n, disturbance_->torque_nm);
+  } else {
+    sim_.setDisturbance(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  }
+}
+
+void DriveSimulatorNode::publishTruth() {
+  const physics::Truth& truth = sim_.truth();
+  sim_truth_t& t = truth_msg_;
+  t.utime = step_utime_us_;
+  for (int i = 0; i < 3; ++i) {
+    t.position_m[i] = truth.p_OM[i];
+    t.velocity_mps[i] = truth.v_OM[i];
+    t.angular_velocity_radps[i] = truth.w_OM[i];
+    t.external_force_n[i] = truth.f_ext_n[i];
+    t.external_torque_nm[i] = truth.tau_ext_nm[i];
+  }
+  t.orientation_wxyz[0] = truth.q_OM.w();
+  t.orientation_wxyz[1] = truth.q_OM.x();
+  t.orientation_wxyz[2] = truth.q_OM.y();
+  t.orientation_wxyz[3] = truth.q_OM.z();
+  const int m = sim_.model().numCables();
+  t.num_cables = static_cast<std::int16_t>(m);
+  t.tension_n.assign(truth.cable_tension_n.data(), truth.cable_tension_n.data() + m);
+  node_.publish(channels::SIM_TRUTH, t);
+}
+
+void DriveSimulatorNode::onSync() {
+  ++node_.counters()["syncs"];
+  bool any_operational = false;
+  for (const EmulatedDrive& d : drives_) any_operational = any_operational || d.nmt() == canopen::NmtState::kOperational;
+  if (!any_operational) return;   // SYNC before NMT start: not a control period of the drives
+  if (!first_sync_) {
+    sim_.step();
+    step_utime_us_ += control_period_us_;
+    ++stats_.steps;
+    node_.counters()["steps"] = stats_.steps;
+  }
+  first_sync_ = false;
+  if (options_.fault && !fault_injected_ && sim_.time() >= options_.fault->at_s - 1e-9) {
+    drives_[static_cast<std::size_t>(options_.fault->winch)].fault(options_.fault->error_code, out_);
+    fault_injected_ = true;
+    ++node_.counters()["drive_faults"];
+    std::fprintf(stderr, "lcdr-sim: injected fault 0x%04X in the drive of winch %d at sim t = %.3f s\n",
+                 options_.fault->error_code, options_.fault->winch + 1, sim_.time());
+  }
+  const physics::SensorReading& r = sim_.sense();
+  for (std::size_t w = 0; w < drives_.size(); ++w) {
+    drives_[w].onSync(r.length_m[static_cast<Eigen::Index>(w)], r.speed_mps[static_cast<Eigen::Index>(w)], out_);
+  }
+  flush();
+  publishTruth();
+  applyDrives();
+}
+
+void DriveSimulatorNode::connectionLost() {
+  // The master is gone: enabled drives lose their setpoint stream -> communication fault.
+  for (EmulatedDrive& d : drives_) {
+    if (d.state() == cia402::State::kOperationEnabled || d.state() == cia402::State::kQuickStopActive) {
+      d.fault(0x8100, out_);
+      ++node_.counters()["drive_faults"];
+    }
+  }
+  out_.clear();
+  applyDrives();
+  bus_.reset();
+  std::fprintf(stderr, "lcdr-sim: the CANopen master disconnected; waiting for the next one\n");
+}
+
+SimStats DriveSimulatorNode::run() {
+  const canopen::BusSpec spec = canopen::parseBusSpec(options_.bus);
+  if (spec.kind == canopen::BusSpec::Kind::kUnix) listener_ = std::make_unique<canopen::UnixBusListener>(spec.target);
+  const std::int64_t start_mono = lcmio::monotonicUtime();
+  node_.setState(heartbeat_t::STATE_RUNNING);
+  node_.publishHeartbeat(step_utime_us_);
+  publishTruth();
+  const double hb_rate = config_.rates.heartbeat_rate_hz;
+  const std::int64_t sync_timeout_us = static_cast<std::int64_t>(config_.drives.sync_timeout_ms * 1000.0);
+  while (!lcmio::stopRequested()) {
+    if (options_.sim.duration_s > 0.0 && sim_.time() >= options_.sim.duration_s - 1e-9) break;
+    if (!bus_) {
+      if (listener_) {
+        bus_ = listener_->accept(10000);
+      } else {
+        bus_ = canopen::Bus::open(options_.bus);
+      }
+      if (bus_) {
+        ++node_.counters()["connections"];
+        for (EmulatedDrive& d : drives_) d.boot(out_);
+        flush();
+        last_sync_mono_ = lcmio::monotonicUtime();
+      }
+      node_.handleFor(0);
+      node_.heartbeatIfDue(step_utime_us_, hb_rate);
+      continue;
+    }
+    pollfd fds[2] = {{bus_->fd(), POLLIN, 0}, {node_.lcm().getFileno(), POLLIN, 0}};
+    timespec ts{0, 1000000};   // 1 ms: heartbeat producers and the SYNC watchdog
+    const int r = ::ppoll(fds, 2, &ts, nullptr);
+    if (r > 0 && fds[0].revents) {
+      canopen::Frame f;
+      canopen::Bus::ReadResult rr;
+      while ((rr = bus_->read(f, 0)) == canopen::Bus::kFrame) {
+        ++node_.counters()["rx_frames"];
+        if (canopen::isSync(f)) {
+          last_sync_mono_ = lcmio::monotonicUtime();
+          onSync();
+        } else {
+          for (EmulatedDrive& d : drives_) d.handleFrame(f, out_);
+          flush();
+        }
+      }
+      if (rr == canopen::Bus::kClosed) {
+        connectionLost();
+        continue;
+      }
+    }
+    if (r > 0 && fds[1].revents) node_.handle(0);
+    const std::int64_t now = lcmio::monotonicUtime();
+    if (now - last_sync_mono_ > sync_timeout_us) {
+      for (EmulatedDrive& d : drives_) {
+        if (d.state() == cia402::State::kOperationEnabled) {
+          d.fault(0x8100, out_);   // no SYNC: the setpoint stream stopped
+          ++node_.counters()["drive_faults"];
+        }
+      }
+      applyDrives();
+    }
+    for (EmulatedDrive& d : drives_) d.heartbeatIfDue(now, out_);
+    flush();
+    if (bus_ && bus_->closed()) connectionLost();
+    node_.heartbeatIfDue(step_utime_us_, hb_rate);
+  }
+  stats_.wall_s = (lcmio::monotonicUtime() - start_mono) * 1e-6;
+  node_.setState(heartbeat_t::STATE_STOPPING);
+  node_.publishHeartbeat(step_utime_us_);
+  return stats_;
+}
+
+}  // namespace lcdr::simulator
