@@ -1,9 +1,13 @@
 // lcdr-sim: the physical LCDR (ODE) behind the actuator-layer contract.
 // Consumes CABLE_CMD and SIM_DISTURBANCE; publishes CABLE_STATE, SIM_TRUTH, HEARTBEAT.
-// All logic is in libs/physics and libs/simulator; this file parses the command line.
+// With --drives canopen --bus unix:/PATH it is instead six emulated CiA 402 drives on a
+// CANopen bus (libs/simulator/drive_sim_node.h): no CABLE_CMD/CABLE_STATE, the drive gateway
+// is the master. All logic is in libs/physics and libs/simulator; this file parses the
+// command line.
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <memory>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -12,6 +16,7 @@
 #include "lcdr/cli/service.h"
 #include "lcdr/config/config.h"
 #include "lcdr/lcmio/node.h"
+#include "lcdr/simulator/drive_sim_node.h"
 #include "lcdr/simulator/simulator_node.h"
 
 int main(int argc, char** argv) {
@@ -41,7 +46,25 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--disturbance-force", dist_force, "its force FX,FY,FZ [N] in {O}");
   app.add_option("--disturbance-torque", dist_torque, "its torque TX,TY,TZ [N m] in {O}");
+  std::string drives = "none", bus, drive_fault = "none";
+  app.add_option("--drives", drives,
+                 "none (CABLE_CMD in, CABLE_STATE out) or canopen (the winches as CiA 402 drives on --bus)")
+      ->check(CLI::IsMember({"none", "canopen"}))
+      ->capture_default_str();
+  app.add_option("--bus", bus, "with --drives canopen: unix:/PATH (bound here) or socketcan:IFNAME");
+  app.add_option("--inject-drive-fault", drive_fault,
+                 "with --drives canopen: WINCH:T[:CODE], that winch's drive faults at sim time T, or none")
+      ->capture_default_str();
   if (const auto code = cli::parse(app, argc, argv, args)) return *code;
+  const bool canopen_drives = drives == "canopen";
+  if (canopen_drives && bus.empty()) {
+    std::cerr << "lcdr-sim: --drives canopen needs --bus unix:/PATH or socketcan:IFNAME\n";
+    return cli::kExitUsage;
+  }
+  if (!canopen_drives && (!bus.empty() || drive_fault != "none")) {
+    std::cerr << "lcdr-sim: --bus and --inject-drive-fault need --drives canopen\n";
+    return cli::kExitUsage;
+  }
 
   simulator::SimOptions options;
   config::LcdrConfig config;
@@ -68,9 +91,43 @@ int main(int argc, char** argv) {
   } catch (const config::ConfigError& e) {
     std::cerr << "lcdr-sim: " << e.what() << "\n";
     return cli::kExitUsage;
-  } catch (const cli::ArgumentError& e) {
+  } catch (const std::invalid_argument& e) {
     std::cerr << "lcdr-sim: " << e.what() << "\n";
     return cli::kExitUsage;
+  }
+
+  if (canopen_drives) {
+    simulator::DriveSimOptions dopt;
+    dopt.bus = bus;
+    dopt.sim = options;
+    try {
+      if (drive_fault != "none") {
+        dopt.fault = simulator::parseDriveFault(drive_fault, static_cast<int>(config.robot.winches.size()));
+      }
+      lcmio::installStopSignals();
+      lcmio::Node node(args.name, lcmio::lcmUrl(args.lcm_url));
+      std::unique_ptr<simulator::DriveSimulatorNode> sim;
+      try {
+        sim = std::make_unique<simulator::DriveSimulatorNode>(config, dopt, node);
+      } catch (const std::invalid_argument& e) {
+        std::cerr << "lcdr-sim: " << e.what() << "\n";
+        return cli::kExitUsage;
+      }
+      std::fprintf(stderr, "lcdr-sim: %d CiA 402 drives on %s (SYNC-paced), elastic cables, start (%g, %g, %g), LCM %s\n",
+                   static_cast<int>(config.robot.winches.size()), bus.c_str(), options.start_pos.x(),
+                   options.start_pos.y(), options.start_pos.z(), node.url().c_str());
+      const simulator::SimStats stats = sim->run();
+      std::fprintf(stderr, "lcdr-sim: %lld SYNC steps (%.3f s sim) in %.3f s wall, real-time factor %.2f\n",
+                   static_cast<long long>(stats.steps), stats.steps * stats.control_period_s, stats.wall_s,
+                   stats.realtimeFactor());
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "lcdr-sim: " << e.what() << "\n";
+      return cli::kExitUsage;
+    } catch (const std::exception& e) {
+      std::cerr << "lcdr-sim: " << e.what() << "\n";
+      return cli::kExitRuntime;
+    }
+    return 0;
   }
 
   try {

@@ -9,6 +9,7 @@
 #   40..59  end-to-end tests (tests/)
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
+#   80..89  hardware-in-the-loop tests (tests/hil_test.cpp: 80, 81 circle HIL vs sim, 82 drive fault, 83 watchdog)
 
 add_subdirectory(support)
 
@@ -37,3 +38,16 @@ lcdr_add_test(record_replay
   TIMEOUT 120)
 add_dependencies(lcdr-test-record_replay lcdr-launch lcdr-sim)
 target_compile_definitions(lcdr-test-record_replay PRIVATE LCDR_LCM_LOGPLAYER="${LCM_LOGPLAYER_EXECUTABLE}")
+
+# Hardware in the loop: lcdr-drive-gateway against lcdr-sim --drives canopen on a unix test
+# bus (slots 80..83).
+lcdr_add_test(hil
+  SOURCES hil_test.cpp
+  DEPS lcdr::test_support lcdr::lcmio
+  LABELS e2e
+  TIMEOUT 300
+  CASES
+    Hil.PaperCircleElasticOnTheHilChainAndLatencyAgainstThePlainSimulator
+    Hil.DriveFaultMidRunQuickStopsAllDrivesReportedNoFurtherTorque
+    Hil.GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies)
+add_dependencies(lcdr-test-hil lcdr-run lcdr-launch lcdr-sim lcdr-drive-gateway lcdr-estimator lcdr-controller lcdr-planner)

@@ -40,9 +40,10 @@ std::int32_t speedToCountsPerSecond(const WinchScaling& s, double speed_mps) {
   return static_cast<std::int32_t>(std::llround(speed_mps * s.countsPerMetre()));
 }
 
-double tensionFromMotorTorque(const WinchScaling& s, double motor_torque_nm, double speed_mps) {
+double tensionFromMotorTorque(const WinchScaling& s, double motor_torque_nm, double speed_mps, double accel_mps2) {
   const double r = s.drum_radius_m;
-  return std::max(0.0, (s.gear_ratio * motor_torque_nm + s.drum_damping_nms * speed_mps / r) / r);
+  return std::max(0.0, (s.gear_ratio * motor_torque_nm + s.drum_damping_nms * speed_mps / r +
+                        s.drum_inertia_kgm2 * accel_mps2 / r) / r);
 }
 
 double drumTensionEquivalent(const WinchScaling& s, double motor_torque_nm) {

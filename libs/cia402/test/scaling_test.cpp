@@ -81,8 +81,9 @@ TEST(Cia402Scaling, RandomCasesAgainstIndependentFormulas) {
     ASSERT_NEAR((c - s.zero_offset_counts) * m_per_count, L, 0.5 * m_per_count + 1e-12);
     ASSERT_NEAR(countsToLengthM(s, c), (c - s.zero_offset_counts) * m_per_count, 1e-12);
     ASSERT_NEAR(countsPerSecondToSpeedMps(s, speedToCountsPerSecond(s, v)), v, 0.5 * m_per_count + 1e-12);
-    // Tension estimate inverts the static drum balance.
+    // The tension estimate inverts the drum balance (feedforward = the actual motion).
     ASSERT_NEAR(tensionFromMotorTorque(s, motorTorqueNm(s, T, v, 0.0), v), T, 1e-6 * (1.0 + T));
+    ASSERT_NEAR(tensionFromMotorTorque(s, motorTorqueNm(s, T, v, a), v, a), T, 1e-6 * (1.0 + T));
   }
 }
 

@@ -412,6 +412,12 @@ DrivesConfig parseDrives(MapReader& r, const RobotConfig& robot, const RatesConf
       "> 0 and < rates.command_watchdog_ms (" + fmt(rates.command_watchdog_ms) + ")");
   d.hold_grace_ms = r.positive("hold_grace_ms");
   d.sync_timeout_ms = r.positive("sync_timeout_ms");
+  d.rpdo_transmission_type = r.integer("rpdo_transmission_type", 0);
+  if (d.rpdo_transmission_type != 1 && d.rpdo_transmission_type != 255) {
+    fail(r.key("rpdo_transmission_type"),
+         "must be 1 (synchronous: actuated at the next SYNC) or 255 (event-driven: actuated on reception), got " +
+             std::to_string(d.rpdo_transmission_type));
+  }
   return d;
 }
 

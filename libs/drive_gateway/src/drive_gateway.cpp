@@ -148,14 +148,14 @@ void DriveGateway::configureDrive(DriveStatus& d, int winch, const std::function
     ++counters_.sdo_transfers;
   };
   const auto mapPdo = [&](std::uint16_t comm, std::uint16_t map, std::uint32_t cob,
-                          const std::vector<canopen::MappedObject>& objects) {
+                          const std::vector<canopen::MappedObject>& objects, std::uint32_t type) {
     dl(comm, 1, 0x80000000u | cob, 4);   // PDO invalid while its mapping changes
     dl(map, 0, 0, 1);
     for (std::size_t i = 0; i < objects.size(); ++i) {
       dl(map, static_cast<std::uint8_t>(i + 1), canopen::mappingEntry(objects[i]), 4);
     }
     dl(map, 0, static_cast<std::uint32_t>(objects.size()), 1);
-    dl(comm, 2, 1, 1);                   // transmission type 1: synchronous, every SYNC
+    dl(comm, 2, type, 1);                // transmission type: 1 synchronous (every SYNC), 255 event-driven
     dl(comm, 1, cob, 4);                 // valid
   };
   const std::uint32_t device_type = sdo.upload(n, 0x1000, 0);
@@ -172,9 +172,10 @@ void DriveGateway::configureDrive(DriveStatus& d, int winch, const std::function
   }
   dl(0x6072, 0, static_cast<std::uint32_t>(torque_limit_[static_cast<std::size_t>(winch)]), 2);
   dl(0x1017, 0, static_cast<std::uint32_t>(config_.drives.heartbeat_producer_ms), 2);
-  mapPdo(0x1400, 0x1600, canopen::cob::kRpdo1 + static_cast<std::uint32_t>(n), rpdo1Mapping());
-  mapPdo(0x1800, 0x1A00, canopen::cob::kTpdo1 + static_cast<std::uint32_t>(n), tpdo1Mapping());
-  mapPdo(0x1801, 0x1A01, canopen::cob::kTpdo2 + static_cast<std::uint32_t>(n), tpdo2Mapping());
+  mapPdo(0x1400, 0x1600, canopen::cob::kRpdo1 + static_cast<std::uint32_t>(n), rpdo1Mapping(),
+         static_cast<std::uint32_t>(config_.drives.rpdo_transmission_type));
+  mapPdo(0x1800, 0x1A00, canopen::cob::kTpdo1 + static_cast<std::uint32_t>(n), tpdo1Mapping(), 1);
+  mapPdo(0x1801, 0x1A01, canopen::cob::kTpdo2 + static_cast<std::uint32_t>(n), tpdo2Mapping(), 1);
   const auto mode = static_cast<std::int8_t>(sdo.upload(n, 0x6061, 0) & 0xFF);
   if (mode != cia402::kModeCyclicSyncTorque) {
     throw std::runtime_error("drive node " + std::to_string(n) + ": modes of operation display 0x6061 = " +
@@ -289,6 +290,20 @@ std::int64_t DriveGateway::sendCycle(std::int64_t now_us) {
   cycle_utime_ = cycle_index_ * period_us_;
   for (DriveStatus& d : drives_) d.got_tpdo1 = d.got_tpdo2 = false;
 
+  sendRpdos(true);
+  bus_.write(canopen::syncFrame());
+  ++counters_.cycles;
+  return cycle_utime_;
+}
+
+bool DriveGateway::sendSetpointsNow() {
+  if (config_.drives.rpdo_transmission_type != 255 || cycle_index_ < 0) return false;
+  if (latch_ != Latch::kNone || mode_ == cable_cmd_t::MODE_DISABLED || !have_setpoint_) return false;
+  sendRpdos(false);
+  return true;
+}
+
+void DriveGateway::sendRpdos(bool step_state_machine) {
   cia402::Target target = cia402::Target::kDisabled;
   if (latch_ != Latch::kNone) target = cia402::Target::kQuickStop;
   else if (mode_ != cable_cmd_t::MODE_DISABLED && have_setpoint_) target = cia402::Target::kEnabled;
@@ -296,7 +311,9 @@ std::int64_t DriveGateway::sendCycle(std::int64_t now_us) {
 
   for (std::size_t w = 0; w < drives_.size(); ++w) {
     DriveStatus& d = drives_[w];
-    const std::uint16_t controlword = d.master.next(d.state, target, reset_allowed);
+    // Between SYNCs (event-driven RPDO) the controlword of the cycle is repeated: the state
+    // machine moves once per cycle, when the new statusword is known.
+    const std::uint16_t controlword = step_state_machine ? d.master.next(d.state, target, reset_allowed) : d.controlword;
     std::int16_t torque = 0;
     if (target == cia402::Target::kEnabled && !driveFaulted(d)) {
       const double tau = cia402::motorTorqueNm(scaling_[w], winch_tension_n_[w], speed_ff_[w], accel_ff_[w]);
@@ -308,10 +325,7 @@ std::int64_t DriveGateway::sendCycle(std::int64_t now_us) {
     bus_.write(canopen::packPdo(canopen::cob::kRpdo1 + static_cast<std::uint32_t>(d.node), rpdo1Mapping(),
                                 {controlword, static_cast<std::uint16_t>(torque)}));
   }
-  bus_.write(canopen::syncFrame());
   sent_cmd_sensor_utime_ = target == cia402::Target::kEnabled ? cmd_sensor_utime_ : -1;
-  ++counters_.cycles;
-  return cycle_utime_;
 }
 
 void DriveGateway::onTpdo1(DriveStatus& d, const Frame& f) {
@@ -332,7 +346,14 @@ void DriveGateway::onTpdo2(DriveStatus& d, const Frame& f) {
     ++counters_.unknown_frames;
     return;
   }
-  d.velocity_counts_s = static_cast<std::int32_t>(scratch_[0]);
+  const std::int32_t v = static_cast<std::int32_t>(scratch_[0]);
+  // Mean cable acceleration over the last period, from consecutive velocity samples.
+  d.accel_mps2 = d.have_velocity && d.missed_cycles == 0
+                     ? cia402::countsPerSecondToSpeedMps(scaling_[static_cast<std::size_t>(&d - drives_.data())],
+                                                         v - d.velocity_counts_s) / (period_us_ * 1e-6)
+                     : 0.0;
+  d.velocity_counts_s = v;
+  d.have_velocity = true;
   d.got_tpdo2 = true;
 }
 
@@ -402,7 +423,8 @@ void DriveGateway::fillState(cable_state_t& s) const {
     const cia402::WinchScaling& sc = scaling_[i];
     s.length_m[i] = cia402::countsToLengthM(sc, d.position_counts);
     s.speed_mps[i] = cia402::countsPerSecondToSpeedMps(sc, d.velocity_counts_s);
-    s.tension_n[i] = cia402::tensionFromMotorTorque(sc, cia402::permilleToTorqueNm(sc, d.torque_permille), s.speed_mps[i]);
+    s.tension_n[i] = cia402::tensionFromMotorTorque(sc, cia402::permilleToTorqueNm(sc, d.torque_permille),
+                                                    s.speed_mps[i], d.accel_mps2);
     std::int32_t bits = 0;
     if (driveFaulted(d)) bits |= cable_state_t::FAULT_DRIVE;
     if (d.missed_cycles > 0 || !d.ever_tpdo || latch_ == Latch::kHeartbeat || latch_ == Latch::kBusClosed) {

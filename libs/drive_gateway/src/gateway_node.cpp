@@ -53,6 +53,19 @@ void GatewayNode::onCommand(const cable_cmd_t& cmd) {
       break;
     }
   }
+  if (gateway_->sendSetpointsNow()) recordRpdoLatency();
+}
+
+void GatewayNode::recordRpdoLatency() {
+  const std::int64_t sent = gateway_->lastSentCommandSensorUtime();
+  if (sent < 0 || sent == recorded_rpdo_utime_) return;
+  for (auto it = publish_times_.rbegin(); it != publish_times_.rend(); ++it) {
+    if (it->first == sent) {
+      state_to_rpdo_us_.push_back(static_cast<double>(lcmio::monotonicUtime() - it->second));
+      break;
+    }
+  }
+  recorded_rpdo_utime_ = sent;
 }
 
 void GatewayNode::onControlMode(const control_mode_t& msg) {
@@ -134,16 +147,7 @@ void GatewayNode::run() {
         ++published;
       }
       gateway_->sendCycle(now);
-      const std::int64_t sent = gateway_->lastSentCommandSensorUtime();
-      if (sent >= 0 && sent != recorded_rpdo_utime_) {
-        for (auto it = publish_times_.rbegin(); it != publish_times_.rend(); ++it) {
-          if (it->first == sent) {
-            state_to_rpdo_us_.push_back(static_cast<double>(lcmio::monotonicUtime() - it->second));
-            break;
-          }
-        }
-        recorded_rpdo_utime_ = sent;
-      }
+      recordRpdoLatency();
       if (bus_->closed()) throw std::runtime_error(options_.bus + " closed (the drives are gone)");
       next_tick += period;
       if (now - next_tick > period) {   // more than a period late: do not burst

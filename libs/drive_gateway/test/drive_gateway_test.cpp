@@ -138,9 +138,14 @@ TEST(DriveGateway, StartupConfiguresEveryDriveBySdo) {
   EXPECT_GT(h.gateway->counters().sdo_transfers, 6 * 20);
 }
 
-TEST(DriveGateway, EnablesThroughTheStateSequenceAndSendsTheConvertedTorque) {
-  Harness h(loadDefault());
+class DriveGatewayRpdo : public ::testing::TestWithParam<int> {};
+
+TEST_P(DriveGatewayRpdo, EnablesThroughTheStateSequenceAndSendsTheConvertedTorque) {
+  config::LcdrConfig c = loadDefault();
+  c.drives.rpdo_transmission_type = GetParam();
+  Harness h(c);
   h.startup();
+  for (const auto& d : h.drives) EXPECT_EQ(d.od().get(0x1400, 2), static_cast<std::uint32_t>(GetParam()));
   for (int w = 0; w < 6; ++w) h.lengths[static_cast<std::size_t>(w)] = 0.4 + 0.01 * w;
   h.speeds[2] = -0.05;
   EXPECT_TRUE(h.cycle());
@@ -162,9 +167,10 @@ TEST(DriveGateway, EnablesThroughTheStateSequenceAndSendsTheConvertedTorque) {
     ++cycles;
     ASSERT_TRUE(h.gateway->offerCommand(h.command(cable_cmd_t::MODE_HOLD, 40.0), h.now));
   }
-  // Each transition takes two cycles: the RPDO of cycle k is actuated at SYNC k after the TPDO
-  // was sampled, so the master sees the new state in the TPDO of SYNC k+1 (0x06 0x06 0x07 0x07 0x0F).
-  EXPECT_EQ(cycles, 5);
+  // Synchronous RPDO: each transition takes two cycles, the RPDO of cycle k is actuated at SYNC
+  // k after the TPDO was sampled, so the master sees the new state in the TPDO of SYNC k+1
+  // (0x06 0x06 0x07 0x07 0x0F). Event-driven: actuated on reception, one cycle each.
+  EXPECT_EQ(cycles, GetParam() == 1 ? 5 : 3);
   h.cycle();
   h.gateway->fillState(s);
   EXPECT_EQ(s.actuator_mode, cable_state_t::ACT_HOLD);
@@ -178,6 +184,8 @@ TEST(DriveGateway, EnablesThroughTheStateSequenceAndSendsTheConvertedTorque) {
   }
   EXPECT_EQ(h.gateway->counters().nonzero_torque_while_stopped, 0);
 }
+
+INSTANTIATE_TEST_SUITE_P(TransmissionType, DriveGatewayRpdo, ::testing::Values(1, 255));
 
 // Runs a harness to operation enabled with HOLD at 40 N.
 void enable(Harness& h) {

@@ -38,12 +38,22 @@ DriveFaultInjection parseDriveFault(const std::string& text, int num_winches) {
   return f;
 }
 
+namespace {
+// PlatformSim steps one "control period"; stepping it per physics sub-step lets a torque change
+// between two SYNCs take effect at its arrival time.
+config::LcdrConfig fineStepConfig(const config::LcdrConfig& c) {
+  config::LcdrConfig f = c;
+  f.rates.control_rate_hz = c.rates.physics_rate_hz;
+  return f;
+}
+}  // namespace
+
 DriveSimulatorNode::DriveSimulatorNode(const config::LcdrConfig& config, const DriveSimOptions& options,
                                        lcmio::Node& node)
     : config_(config),
       options_(options),
       node_(node),
-      sim_(config, options.sim.cable_model),
+      sim_(fineStepConfig(config), options.sim.cable_model),
       scaling_(cia402::winchScalings(config)),
       disturbance_(options.sim.disturbance) {
   if (!config.drives.present) throw std::invalid_argument(config.source + ": --drives canopen needs a drives: section");
@@ -63,6 +73,9 @@ DriveSimulatorNode::DriveSimulatorNode(const config::LcdrConfig& config, const D
   command_.winch_accel_ff_mps2.setZero();
   for (int w = 0; w < n_w; ++w) drives_.emplace_back(config.drives.node_ids[static_cast<std::size_t>(w)], scaling_[static_cast<std::size_t>(w)]);
   control_period_us_ = static_cast<std::int64_t>(std::llround(1e6 / config.rates.control_rate_hz));
+  fine_steps_ = static_cast<int>(std::llround(config.rates.physics_rate_hz / config.rates.control_rate_hz));
+  fine_us_ = control_period_us_ / fine_steps_;
+  base_ = snapshot(0);
   stats_.control_period_s = control_period_us_ * 1e-6;
   for (const char* c : {"steps", "syncs", "rx_frames", "tx_frames", "connections", "drive_faults", "rejected_disturbances"}) {
     node_.counters()[c];
@@ -101,23 +114,46 @@ void DriveSimulatorNode::flush() {
   out_.clear();
 }
 
-void DriveSimulatorNode::applyDrives() {
-  bool all_enabled = true;
-  for (const EmulatedDrive& d : drives_) all_enabled = all_enabled && d.torqueEnabled();
-  sim_.setBraked(!all_enabled);
-  if (all_enabled) {
-    for (std::size_t w = 0; w < drives_.size(); ++w) {
-      command_.winch_tension_n[static_cast<Eigen::Index>(w)] =
-          cia402::drumTensionEquivalent(scaling_[w], drives_[w].motorTorqueNm());
-    }
+DriveSimulatorNode::Applied DriveSimulatorNode::snapshot(std::int64_t offset_us) const {
+  Applied a;
+  a.offset_us = offset_us;
+  a.enabled = true;
+  a.tension_n.setZero(static_cast<Eigen::Index>(drives_.size()));
+  for (std::size_t w = 0; w < drives_.size(); ++w) {
+    a.enabled = a.enabled && drives_[w].torqueEnabled();
+    a.tension_n[static_cast<Eigen::Index>(w)] = cia402::drumTensionEquivalent(scaling_[w], drives_[w].motorTorqueNm());
+  }
+  return a;
+}
+
+void DriveSimulatorNode::apply(const Applied& a) {
+  sim_.setBraked(!a.enabled);
+  if (a.enabled) {
+    command_.winch_tension_n = a.tension_n;
     sim_.setCommand(command_);
   }
+}
+
+void DriveSimulatorNode::applyDisturbance() {
   const double t = sim_.time();
   if (disturbance_ && t >= disturbance_->start_s - 1e-9 &&
       (disturbance_->duration_s <= 0.0 || t < disturbance_->start_s + disturbance_->duration_s - 1e-9)) {
     sim_.setDisturbance(disturbance_->force_n, disturbance_->torque_nm);
   } else {
     sim_.setDisturbance(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  }
+}
+
+void DriveSimulatorNode::rebase() {
+  base_ = snapshot(0);
+  apply(base_);
+}
+
+void DriveSimulatorNode::advance(int substeps) {
+  while (substeps_done_ < substeps && substeps_done_ < fine_steps_) {
+    applyDisturbance();
+    sim_.step();
+    ++substeps_done_;
   }
 }
 
@@ -148,7 +184,9 @@ void DriveSimulatorNode::onSync() {
   for (const EmulatedDrive& d : drives_) any_operational = any_operational || d.nmt() == canopen::NmtState::kOperational;
   if (!any_operational) return;   // SYNC before NMT start: not a control period of the drives
   if (!first_sync_) {
-    sim_.step();
+    // Finish the period since the last SYNC (most sub-steps ran already, in real time).
+    advance(fine_steps_);
+    substeps_done_ = 0;
     step_utime_us_ += control_period_us_;
     ++stats_.steps;
     node_.counters()["steps"] = stats_.steps;
@@ -167,7 +205,7 @@ void DriveSimulatorNode::onSync() {
   }
   flush();
   publishTruth();
-  applyDrives();
+  rebase();
 }
 
 void DriveSimulatorNode::connectionLost() {
@@ -179,7 +217,7 @@ void DriveSimulatorNode::connectionLost() {
     }
   }
   out_.clear();
-  applyDrives();
+  rebase();
   bus_.reset();
   std::fprintf(stderr, "lcdr-sim: the CANopen master disconnected; waiting for the next one\n");
 }
@@ -212,7 +250,15 @@ SimStats DriveSimulatorNode::run() {
       continue;
     }
     pollfd fds[2] = {{bus_->fd(), POLLIN, 0}, {node_.lcm().getFileno(), POLLIN, 0}};
-    timespec ts{0, 1000000};   // 1 ms: heartbeat producers and the SYNC watchdog
+    // Sleep until the next physics sub-step is due (the world runs in real time between
+    // SYNCs: sub-step j of the period starts j * 1/physics_rate after the SYNC), at most 1 ms
+    // (heartbeat producers, the SYNC watchdog).
+    std::int64_t wait_us = 1000;
+    if (!first_sync_ && substeps_done_ < fine_steps_) {
+      const std::int64_t due = last_sync_mono_ + substeps_done_ * fine_us_;
+      wait_us = std::clamp<std::int64_t>(due - lcmio::monotonicUtime(), 0, 1000);
+    }
+    timespec ts{0, static_cast<long>(wait_us * 1000)};
     const int r = ::ppoll(fds, 2, &ts, nullptr);
     if (r > 0 && fds[0].revents) {
       canopen::Frame f;
@@ -225,6 +271,14 @@ SimStats DriveSimulatorNode::run() {
         } else {
           for (EmulatedDrive& d : drives_) d.handleFrame(f, out_);
           flush();
+          if (canopen::functionCode(f) == canopen::cob::kRpdo1) {
+            // An event-driven RPDO may have changed a torque: it acts from the next sub-step.
+            const Applied now_applied = snapshot(0);
+            if (now_applied.enabled != base_.enabled || now_applied.tension_n != base_.tension_n) {
+              base_ = now_applied;
+              apply(base_);
+            }
+          }
         }
       }
       if (rr == canopen::Bus::kClosed) {
@@ -234,14 +288,18 @@ SimStats DriveSimulatorNode::run() {
     }
     if (r > 0 && fds[1].revents) node_.handle(0);
     const std::int64_t now = lcmio::monotonicUtime();
+    if (!first_sync_ && bus_) {
+      // Sub-steps whose start time has come, with the torques in effect now.
+      advance(static_cast<int>(std::min<std::int64_t>(fine_steps_ - 1, (now - last_sync_mono_) / fine_us_) + 1));
+    }
     if (now - last_sync_mono_ > sync_timeout_us) {
       for (EmulatedDrive& d : drives_) {
         if (d.state() == cia402::State::kOperationEnabled) {
           d.fault(0x8100, out_);   // no SYNC: the setpoint stream stopped
           ++node_.counters()["drive_faults"];
+          rebase();
         }
       }
-      applyDrives();
     }
     for (EmulatedDrive& d : drives_) d.heartbeatIfDue(now, out_);
     flush();

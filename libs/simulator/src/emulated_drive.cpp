@@ -147,8 +147,39 @@ void EmulatedDrive::handleFrame(const Frame& f, std::vector<Frame>& out) {
       if (m[i].index == 0x6040) pending_cw_ = static_cast<std::uint16_t>(scratch_[i]);
       if (m[i].index == 0x6071) pending_torque_ = static_cast<std::int16_t>(static_cast<std::uint16_t>(scratch_[i]));
     }
-    rpdo_pending_ = true;
     ++rpdos_;
+    if (od_.get(0x1400, 2) >= 254) {
+      actuate(out);   // event-driven RPDO: actuated on reception (CiA 301 transmission type 254/255)
+    } else {
+      rpdo_pending_ = true;   // synchronous: actuated at the next SYNC
+    }
+  }
+}
+
+void EmulatedDrive::actuate(std::vector<Frame>& out) {
+  od_.set(0x6040, 0, pending_cw_);
+  od_.set(0x6071, 0, static_cast<std::uint16_t>(pending_torque_));
+  if (sm_.applyControlword(pending_cw_) == 15) {
+    // Fault reset: the error is gone; EMCY error code 0x0000 tells the master (CiA 301).
+    od_.set(0x1001, 0, 0);
+    canopen::Emcy e;
+    e.node = node_;
+    out.push_back(canopen::emcyFrame(e));
+  }
+  updateTorque();
+}
+
+void EmulatedDrive::updateTorque() {
+  sm_.complete();
+  if (sm_.torqueEnabled()) {
+    const int limit = static_cast<int>(od_.get(0x6072, 0));
+    const int target = static_cast<std::int16_t>(static_cast<std::uint16_t>(od_.get(0x6071, 0)));
+    const int applied = std::clamp(target, -limit, limit);
+    sm_.setInternalLimit(applied != target);
+    torque_actual_ = static_cast<std::int16_t>(applied);
+  } else {
+    sm_.setInternalLimit(false);
+    torque_actual_ = 0;   // no torque outside operation enabled; the brake holds
   }
 }
 
@@ -167,29 +198,12 @@ void EmulatedDrive::onSync(double length_m, double speed_mps, std::vector<Frame>
     for (std::size_t i = 0; i < m.size(); ++i) scratch_[i] = od_.get(m[i].index, m[i].sub);
     out.push_back(canopen::packPdo(od_.get(comm, 1) & 0x7FF, m, scratch_));
   }
-  // 2. Actuate what the RPDO brought since the last SYNC.
+  // 2. Actuate what a synchronous RPDO brought since the last SYNC.
   if (rpdo_pending_) {
-    od_.set(0x6040, 0, pending_cw_);
-    od_.set(0x6071, 0, static_cast<std::uint16_t>(pending_torque_));
-    if (sm_.applyControlword(pending_cw_) == 15) {
-      // Fault reset: the error is gone; EMCY error code 0x0000 tells the master (CiA 301).
-      od_.set(0x1001, 0, 0);
-      canopen::Emcy e;
-      e.node = node_;
-      out.push_back(canopen::emcyFrame(e));
-    }
     rpdo_pending_ = false;
-  }
-  sm_.complete();
-  if (sm_.torqueEnabled()) {
-    const int limit = static_cast<int>(od_.get(0x6072, 0));
-    const int target = static_cast<std::int16_t>(static_cast<std::uint16_t>(od_.get(0x6071, 0)));
-    const int applied = std::clamp(target, -limit, limit);
-    sm_.setInternalLimit(applied != target);
-    torque_actual_ = static_cast<std::int16_t>(applied);
+    actuate(out);
   } else {
-    sm_.setInternalLimit(false);
-    torque_actual_ = 0;   // no torque outside operation enabled; the brake holds
+    updateTorque();
   }
 }
 
@@ -205,6 +219,7 @@ void EmulatedDrive::fault(std::uint16_t error_code, std::vector<Frame>& out) {
   if (sm_.state() == cia402::State::kFault || sm_.state() == cia402::State::kFaultReactionActive) return;
   sm_.raiseFault(error_code);
   torque_actual_ = 0;
+  rpdo_pending_ = false;
   od_.set(0x1001, 0, 0x01);   // generic error
   od_.set(0x603F, 0, error_code);
   if (nmt_ == canopen::NmtState::kOperational || nmt_ == canopen::NmtState::kPreOperational) {

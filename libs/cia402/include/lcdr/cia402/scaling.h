@@ -11,8 +11,11 @@
 //   tau_drum = r T_set - J a_ff / r - C v_ff / r,   tau_motor = tau_drum / G
 // (J th_dd = r sum T - tau_drum - C th_d with th = pay-out angle: the feedforward terms
 // compensate drum inertia J and viscous damping C along the trajectory).
-// Tension estimate from the motor current (no load cell): at constant drum speed
-//   sum T = (G tau_motor + C v / r) / r.
+// Tension estimate from the motor current (no load cell), the drum balance inverted with the
+// measured cable speed v and acceleration a:  sum T = (G tau_motor + C v / r + J a / r) / r.
+// (Without the J a term the estimate would follow the commanded torque, and the estimator's
+// stretch compensation would feed the command straight back into the pose: an algebraic loop
+// that the Kalman velocity amplifies.)
 #pragma once
 
 #include <cstdint>
@@ -46,8 +49,9 @@ std::int32_t lengthToCounts(const WinchScaling& s, double length_m);
 double countsPerSecondToSpeedMps(const WinchScaling& s, std::int32_t counts_per_s);
 std::int32_t speedToCountsPerSecond(const WinchScaling& s, double speed_mps);
 
-/// Winch tension estimated from the motor torque and the measured speed (>= 0).
-double tensionFromMotorTorque(const WinchScaling& s, double motor_torque_nm, double speed_mps);
+/// Winch tension estimated from the motor torque and the measured speed and acceleration of
+/// the cable (>= 0): the drum balance inverted, sum T = (G tau + C v / r + J a / r) / r.
+double tensionFromMotorTorque(const WinchScaling& s, double motor_torque_nm, double speed_mps, double accel_mps2 = 0.0);
 /// The winch tension setpoint whose drum torque equals G tau_motor (no feedforward): what an
 /// emulated drive hands to the physics (libs/physics drum model).
 double drumTensionEquivalent(const WinchScaling& s, double motor_torque_nm);

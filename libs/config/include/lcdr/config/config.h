@@ -128,6 +128,7 @@ struct DrivesConfig {
   double command_timeout_ms = 0.0;         ///< no valid CABLE_CMD this long -> hold the last torques
   double hold_grace_ms = 0.0;              ///< ... for this long, then quick stop
   double sync_timeout_ms = 0.0;            ///< emulated drives: no SYNC this long -> drive fault
+  int rpdo_transmission_type = 1;          ///< RPDO1 0x1400:02: 1 synchronous, 255 event-driven (CiA 301)
 };
 
 struct LcdrConfig {

@@ -6,20 +6,27 @@
 // synchronous torque) checked back on 0x6061, rated torque 0x6076 checked against the config,
 // torque limit 0x6072, heartbeat producer time 0x1017, and the PDOs (CiA 301 §7.4.8: disable
 // the PDO with bit 31 of its COB-ID, clear the count, write the entries, write the count,
-// transmission type 1 = synchronous every SYNC, enable):
-//   RPDO1 0x200+n: controlword 0x6040 (16 bits), target torque 0x6071 (16)
+// transmission type, enable):
+//   RPDO1 0x200+n: controlword 0x6040 (16 bits), target torque 0x6071 (16);
+//                  transmission type drives.rpdo_transmission_type (1 synchronous, 255 event-driven)
 //   TPDO1 0x180+n: statusword 0x6041 (16), position actual 0x6064 (32), torque actual 0x6077 (16)
 //   TPDO2 0x280+n: velocity actual 0x606C (32)
 // The four TPDO objects are 12 bytes and a classic CAN frame carries 8, so "one TPDO per
 // drive" of the issue is two here. Then NMT start (operational).
 //
+//   TPDO1, TPDO2:  transmission type 1 (synchronous, every SYNC)
 // Cycle k (sendCycle(), at the control rate in real time): safety checks, one RPDO per drive
 // (controlword from the CiA 402 master, target torque from the newest valid CABLE_CMD), then
-// SYNC. The drives sample and answer their TPDOs on that SYNC and apply the RPDO at the next
-// one (CiA 301 synchronous PDOs). When all TPDOs of cycle k are in (handleFrame() returns
+// SYNC. The drives sample and answer their TPDOs on that SYNC. A synchronous RPDO is actuated
+// at the next SYNC (CiA 301), so the torque answering sample k acts from SYNC k+1: one period
+// more delay than the simulator's lockstep. With event-driven RPDOs (type 255) the gateway also
+// sends the RPDOs as soon as a valid CABLE_CMD arrives (sendSetpointsNow()) and the drive
+// actuates them on reception: the delay is the chain's latency (~0.3-0.5 ms here). When all TPDOs of cycle k are in (handleFrame() returns
 // true), state() holds the cycle's sample with utime = k * control period: the gateway's
 // sensor clock counts SYNC periods from the first SYNC (so an emulated drive's sim time and the
-// gateway's CABLE_STATE utime are the same numbers).
+// gateway's CABLE_STATE utime are the same numbers). CABLE_STATE.tension_n is the motor-current
+// estimate of libs/cia402/scaling.h (torque actual, speed, and the acceleration from consecutive
+// velocity samples).
 //
 // Safety, independent of the controller:
 //   - a CABLE_CMD is validated (lcdr::actuator::validateCableCmd) and, in HOLD/TRACK, every
@@ -73,6 +80,8 @@ struct DriveStatus {
   bool state_valid = false;
   std::int32_t position_counts = 0;
   std::int32_t velocity_counts_s = 0;
+  bool have_velocity = false;
+  double accel_mps2 = 0.0;                     // from consecutive velocity samples
   std::int16_t torque_permille = 0;
   bool got_tpdo1 = false, got_tpdo2 = false;   // this cycle
   bool ever_tpdo = false;
@@ -107,6 +116,9 @@ class DriveGateway {
 
   /// One cycle at time now_us: checks, RPDOs, SYNC. Returns the cycle's utime.
   std::int64_t sendCycle(std::int64_t now_us);
+  /// With event-driven RPDOs (drives.rpdo_transmission_type 255): sends the RPDOs with the
+  /// newest setpoint now (call after a command was accepted); false if nothing was sent.
+  bool sendSetpointsNow();
   /// Handles one received frame; true when it completed the current cycle's TPDOs.
   bool handleFrame(const canopen::Frame& f, std::int64_t now_us);
   /// True once the current cycle's TPDOs of every drive are in.
@@ -128,6 +140,7 @@ class DriveGateway {
   std::int8_t commandedMode() const { return mode_; }
 
  private:
+  void sendRpdos(bool step_state_machine);
   void configureDrive(DriveStatus& d, int winch, const std::function<void(const std::string&)>& log);
   void latchStop(Latch why, const std::string& reason);
   void checkSafety(std::int64_t now_us);

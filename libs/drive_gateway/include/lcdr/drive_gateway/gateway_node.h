@@ -4,8 +4,8 @@
 //
 // Timing (issue 7): a SYNC cycle every 1 / rates.control_rate_hz in real time. CABLE_STATE of
 // cycle k is published as soon as all TPDOs of SYNC k are in (utime = k * period); the newest
-// valid CABLE_CMD goes into the RPDOs sent just before SYNC k+1, which the drives apply at
-// that SYNC (CiA 301 synchronous RPDO).
+// valid CABLE_CMD goes into the RPDOs sent just before SYNC k+1 (synchronous RPDO: the drives
+// apply it at that SYNC), and with event-driven RPDOs also at once when it arrives.
 //
 // Latency (printed at exit, and in the HEARTBEAT counters latency_*_us_p50/p99 over the last
 // 5000 cycles): CABLE_STATE published -> matching CABLE_CMD received (state_to_cmd), and
@@ -53,6 +53,7 @@ class GatewayNode {
   void onCommand(const cable_cmd_t& cmd);
   void onControlMode(const control_mode_t& msg);
   void publishState();
+  void recordRpdoLatency();
   void updateCounters();
 
   const config::LcdrConfig& config_;

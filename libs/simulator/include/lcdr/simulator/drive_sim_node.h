@@ -11,6 +11,13 @@
 // braked anyway: they are not in operation enabled before the master starts them, and an
 // enabled drive that misses SYNC for drives.sync_timeout_ms faults with EMCY 0x8100).
 //
+// Between SYNCs the world runs in real time in physics sub-steps (rates.physics_rate_hz): sub-step
+// j of period k is computed once j / physics_rate has passed since SYNC k arrived, with the
+// torques in effect then, so a torque from an event-driven RPDO (0x1400:02 = 255) received
+// t us after SYNC k acts from the first sub-step starting after t, as on a real drive that
+// actuates on reception; at SYNC k+1 the remaining sub-steps are finished, so the sample goes
+// out at once and sim time stays locked to the SYNC count.
+//
 // Drive -> physics: the motor torques of the six drives become drum torques G tau (libs/physics
 // drum model with no feedforward: the gateway already compensated inertia and damping); the
 // drums are braked unless all six drives are in operation enabled (PlatformSim brakes all
@@ -66,8 +73,18 @@ class DriveSimulatorNode {
   const std::deque<EmulatedDrive>& drives() const { return drives_; }
 
  private:
+  // What the drives apply: brakes off only if all six are enabled; drum tensions G tau / r.
+  struct Applied {
+    std::int64_t offset_us = 0;   // since the last SYNC's reception
+    bool enabled = false;
+    Eigen::VectorXd tension_n;
+  };
+  Applied snapshot(std::int64_t offset_us) const;
+  void apply(const Applied& a);
+  void applyDisturbance();
+  void rebase();
+  void advance(int substeps);   // runs sub-steps of the current period up to `substeps`
   void onSync();
-  void applyDrives();
   void onDisturbance(const sim_disturbance_t& msg);
   void publishTruth();
   void flush();
@@ -83,6 +100,10 @@ class DriveSimulatorNode {
   std::unique_ptr<canopen::Bus> bus_;
   std::vector<canopen::Frame> out_;
   physics::ActuatorCommand command_;
+  int fine_steps_ = 1;             // physics sub-steps per SYNC, stepped one by one
+  std::int64_t fine_us_ = 1000;
+  Applied base_;                   // in effect now
+  int substeps_done_ = 0;          // of the current period
   std::optional<Disturbance> disturbance_;
   bool first_sync_ = true;
   bool fault_injected_ = false;

@@ -42,7 +42,9 @@ class EmulatedDrive {
   /// Any frame from the bus except SYNC (NMT, SDO, RPDO); answers go to `out`.
   void handleFrame(const canopen::Frame& f, std::vector<canopen::Frame>& out);
   /// SYNC: transmit the TPDOs with the sample (length [m], speed [m/s] of the winch), then
-  /// actuate the RPDO received since the last SYNC (controlword, target torque).
+  /// actuate the RPDO received since the last SYNC (controlword, target torque) if RPDO1 is
+  /// synchronous (0x1400:02 = 1..240); an event-driven RPDO1 (254, 255) is actuated on
+  /// reception, in handleFrame().
   void onSync(double length_m, double speed_mps, std::vector<canopen::Frame>& out);
   /// Heartbeat producer: a heartbeat if 0x1017 ms passed since the last one.
   void heartbeatIfDue(std::int64_t now_us, std::vector<canopen::Frame>& out);
@@ -60,6 +62,8 @@ class EmulatedDrive {
   std::int64_t rpdosReceived() const { return rpdos_; }
 
  private:
+  void actuate(std::vector<canopen::Frame>& out);
+  void updateTorque();
   std::uint32_t onWrite(std::uint16_t index, std::uint8_t sub, std::uint32_t value);
   void resetCommunication();
   std::vector<canopen::MappedObject> mapping(std::uint16_t map_index) const;

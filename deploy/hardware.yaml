@@ -1,0 +1,35 @@
+# The robot: the drive gateway on the SocketCAN interface of the six CiA 402 winch drives,
+# and the control chain; no simulator. Schema and variables: deploy/README.md.
+#
+#   build/bin/lcdr-launch deploy/hardware.yaml                     # can0
+#   build/bin/lcdr-launch deploy/hardware.yaml --set BUS=socketcan:can1
+description: LCDR on the hardware (lcdr-drive-gateway on SocketCAN + estimator + controller + planner)
+
+lcm_url: "udpm://239.255.76.67:7667?ttl=0"
+
+defaults:
+  BUS: "socketcan:can0"
+  # Defined so that lcdr-run's --set flags are accepted; not used by any process here (the
+  # robot has no sim time, no start position and elastic cables by nature).
+  SIM_MODE: realtime
+  CABLE_MODEL: elastic
+  DURATION: "0"
+  START_POS: "0,0,-0.4"
+
+processes:
+  - name: drive_gateway
+    command: [lcdr-drive-gateway, --bus, "${BUS}", --config, "${LCDR_CONFIG}"]
+    required: true
+    restart: never
+  - name: estimator
+    command: [lcdr-estimator, --config, "${LCDR_CONFIG}", --cable-model, elastic]
+    required: true
+    restart: never
+  - name: controller
+    command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
+    required: true
+    restart: never
+  - name: planner
+    command: [lcdr-planner, --config, "${LCDR_CONFIG}"]
+    required: true
+    restart: never

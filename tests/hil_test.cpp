@@ -1,0 +1,239 @@
+// Hardware in the loop (issue 7): the drive gateway against the simulator as six emulated
+// CiA 402 drives on a unix-domain test bus (in a per-test TempDir), with the real estimator,
+// controller and planner. LCM slots 80..89.
+//   - the paper's circle on the HIL chain through lcdr-run --deploy deploy/hil.yaml, and the
+//     same scenario on the plain simulator deployment (deploy/sim.yaml) in the same test, for
+//     the latency comparison (printed, not asserted);
+//   - a drive fault injected in an emulated drive mid-run: quick stop of all drives, reported
+//     in CABLE_STATE, no further torque;
+//   - the gateway's watchdog: the controller is killed, the gateway holds, then quick-stops.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "lcdr/cable_state_t.hpp"
+#include "lcdr/channels.h"
+#include "lcdr/heartbeat_t.hpp"
+#include "lcdr/lcmio/node.h"
+#include "lcdr/testing/process.h"
+
+namespace lcdr {
+namespace {
+
+const std::string kSourceDir = LCDR_SOURCE_DIR;
+
+double metric(const std::string& json, const std::string& key) {
+  const std::regex re("\"" + key + "\": ([-+0-9.eE]+|null)");
+  std::smatch m;
+  if (!std::regex_search(json, m, re)) {
+    ADD_FAILURE() << "no " << key << " in " << json;
+    return std::nan("");
+  }
+  return m[1] == "null" ? std::nan("") : std::stod(m[1]);
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct RunResult {
+  std::string metrics, launch_log;
+};
+
+// The HIL chain runs in real time (SYNC at 1 kHz from the wall clock), so on a shared, loaded
+// machine it needs real-time scheduling: the run is started with chrt -f 10 (inherited by the
+// launcher and every process). Without it, a 5 ms scheduling gap makes the controller declare
+// its estimate stale and latch HOLD (deploy/README.md, "Timing").
+bool realtimeAvailable(std::string* why) {
+  std::string out;
+  if (testing::runCommand({"/usr/bin/chrt", "-f", "10", "/bin/true"}, &out) == 0) return true;
+  *why = "chrt -f 10 is not permitted here (needs CAP_SYS_NICE)";
+  return false;
+}
+
+RunResult runScenario(const std::string& scenario, const std::string& manifest, int slot, const testing::TempDir& dir,
+                      const std::string& tag) {
+  const std::string out = dir.path() + "/" + tag;
+  testing::ChildProcess run({"/usr/bin/chrt", "-f", "10", testing::binary("lcdr-run"),
+                             kSourceDir + "/config/scenarios/" + scenario + ".yaml", "--deploy",
+                             kSourceDir + "/deploy/" + manifest, "--out", out, "--lcm-url", testing::privateLcmUrl(slot),
+                             "--timeout", "120"},
+                            dir.path() + "/" + tag + ".log", {"BUS=unix:" + dir.path() + "/bus.sock"});
+  int code = -1;
+  const bool finished = run.wait(std::chrono::seconds(150), &code);
+  RunResult r;
+  r.launch_log = readFile(out + "/launch.log");
+  EXPECT_TRUE(finished) << run.log();
+  EXPECT_EQ(code, 0) << run.log() << "\n--- launch.log ---\n" << r.launch_log;
+  r.metrics = readFile(out + "/metrics.json");
+  std::printf("%s on %s metrics:\n%s\n", scenario.c_str(), manifest.c_str(), r.metrics.c_str());
+  return r;
+}
+
+TEST(Hil, PaperCircleElasticOnTheHilChainAndLatencyAgainstThePlainSimulator) {
+  std::string why;
+  if (!realtimeAvailable(&why)) GTEST_SKIP() << "the HIL circle needs real-time scheduling: " << why;
+  testing::TempDir dir;
+  const RunResult hil = runScenario("paper_circle_elastic", "hil.yaml", 80, dir, "hil");
+  EXPECT_LE(metric(hil.metrics, "rms_error_m"), 1.0e-3);
+  EXPECT_GT(metric(hil.metrics, "min_tension_n"), 0.0);   // no slack cable
+  EXPECT_GT(metric(hil.metrics, "steps"), 4900);           // the whole 5 s circle was seen
+  std::smatch m;
+  const std::regex gw("CABLE_STATE->RPDO p50 ([0-9]+) us p99 ([0-9]+) us");
+  const bool found = std::regex_search(hil.launch_log, m, gw);
+  EXPECT_TRUE(found) << "the gateway's latency line is missing:\n" << hil.launch_log;
+  const RunResult sim = runScenario("paper_circle_elastic", "sim.yaml", 81, dir, "sim");
+  std::printf(
+      "HIL latency: CABLE_STATE -> CABLE_CMD p50 %.0f us, p99 %.0f us (runner); CABLE_STATE -> RPDO on the bus "
+      "p50 %s us, p99 %s us (gateway)\nplain simulator (lockstep): CABLE_STATE -> CABLE_CMD p50 %.0f us, p99 %.0f us\n"
+      "HIL circle: RMS error %.3f mm, min tension %.2f N; plain simulator: RMS error %.3f mm, min tension %.2f N\n",
+      metric(hil.metrics, "loop_latency_us_p50"), metric(hil.metrics, "loop_latency_us_p99"),
+      found ? m[1].str().c_str() : "?", found ? m[2].str().c_str() : "?", metric(sim.metrics, "loop_latency_us_p50"),
+      metric(sim.metrics, "loop_latency_us_p99"), metric(hil.metrics, "rms_error_m") * 1e3,
+      metric(hil.metrics, "min_tension_n"), metric(sim.metrics, "rms_error_m") * 1e3, metric(sim.metrics, "min_tension_n"));
+}
+
+// The HIL chain without the planner (the controller holds the start pose), each process
+// started by the test and stopped by PID.
+struct Chain {
+  Chain(int slot, const std::string& drive_fault)
+      : url(testing::privateLcmUrl(slot)), bus("unix:" + dir.path() + "/bus.sock"), node("hil_test", url) {
+    const std::string cfg = LCDR_DEFAULT_CONFIG;
+    sim = std::make_unique<testing::ChildProcess>(
+        std::vector<std::string>{testing::binary("lcdr-sim"), "--drives", "canopen", "--bus", bus, "--cable-model",
+                                 "elastic", "--inject-drive-fault", drive_fault, "--config", cfg, "--lcm-url", url},
+        dir.path() + "/sim.log");
+    gateway = std::make_unique<testing::ChildProcess>(
+        std::vector<std::string>{testing::binary("lcdr-drive-gateway"), "--bus", bus, "--config", cfg, "--lcm-url", url},
+        dir.path() + "/gateway.log");
+    estimator = std::make_unique<testing::ChildProcess>(
+        std::vector<std::string>{testing::binary("lcdr-estimator"), "--config", cfg, "--cable-model", "elastic",
+                                 "--lcm-url", url},
+        dir.path() + "/estimator.log");
+    controller = std::make_unique<testing::ChildProcess>(
+        std::vector<std::string>{testing::binary("lcdr-controller"), "--config", cfg, "--lcm-url", url},
+        dir.path() + "/controller.log");
+    node.subscribe<cable_state_t>(channels::CABLE_STATE, [this](const cable_state_t& s) { states.push_back(s); });
+    node.subscribe<heartbeat_t>(channels::HEARTBEAT, [this](const heartbeat_t& h) {
+      if (h.name == "drive_gateway") gateway_beat = h;
+    });
+  }
+
+  // Handles LCM until `done` or the timeout (wall seconds); true if done.
+  template <typename F>
+  bool until(F done, double timeout_s) {
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < give_up) {
+      node.handle(10);
+      if (done()) return true;
+    }
+    return false;
+  }
+
+  std::string logs() const {
+    return "--- sim ---\n" + sim->log() + "--- gateway ---\n" + gateway->log() + "--- controller ---\n" +
+           controller->log() + "--- estimator ---\n" + estimator->log();
+  }
+
+  std::int64_t counter(const std::string& name) const {
+    for (int i = 0; i < gateway_beat.num_counters; ++i) {
+      if (gateway_beat.counter_names[static_cast<std::size_t>(i)] == name) {
+        return gateway_beat.counter_values[static_cast<std::size_t>(i)];
+      }
+    }
+    return -1;
+  }
+
+  testing::TempDir dir;
+  std::string url, bus;
+  lcmio::Node node;
+  std::unique_ptr<testing::ChildProcess> sim, gateway, estimator, controller;
+  std::vector<cable_state_t> states;
+  heartbeat_t gateway_beat{};
+};
+
+bool allEnabled(const cable_state_t& s) {
+  for (auto d : s.drive_state) {
+    if (d != cable_state_t::DRIVE_OPERATION_ENABLED) return false;
+  }
+  return s.actuator_mode == cable_state_t::ACT_HOLD || s.actuator_mode == cable_state_t::ACT_TRACK;
+}
+
+TEST(Hil, DriveFaultMidRunQuickStopsAllDrivesReportedNoFurtherTorque) {
+  Chain c(82, "2:1.0");   // winch 2's drive: over-current (0x2310) at sim t = 1 s
+  ASSERT_TRUE(c.until([&] { return !c.states.empty() && allEnabled(c.states.back()); }, 20.0)) << c.logs();
+  const std::int64_t fault_utime = 1'000'000;
+  ASSERT_TRUE(c.until([&] { return c.states.back().utime > fault_utime + 300'000; }, 20.0)) << c.logs();
+  // From a few cycles after the fault on: braked, winch 2 in fault, the others in quick stop,
+  // and no torque anywhere (torque actual 0x6077 = 0 -> tension estimate 0).
+  int checked = 0;
+  for (const cable_state_t& s : c.states) {
+    if (s.utime < fault_utime + 20'000) continue;
+    ++checked;
+    ASSERT_EQ(s.actuator_mode, cable_state_t::ACT_BRAKED) << s.utime;
+    EXPECT_EQ(s.drive_state[1], cable_state_t::DRIVE_FAULT) << s.utime;
+    EXPECT_TRUE(s.fault[1] & cable_state_t::FAULT_DRIVE) << s.utime;
+    for (std::size_t w = 0; w < 6; ++w) {
+      EXPECT_EQ(s.tension_n[w], 0.0) << "torque on winch " << w + 1 << " at " << s.utime;
+      EXPECT_TRUE(s.fault[w] & cable_state_t::FAULT_BRAKED);
+      if (w != 1) {
+        EXPECT_EQ(s.drive_state[w], cable_state_t::DRIVE_QUICK_STOP_ACTIVE) << w;
+      }
+    }
+  }
+  EXPECT_GT(checked, 100);
+  // Before the fault the chain was holding with torque on every drive.
+  bool held = false;
+  for (const cable_state_t& s : c.states) held = held || (s.utime < fault_utime && allEnabled(s) && s.tension_n[1] > 10.0);
+  EXPECT_TRUE(held);
+  ASSERT_TRUE(c.until([&] { return c.gateway_beat.state == heartbeat_t::STATE_DEGRADED; }, 5.0)) << c.logs();
+  EXPECT_NE(c.gateway_beat.last_error.find("node 2"), std::string::npos) << c.gateway_beat.last_error;
+  EXPECT_EQ(c.counter("quick_stops"), 1);
+  EXPECT_EQ(c.counter("nonzero_torque_while_stopped"), 0);
+  EXPECT_GE(c.counter("emcy"), 1);
+}
+
+TEST(Hil, GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies) {
+  Chain c(83, "none");
+  ASSERT_TRUE(c.until([&] { return !c.states.empty() && allEnabled(c.states.back()) && c.states.back().utime > 500'000; },
+                      20.0))
+      << c.logs();
+  c.controller->stop();   // SIGTERM: the controller process is gone
+  const std::size_t from = c.states.size();
+  ASSERT_TRUE(c.until([&] { return c.states.back().actuator_mode == cable_state_t::ACT_BRAKED; }, 5.0)) << c.logs();
+  c.until([&] { return false; }, 0.2);   // and a little more
+  // Sequence after the last command: holding (WATCHDOG bit, still enabled, torque on), then
+  // braked (quick stop active, no torque).
+  std::int64_t hold_start = -1, stop_at = -1;
+  for (std::size_t i = from; i < c.states.size(); ++i) {
+    const cable_state_t& s = c.states[i];
+    if (hold_start < 0 && (s.fault[0] & cable_state_t::FAULT_WATCHDOG) && s.actuator_mode != cable_state_t::ACT_BRAKED) {
+      hold_start = s.utime;
+      EXPECT_TRUE(allEnabled(s));
+      EXPECT_GT(s.tension_n[0], 10.0);   // the last torques are held
+    }
+    if (stop_at < 0 && s.actuator_mode == cable_state_t::ACT_BRAKED) stop_at = s.utime;
+  }
+  ASSERT_GE(hold_start, 0) << "no hold phase seen";
+  ASSERT_GT(stop_at, hold_start);
+  const cable_state_t& last = c.states.back();
+  for (std::size_t w = 0; w < 6; ++w) {
+    EXPECT_EQ(last.drive_state[w], cable_state_t::DRIVE_QUICK_STOP_ACTIVE) << w;
+    EXPECT_EQ(last.tension_n[w], 0.0) << w;
+    EXPECT_TRUE(last.fault[w] & cable_state_t::FAULT_WATCHDOG);
+  }
+  std::printf("gateway watchdog: hold from %.3f s, quick stop at %.3f s (%.0f ms of hold)\n", hold_start * 1e-6,
+              stop_at * 1e-6, (stop_at - hold_start) * 1e-3);
+}
+
+}  // namespace
+}  // namespace lcdr
