@@ -12,6 +12,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "lcdr/canopen/bus.h"
 #include "lcdr/cli/args.h"
 #include "lcdr/cli/service.h"
 #include "lcdr/config/config.h"
@@ -60,6 +61,14 @@ int main(int argc, char** argv) {
   if (canopen_drives && bus.empty()) {
     std::cerr << "lcdr-sim: --drives canopen needs --bus unix:/PATH or socketcan:IFNAME\n";
     return cli::kExitUsage;
+  }
+  if (canopen_drives) {
+    try {
+      canopen::parseBusSpec(bus);
+    } catch (const canopen::BusError& e) {
+      std::cerr << "lcdr-sim: " << e.what() << "\n";
+      return cli::kExitUsage;
+    }
   }
   if (!canopen_drives && (!bus.empty() || drive_fault != "none")) {
     std::cerr << "lcdr-sim: --bus and --inject-drive-fault need --drives canopen\n";

@@ -9,7 +9,7 @@
 #   40..59  end-to-end tests (tests/)
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
-#   80..89  hardware-in-the-loop tests (tests/hil_test.cpp: 80, 81 circle HIL vs sim, 82 drive fault, 83 watchdog)
+#   80..89  hardware-in-the-loop tests (tests/hil_test.cpp: 80, 81 circle HIL vs sim, 82 drive fault, 83 watchdog, 84 argument errors)
 
 add_subdirectory(support)
 
@@ -49,5 +49,7 @@ lcdr_add_test(hil
   CASES
     Hil.PaperCircleElasticOnTheHilChainAndLatencyAgainstThePlainSimulator
     Hil.DriveFaultMidRunQuickStopsAllDrivesReportedNoFurtherTorque
-    Hil.GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies)
+    Hil.GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies
+    Hil.BadArgumentsAreUsageErrors
+    Hil.ManifestsResolveWithTheRunnersVariables)
 add_dependencies(lcdr-test-hil lcdr-run lcdr-launch lcdr-sim lcdr-drive-gateway lcdr-estimator lcdr-controller lcdr-planner)

@@ -235,5 +235,47 @@ TEST(Hil, GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies) {
               stop_at * 1e-6, (stop_at - hold_start) * 1e-3);
 }
 
+
+TEST(Hil, BadArgumentsAreUsageErrors) {
+  const std::string cfg = LCDR_DEFAULT_CONFIG;
+  testing::TempDir dir;
+  const std::string bus = "unix:" + dir.path() + "/bus.sock";
+  const auto code = [&](const std::vector<std::string>& argv) {
+    std::string out;
+    return testing::runCommand(argv, &out, std::chrono::milliseconds(20000));
+  };
+  const std::string sim = testing::binary("lcdr-sim"), gw = testing::binary("lcdr-drive-gateway");
+  EXPECT_EQ(code({sim, "--drives", "canopen", "--config", cfg}), 2);                                   // no --bus
+  EXPECT_EQ(code({sim, "--drives", "canopen", "--bus", bus, "--cable-model", "ideal", "--config", cfg}), 2);
+  EXPECT_EQ(code({sim, "--drives", "canopen", "--bus", bus, "--cable-model", "elastic", "--inject-drive-fault", "9:1",
+                  "--config", cfg}),
+            2);
+  EXPECT_EQ(code({sim, "--drives", "canopen", "--bus", "tcp:1", "--cable-model", "elastic", "--config", cfg}), 2);
+  EXPECT_EQ(code({sim, "--bus", bus, "--config", cfg}), 2);                                            // --bus without --drives
+  EXPECT_EQ(code({gw, "--bus", "can0", "--config", cfg}), 2);
+  EXPECT_EQ(code({gw, "--config", cfg}), 2);                                                           // --bus is required
+  // Nobody on the bus: a run-time failure (exit 1) after the connect timeout.
+  EXPECT_EQ(code({gw, "--bus", bus, "--connect-timeout-ms", "100", "--config", cfg, "--lcm-url", testing::privateLcmUrl(84)}), 1);
+}
+
+TEST(Hil, ManifestsResolveWithTheRunnersVariables) {
+  for (const char* manifest : {"hil.yaml", "hardware.yaml"}) {
+    std::string out;
+    const int code = testing::runCommand({testing::binary("lcdr-launch"), kSourceDir + "/deploy/" + manifest, "--dry-run",
+                                          "--set", "CABLE_MODEL=ideal", "--set", "START_POS=0,0,-0.4", "--set",
+                                          "SIM_MODE=lockstep", "--set", "DURATION=0"},
+                                         &out);
+    EXPECT_EQ(code, 0) << manifest << ":\n" << out;
+    EXPECT_NE(out.find("lcdr-drive-gateway"), std::string::npos) << out;
+    if (std::string(manifest) == "hil.yaml") {
+      EXPECT_NE(out.find("--drives canopen"), std::string::npos) << out;
+      EXPECT_NE(out.find("--cable-model elastic"), std::string::npos) << out;   // CABLE_MODEL is not used
+    } else {
+      EXPECT_EQ(out.find("lcdr-sim"), std::string::npos) << out;
+      EXPECT_NE(out.find("socketcan:can0"), std::string::npos) << out;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace lcdr

@@ -10,3 +10,7 @@ lcdr_add_library(simulator
     lcdr::config
     lcdr::lcmio
     lcdr::physics)
+
+lcdr_add_test(emulated_drive
+  SOURCES test/emulated_drive_test.cpp
+  DEPS lcdr::simulator)
