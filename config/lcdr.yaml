@@ -132,7 +132,7 @@ drives:
   sync_timeout_ms: 100.0              # emulated drives: no SYNC this long -> the drive faults (EMCY 0x8100)
   # RPDO1 transmission type (0x1400:02, CiA 301): 1 = synchronous, the torque of the command
   # answering sample k acts from SYNC k+1 (one period more delay than the simulator's
-  # lockstep); 255 = event-driven, the gateway sends the RPDO as soon as CABLE_CMD arrives
-  # and the drive applies it on reception. The elastic circle needs 255 to stay within 1 mm
-  # (deploy/README.md, "Timing").
-  rpdo_transmission_type: 255
+  # lockstep, but a constant one); 255 = event-driven, the gateway sends the RPDO as soon as
+  # CABLE_CMD arrives and the drive applies it on reception (less delay, but it jitters with
+  # the chain's latency). deploy/README.md, "Timing", compares them.
+  rpdo_transmission_type: 1

@@ -181,7 +181,7 @@ TEST(Config, DrivesErrorsNameKeyAndValue) {
   expectError("command_timeout_ms: 20.0", "command_timeout_ms: 60.0",
               {"drives.command_timeout_ms must be > 0 and < rates.command_watchdog_ms (50)", "got 60"});
   expectError("gear_ratio: 1.0", "gear_ratio: 1.0\n  gear_ration: 2", {"drives.gear_ration is not a known key"});
-  expectError("rpdo_transmission_type: 255", "rpdo_transmission_type: 254",
+  expectError("rpdo_transmission_type: 1", "rpdo_transmission_type: 254",
               {"drives.rpdo_transmission_type must be 1 (synchronous", "got 254"});
   expectError("zero_offset_counts: \\[0, 0, 0, 0, 0, 0\\]", "zero_offset_counts: [0, 0, 0.5, 0, 0, 0]",
               {"drives.zero_offset_counts[2] must be a whole number", "got 0.5"});

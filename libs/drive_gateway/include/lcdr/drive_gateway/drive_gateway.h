@@ -21,7 +21,8 @@
 // at the next SYNC (CiA 301), so the torque answering sample k acts from SYNC k+1: one period
 // more delay than the simulator's lockstep. With event-driven RPDOs (type 255) the gateway also
 // sends the RPDOs as soon as a valid CABLE_CMD arrives (sendSetpointsNow()) and the drive
-// actuates them on reception: the delay is the chain's latency (~0.3-0.5 ms here). When all TPDOs of cycle k are in (handleFrame() returns
+// actuates them on reception: the delay is the chain's latency (~0.3-0.5 ms here) but jitters
+// (deploy/README.md, "Timing"; the default is 1). When all TPDOs of cycle k are in (handleFrame() returns
 // true), state() holds the cycle's sample with utime = k * control period: the gateway's
 // sensor clock counts SYNC periods from the first SYNC (so an emulated drive's sim time and the
 // gateway's CABLE_STATE utime are the same numbers). CABLE_STATE.tension_n is the motor-current
