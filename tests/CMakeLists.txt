@@ -11,6 +11,7 @@
 #   52, 56  record, replay, report (tests/operations_test.cpp)
 #   53..55  lcdr-launch supervision of a real deployment (tests/supervision_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
+#   80..89  hardware-in-the-loop tests (tests/hil_test.cpp: 80, 81 circle HIL vs sim, 82 drive fault, 83 watchdog, 84 argument errors)
 #   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92), systemd units (tests/systemd_units_test.cpp: 93)
 
 add_subdirectory(support)
@@ -106,3 +107,25 @@ target_compile_definitions(lcdr-test-systemd_units PRIVATE
   LCDR_INSTALL_BINDIR="${CMAKE_INSTALL_FULL_BINDIR}"
   LCDR_SYSCONF_DIR="${LCDR_SYSCONF_DIR}"
   LCDR_SYSTEMD_UNIT_DIR="${LCDR_SYSTEMD_UNIT_DIR}")
+
+# Hardware in the loop: lcdr-drive-gateway against lcdr-sim --drives canopen on a unix test
+# bus (slots 80..83).
+lcdr_add_test(hil
+  SOURCES hil_test.cpp
+  DEPS lcdr::test_support lcdr::lcmio
+  LABELS e2e
+  TIMEOUT 300
+  CASES
+    Hil.PaperCircleElasticOnTheHilChainAndLatencyAgainstThePlainSimulator
+    Hil.DriveFaultMidRunQuickStopsAllDrivesReportedNoFurtherTorque
+    Hil.GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies
+    Hil.BadArgumentsAreUsageErrors
+    Hil.ManifestsResolveWithTheRunnersVariables)
+# The HIL chain runs under SCHED_FIFO where allowed (its wall-clock safety trips when a
+# process is starved): alone, so that it neither starves nor is starved by other tests.
+set_tests_properties(
+  hil.Hil.PaperCircleElasticOnTheHilChainAndLatencyAgainstThePlainSimulator
+  hil.Hil.DriveFaultMidRunQuickStopsAllDrivesReportedNoFurtherTorque
+  hil.Hil.GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies
+  PROPERTIES RUN_SERIAL TRUE)
+add_dependencies(lcdr-test-hil lcdr-run lcdr-launch lcdr-sim lcdr-drive-gateway lcdr-estimator lcdr-controller lcdr-planner)
