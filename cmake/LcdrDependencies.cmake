@@ -19,6 +19,10 @@ find_package(Ceres 2.1 REQUIRED)   # Ceres::ceres, lcdr_estimation only (autodif
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(GTest REQUIRED)
+# DDS bridge: Fast DDS 2.9 (targets fastrtps, fastcdr) and its IDL generator (Java).
+find_package(fastcdr REQUIRED)
+find_package(fastrtps 2.9 REQUIRED)
+find_program(FASTDDSGEN_EXECUTABLE fastddsgen REQUIRED)
 find_package(benchmark REQUIRED)
 # Benchmark baseline only (SLSQP, the fmincon analogue). Debian ships the C and
 # the C++ flavours; either provides the C API we use.

@@ -110,3 +110,27 @@ planner:
   segment_s: 0.01                     # piecewise-polynomial segment length for paths that are not polynomials
   max_duration_s: 600.0
   max_waypoints: 100
+
+# The DDS bridge (lcdr-dds-bridge), the one door to external supervisors (README.md, "DDS
+# bridge"). Optional section; these are the defaults. Loopback only unless a deployment names
+# another interface and peers.
+dds:
+  domain_id: 0                        # DDS domain 0..232; lcdr-dds-bridge --domain overrides
+  interface: 127.0.0.1                # UDPv4 bound to this IPv4 address only
+  initial_peers: [127.0.0.1]          # unicast discovery (no multicast)
+  shared_memory: true                 # plus Fast DDS shared memory between processes of this host
+  state_rate_hz: 50.0                 # lcdr/state and rt/lcdr/position, decimated from 1 kHz
+  health_rate_hz: 10.0                # lcdr/health
+  deadline_ms: 200.0                  # offered deadline on lcdr/state, lcdr/health: a reader notices a silent bridge
+  stale_ms: 100.0                     # an input older than this is reported stale (NaN + flag), never repeated
+  heartbeat_timeout_ms: 500.0         # a process with no HEARTBEAT for this long is SILENT on lcdr/health
+  ack_timeout_ms: 2000.0              # no answer from planner / controller within this: REJECTED
+  max_commands_per_s: 20.0            # command flood limit (token bucket rate) ...
+  command_burst: 10                   # ... and size
+  # security:                         # DDS-Security (PKI-DH, Access-Permissions, AES-GCM-GMAC); README.md
+  #   identity_ca: dds/ca.pem         # paths absolute or relative to this file
+  #   identity_certificate: dds/bridge_cert.pem
+  #   private_key: dds/bridge_key.pem
+  #   permissions_ca: dds/ca.pem
+  #   governance: dds/governance.p7s
+  #   permissions: dds/bridge_permissions.p7s

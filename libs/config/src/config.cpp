@@ -1,11 +1,13 @@
 #include "lcdr/config/config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
 #include <set>
 #include <sstream>
 
+#include <arpa/inet.h>
 #include <yaml-cpp/yaml.h>
 
 namespace lcdr::config {
@@ -358,6 +360,70 @@ PlannerConfig parsePlanner(MapReader& r) {
   return p;
 }
 
+bool isIpv4(const std::string& text) {
+  in_addr addr{};
+  return inet_pton(AF_INET, text.c_str(), &addr) == 1;
+}
+
+// The optional dds: section (the DDS bridge). `config_dir` resolves relative security paths.
+DdsConfig parseDds(MapReader& r, const std::string& config_dir) {
+  DdsConfig d;
+  d.domain_id = r.integer("domain_id", 0);
+  if (d.domain_id > 232) {
+    // With the RTPS default port mapping (PB 7400, DG 250) the highest usable domain is 232.
+    fail(r.key("domain_id"), "must be <= 232 (RTPS port mapping), got " + std::to_string(d.domain_id));
+  }
+  d.interface = r.string("interface");
+  if (!isIpv4(d.interface)) {
+    fail(r.key("interface"), "must be an IPv4 address such as 127.0.0.1, got '" + d.interface + "'");
+  }
+  {
+    const YAML::Node peers = r.required("initial_peers");
+    if (!peers.IsSequence() || peers.size() == 0) {
+      fail(r.key("initial_peers"), "must be a non-empty list of IPv4 addresses, got " + describe(peers));
+    }
+    d.initial_peers.clear();
+    for (std::size_t i = 0; i < peers.size(); ++i) {
+      const std::string k = r.key("initial_peers") + "[" + std::to_string(i) + "]";
+      if (!peers[i].IsScalar() || !isIpv4(peers[i].Scalar())) {
+        fail(k, "must be an IPv4 address such as 127.0.0.1, got " + describe(peers[i]));
+      }
+      d.initial_peers.push_back(peers[i].Scalar());
+    }
+  }
+  d.shared_memory = r.boolean("shared_memory");
+  d.state_rate_hz = r.number("state_rate_hz", [](double v) { return v > 0.0 && v <= 1000.0; }, "in (0, 1000]");
+  d.health_rate_hz = r.number("health_rate_hz", [](double v) { return v > 0.0 && v <= 1000.0; }, "in (0, 1000]");
+  const double slowest_period_ms = 1000.0 / std::min(d.state_rate_hz, d.health_rate_hz);
+  d.deadline_ms = r.number(
+      "deadline_ms", [&](double v) { return v > slowest_period_ms; },
+      "> the slower publication period (" + fmt(slowest_period_ms) + " ms)");
+  d.stale_ms = r.positive("stale_ms");
+  d.heartbeat_timeout_ms = r.positive("heartbeat_timeout_ms");
+  d.ack_timeout_ms = r.positive("ack_timeout_ms");
+  d.max_commands_per_s = r.positive("max_commands_per_s");
+  d.command_burst = r.integer("command_burst", 1);
+  const YAML::Node sec = r.child("security");
+  if (sec.IsDefined() && !sec.IsNull()) {
+    MapReader s(sec, r.key("security"));
+    auto path = [&](const std::string& name) {
+      std::string p = s.string(name);
+      if (p[0] != '/' && !config_dir.empty()) p = config_dir + "/" + p;
+      std::ifstream probe(p);
+      if (!probe) fail(s.key(name), "names a file that cannot be read: '" + p + "'");
+      return p;
+    };
+    d.security.identity_ca = path("identity_ca");
+    d.security.identity_certificate = path("identity_certificate");
+    d.security.private_key = path("private_key");
+    d.security.permissions_ca = path("permissions_ca");
+    d.security.governance = path("governance");
+    d.security.permissions = path("permissions");
+    s.rejectUnknownKeys();
+  }
+  return d;
+}
+
 }  // namespace
 
 const char* toString(CableModel model) {
@@ -409,6 +475,17 @@ LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) 
       MapReader r(top.child("planner"), "planner");
       config.planner = parsePlanner(r);
       r.rejectUnknownKeys();
+    }
+    {
+      // Optional: without it the bridge uses DdsConfig's defaults.
+      const YAML::Node dds = top.child("dds");
+      if (dds.IsDefined() && !dds.IsNull()) {
+        const auto slash = source.rfind('/');
+        const std::string dir = source.front() == '<' ? "" : slash == std::string::npos ? "." : source.substr(0, slash);
+        MapReader r(dds, "dds");
+        config.dds = parseDds(r, dir);
+        r.rejectUnknownKeys();
+      }
     }
     top.rejectUnknownKeys();
     return config;

@@ -112,6 +112,37 @@ struct PlannerConfig {
   int max_waypoints = 0;
 };
 
+/// DDS-Security profile of the DDS bridge (Fast DDS builtin plugins: PKI-DH authentication,
+/// Access-Permissions access control, AES-GCM-GMAC crypto). Paths are absolute, or relative
+/// to the directory of the config file; all empty = security off.
+struct DdsSecurityConfig {
+  std::string identity_ca;            ///< CA certificate (PEM) that signs every participant's identity
+  std::string identity_certificate;   ///< this participant's certificate (PEM)
+  std::string private_key;            ///< this participant's private key (PEM)
+  std::string permissions_ca;         ///< CA certificate that signed governance and permissions
+  std::string governance;             ///< signed governance document (S/MIME, .p7s)
+  std::string permissions;            ///< signed permissions document (S/MIME, .p7s)
+  bool enabled() const { return !identity_ca.empty(); }
+};
+
+/// The DDS bridge (services/dds_bridge, lcdr-dds-bridge). The `dds:` section is optional;
+/// these are the defaults.
+struct DdsConfig {
+  int domain_id = 0;                  ///< DDS domain, 0..232 (--domain overrides)
+  std::string interface = "127.0.0.1";   ///< IPv4 address UDPv4 is bound to; also the initial peer
+  std::vector<std::string> initial_peers{"127.0.0.1"};   ///< unicast discovery peers (IPv4)
+  bool shared_memory = true;          ///< also the shared-memory transport (same host)
+  double state_rate_hz = 50.0;        ///< lcdr/state and rt/lcdr/position rate
+  double health_rate_hz = 10.0;       ///< lcdr/health rate
+  double deadline_ms = 200.0;         ///< offered deadline of lcdr/state and lcdr/health
+  double stale_ms = 100.0;            ///< an input older than this is reported stale, not repeated
+  double heartbeat_timeout_ms = 500.0;   ///< a process without HEARTBEAT this long is SILENT
+  double ack_timeout_ms = 2000.0;     ///< wait for the planner's / controller's answer
+  double max_commands_per_s = 20.0;   ///< commands rate limit (token bucket rate)
+  int command_burst = 10;             ///< token bucket size
+  DdsSecurityConfig security;
+};
+
 struct LcdrConfig {
   std::string source;   ///< where it was loaded from (file path or "<string>")
   RobotConfig robot;
@@ -121,6 +152,7 @@ struct LcdrConfig {
   SimConfig sim;
   EstimatorConfig estimator;
   PlannerConfig planner;
+  DdsConfig dds;
 };
 
 /// Loads and validates a config file. Throws ConfigError (also for an unreadable file).
