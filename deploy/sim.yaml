@@ -5,7 +5,8 @@
 #   build/bin/lcdr-launch deploy/sim.yaml --set SIM_MODE=realtime --set CABLE_MODEL=elastic
 #   build/bin/lcdr-launch deploy/sim.yaml --set DURATION=20         # ends when the sim does
 #   LCM_DEFAULT_URL="udpm://239.255.76.67:7701?ttl=0" build/bin/lcdr-launch deploy/sim.yaml
-description: LCDR in simulation (lcdr-sim + estimator + controller + planner)
+#   build/bin/lcdr-launch deploy/sim.yaml --set DDS_DOMAIN=5             # the DDS bridge on domain 5
+description: LCDR in simulation (lcdr-sim + estimator + controller + planner + DDS bridge)
 
 # Loopback multicast, ttl=0: nothing leaves the host. $LCM_DEFAULT_URL or --lcm-url
 # override it, so that two deployments can run side by side.
@@ -17,6 +18,7 @@ defaults:
   CABLE_MODEL: ideal        # ideal | elastic
   DURATION: "0"             # sim time [s]; 0 = until stopped; otherwise the sim's exit ends the run
   START_POS: "0,0,-0.4"     # initial platform position X,Y,Z [m] in {O}
+  DDS_DOMAIN: "0"           # DDS domain of the bridge (loopback only, config dds:)
 
 processes:
   - name: sim
@@ -37,4 +39,10 @@ processes:
   - name: planner
     command: [lcdr-planner, --config, "${LCDR_CONFIG}"]
     required: true
+    restart: never
+  - name: dds-bridge
+    # The door to external supervisors (DDS, loopback only by default). Not required: the
+    # control chain runs on without it.
+    command: [lcdr-dds-bridge, --config, "${LCDR_CONFIG}", --domain, "${DDS_DOMAIN}"]
+    required: false
     restart: never

@@ -9,6 +9,7 @@
 #   40..59  end-to-end tests (tests/)
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
+#   70..79  DDS bridge (tests/dds_bridge_test.cpp: 70, 71, 72; DDS domains 170..179)
 
 add_subdirectory(support)
 
@@ -28,7 +29,7 @@ lcdr_add_test(e2e
     EndToEnd.PaperCircleElasticCables
     EndToEnd.PaperDisturbanceSettlesWithinPoint3Seconds
     EndToEnd.ElasticDisturbanceSettlesWithinPoint3Seconds)
-add_dependencies(lcdr-test-e2e lcdr-run lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner)
+add_dependencies(lcdr-test-e2e lcdr-run lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner lcdr-dds-bridge)
 
 # lcdr-launch --record (lcm-logger) and lcm-logplayer replay (slots 50, 51).
 lcdr_add_test(record_replay
@@ -37,3 +38,16 @@ lcdr_add_test(record_replay
   TIMEOUT 120)
 add_dependencies(lcdr-test-record_replay lcdr-launch lcdr-sim)
 target_compile_definitions(lcdr-test-record_replay PRIVATE LCDR_LCM_LOGPLAYER="${LCM_LOGPLAYER_EXECUTABLE}")
+
+# lcdr-dds-bridge with lcdr-dds-supervisor as the external supervisor (LCM slots 70..72, DDS
+# domains 170..172, loopback only); one ctest test per case so that they run in parallel.
+lcdr_add_test(dds_bridge_process
+  SOURCES dds_bridge_test.cpp
+  DEPS lcdr::test_support lcdr::lcmio
+  TIMEOUT 180
+  CASES
+    DdsBridge.EndToEnd
+    DdsBridge.LcmRestart
+    DdsBridge.Security)
+add_dependencies(lcdr-test-dds_bridge_process lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
+  lcdr-dds-bridge lcdr-dds-supervisor)

@@ -2,7 +2,7 @@
 // It joins the bridge's domain with the same loopback-only transport (config dds:), prints what
 // it sees and sends commands:
 //
-//   lcdr-dds-supervisor [--domain N] [--config FILE] [security files] watch [--duration S]
+//   lcdr-dds-supervisor [--domain N] [--config FILE] [security files] watch [--duration S] [--match-timeout S]
 //   lcdr-dds-supervisor ... move-to --target X,Y,Z [--max-speed V] [--wait-at TOL]
 //   lcdr-dds-supervisor ... circle [--center X,Y,Z] [--radius R] [--duration-s T]
 //   lcdr-dds-supervisor ... waypoints --points "X,Y,Z;X,Y,Z"
@@ -12,14 +12,15 @@
 // Command options: --id N (default: time and pid; 0 sends a command without id), --kind K
 // (send this raw kind octet instead, to exercise the bridge's checks), --raw (numbers may be
 // nan/inf, also for tests), --timeout S (wait for the bridge and the ack, default 10 s).
-// Every command prints one line
+// Every command waits up to --timeout / 2 for a bridge to match (then sends anyway), and prints
+// one line
 //   ack request_id=N result=ACCEPTED|REJECTED latency_ms=L reason=...
 // and exits 0 ACCEPTED, 1 REJECTED, 3 no bridge / no ack within --timeout, 2 bad arguments.
 // With --wait-at TOL a MOVE_TO then waits until lcdr/state shows the estimated position within
 // TOL [m] of the target ("arrived position=x,y,z after_s=T", exit 0) or exits 4.
 //
-// watch prints, after --duration S: "state_samples=N rate_hz=R fresh=F stale=S deadline_misses=D
-// position_samples=P health_samples=H", the last state, one "process" line per process of the
+// watch prints, after --duration S: "state_samples=N rate_hz=R bridge_rate_hz=B lost=L fresh=F
+// stale=S estimate_fresh=E deadline_misses=D position_samples=P health_samples=H", the last state, one "process" line per process of the
 // last health sample, and one "writer_type TOPIC=TYPE" line per remote writer discovered (the
 // type names on the wire). Exit 0 if at least one state sample arrived, else 3.
 #include <chrono>
@@ -79,28 +80,35 @@ const char* modeName(int m) {
 
 void printState(const dds_bridge::StateSample& s) {
   std::printf("last_state seq=%llu controller_fresh=%d mode=%s estimate_fresh=%d health=%d position=%s velocity=%s "
-              "desired=%s error=%s tension=%.3f..%.3f planner_request=%lld planner_status=%d progress=%.3f\n",
+              "desired=%s error=%s tension=%.3f..%.3f planner_request=%lld planner_status=%d progress=%.3f mode_reason=%s\n",
               static_cast<unsigned long long>(s.seq), s.controller_fresh ? 1 : 0, modeName(s.mode), s.estimate_fresh ? 1 : 0,
               s.estimator_health, fmt(s.estimated_position).c_str(), fmt(s.estimated_velocity).c_str(),
               fmt(s.desired_position).c_str(), fmt(s.tracking_error).c_str(), s.min_tension, s.max_tension,
-              static_cast<long long>(s.planner_request_id), s.planner_status, s.planner_progress);
+              static_cast<long long>(s.planner_request_id), s.planner_status, s.planner_progress, s.mode_reason.c_str());
 }
 
-int watch(dds_bridge::SupervisorEndpoint& ep, double duration_s) {
+int watch(dds_bridge::SupervisorEndpoint& ep, double duration_s, double match_timeout_s) {
+  // The clock starts when a bridge is matched (discovery takes a moment), or after match_timeout_s.
+  const auto wait = Clock::now();
+  while (!ep.stateMatched() && seconds(wait) < match_timeout_s) sleepMs(10);
   const auto start = Clock::now();
-  int states = 0, fresh = 0, stale = 0, positions = 0, healths = 0;
+  int states = 0, fresh = 0, stale = 0, estimate_fresh = 0, positions = 0, healths = 0;
   double first_s = -1, last_s = -1;
-  dds_bridge::StateSample s, last;
+  dds_bridge::StateSample s, first, last;
   dds_bridge::HealthSample h, last_health;
   Eigen::Vector3d p;
   std::int64_t pu = 0;
   while (seconds(start) < duration_s) {
     while (ep.takeState(s)) {
       const double t = seconds(start);
-      if (first_s < 0) first_s = t;
+      if (first_s < 0) {
+        first_s = t;
+        first = s;
+      }
       last_s = t;
       ++states;
       (s.estimate_fresh && s.controller_fresh ? fresh : stale)++;
+      if (s.estimate_fresh) ++estimate_fresh;
       last = s;
     }
     while (ep.takePosition(p, pu)) ++positions;
@@ -111,9 +119,17 @@ int watch(dds_bridge::SupervisorEndpoint& ep, double duration_s) {
     sleepMs(2);
   }
   // Rate over the samples after the first (discovery takes a moment).
+  // rate_hz: samples received per second of this process's clock; bridge_rate_hz: samples
+  // published per second of the bridge's clock (seq and utime of the first and last received);
+  // lost = published - received over that span (best effort).
   const double rate = states > 1 && last_s > first_s ? (states - 1) / (last_s - first_s) : 0.0;
-  std::printf("state_samples=%d rate_hz=%.2f fresh=%d stale=%d deadline_misses=%d position_samples=%d health_samples=%d\n",
-              states, rate, fresh, stale, ep.stateDeadlineMisses(), positions, healths);
+  const double span_s = static_cast<double>(last.utime - first.utime) * 1e-6;
+  const double published = static_cast<double>(last.seq - first.seq);
+  const double bridge_rate = states > 1 && span_s > 0 ? published / span_s : 0.0;
+  std::printf("state_samples=%d rate_hz=%.2f bridge_rate_hz=%.2f lost=%.0f fresh=%d stale=%d estimate_fresh=%d "
+              "deadline_misses=%d position_samples=%d health_samples=%d\n",
+              states, rate, bridge_rate, states > 1 ? published + 1 - states : 0.0, fresh, stale, estimate_fresh,
+              ep.stateDeadlineMisses(), positions, healths);
   if (states > 0) printState(last);
   for (const auto& q : last_health.processes) {
     std::printf("process name=%s pid=%d state=%d age_s=%.3f last_error=%s\n", q.name.c_str(), q.pid, q.heartbeat_state,
@@ -128,15 +144,18 @@ int watch(dds_bridge::SupervisorEndpoint& ep, double duration_s) {
 template <class Send>
 int sendAndWait(dds_bridge::SupervisorEndpoint& ep, std::int64_t id, double timeout_s, Send send) {
   const auto start = Clock::now();
+  bool matched = true;
   while (!ep.commandsMatched()) {
-    if (seconds(start) > timeout_s) {
-      std::printf("no bridge matched within %.1f s\n", timeout_s);
-      return 3;
+    if (seconds(start) > timeout_s / 2) {
+      // Sent anyway (and waited for): a bridge that cannot be matched must ignore it.
+      std::printf("no bridge matched within %.1f s; sending anyway\n", timeout_s / 2);
+      matched = false;
+      break;
     }
     sleepMs(10);
   }
   // A moment for the bridge's side of the match (its reader and ack writer) to settle.
-  sleepMs(100);
+  if (matched) sleepMs(100);
   const auto sent = Clock::now();
   send();
   dds_bridge::AckSample a;
@@ -151,6 +170,7 @@ int sendAndWait(dds_bridge::SupervisorEndpoint& ep, std::int64_t id, double time
     sleepMs(1);
   }
   std::printf("no ack for request %lld within %.1f s\n", static_cast<long long>(id), timeout_s);
+  std::fflush(stdout);
   return 3;
 }
 
@@ -194,9 +214,10 @@ int main(int argc, char** argv) {
   app.add_option("--governance", sec.governance, "DDS-Security: signed governance (.p7s)");
   app.add_option("--permissions", sec.permissions, "DDS-Security: signed permissions (.p7s)");
 
-  double duration = 3.0;
+  double duration = 3.0, match_timeout = 5.0;
   auto* watch_cmd = app.add_subcommand("watch", "print what lcdr/state, lcdr/health, rt/lcdr/position show");
-  watch_cmd->add_option("--duration", duration, "how long [s]")->capture_default_str();
+  watch_cmd->add_option("--duration", duration, "how long [s], from when a bridge is matched")->capture_default_str();
+  watch_cmd->add_option("--match-timeout", match_timeout, "wait this long for a bridge [s]")->capture_default_str();
 
   std::int64_t id = 0;
   bool id_given = false;
@@ -289,7 +310,7 @@ int main(int argc, char** argv) {
     dds_bridge::ParticipantOptions options = dds_bridge::participantOptions(cfg.dds, "lcdr-dds-supervisor", domain);
     options.security = sec;   // the supervisor's own credentials, never the bridge's
     dds_bridge::SupervisorEndpoint ep(options, deadline_ms);
-    if (watch_cmd->parsed()) return watch(ep, duration);
+    if (watch_cmd->parsed()) return watch(ep, duration, match_timeout);
     const Eigen::Vector3d goal = mission.request.target_O;
     const int code = is_mode ? sendAndWait(ep, id, timeout, [&] { ep.sendMode(mode); })
                              : sendAndWait(ep, id, timeout, [&] { ep.sendMission(mission); });

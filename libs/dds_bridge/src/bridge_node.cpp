@@ -7,9 +7,17 @@ namespace lcdr::dds_bridge {
 void runBridge(const config::LcdrConfig& config, lcmio::Node& node, BridgeCore& core, BridgeEndpoint& endpoint) {
   std::int64_t& failed_auth = node.counters()["failed_authentications"];
   node.publishHeartbeat(lcmio::wallUtime());
+  // LCM wakes the loop on every message (several kHz in lockstep simulation); DDS commands,
+  // timeouts and publications are looked at once per kPoll_us at most, and at least that
+  // often, so a command is answered within about a millisecond on a quiet bus too.
+  constexpr std::int64_t kPoll_us = 1000;
+  std::int64_t last_poll = 0;
   while (!lcmio::stopRequested()) {
-    // At most 2 ms asleep, so that commands are answered within a few ms even on a quiet bus.
-    node.handleFor(std::clamp<std::int64_t>(core.untilDue(), 100, 2000));
+    const std::int64_t since = lcmio::monotonicUtime() - last_poll;
+    node.handleFor(std::clamp<std::int64_t>(std::min(core.untilDue(), kPoll_us - since), 50, kPoll_us));
+    const std::int64_t now = lcmio::monotonicUtime();
+    if (now - last_poll < kPoll_us && core.untilDue() > 0) continue;
+    last_poll = now;
     endpoint.takeCommands([&](const MissionCommand& c) { core.onMission(c); },
                           [&](const ModeCommand& c) { core.onMode(c); });
     core.tick();

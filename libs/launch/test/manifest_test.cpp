@@ -271,7 +271,7 @@ TEST(Deployment, SimManifestWithItsDefaults) {
   const Manifest m = loadManifest(std::string(LCDR_DEPLOY_DIR) + "/sim.yaml");
   const Deployment d = resolveDeployment(m, settings());
   EXPECT_EQ(d.lcm_url, "udpm://239.255.76.67:7667?ttl=0");
-  ASSERT_EQ(d.processes.size(), 4u);
+  ASSERT_EQ(d.processes.size(), 5u);
   EXPECT_EQ(d.processes[0].name, "sim");
   EXPECT_EQ(d.processes[0].argv,
             (std::vector<std::string>{"/opt/lcdr/bin/lcdr-sim", "--mode", "lockstep", "--cable-model", "ideal",
@@ -289,6 +289,12 @@ TEST(Deployment, SimManifestWithItsDefaults) {
       EXPECT_EQ(p.argv, (std::vector<std::string>{p.argv[0], "--config", "/etc/lcdr.yaml"}));
     }
   }
+  // The DDS bridge, not required, on the default domain.
+  const ProcessSpec& bridge = d.processes[4];
+  EXPECT_EQ(bridge.name, "dds-bridge");
+  EXPECT_FALSE(bridge.required);
+  EXPECT_EQ(bridge.argv, (std::vector<std::string>{"/opt/lcdr/bin/lcdr-dds-bridge", "--config", "/etc/lcdr.yaml",
+                                                   "--domain", "0"}));
 }
 
 TEST(Deployment, SimManifestOverridden) {
