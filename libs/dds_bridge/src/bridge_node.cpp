@@ -6,6 +6,7 @@ namespace lcdr::dds_bridge {
 
 void runBridge(const config::LcdrConfig& config, lcmio::Node& node, BridgeCore& core, BridgeEndpoint& endpoint) {
   std::int64_t& failed_auth = node.counters()["failed_authentications"];
+  std::int64_t& deadline_misses = node.counters()["offered_deadline_misses"];
   node.publishHeartbeat(lcmio::wallUtime());
   // LCM wakes the loop on every message (several kHz in lockstep simulation); DDS commands,
   // timeouts and publications are looked at once per kPoll_us at most, and at least that
@@ -22,6 +23,7 @@ void runBridge(const config::LcdrConfig& config, lcmio::Node& node, BridgeCore& 
                           [&](const ModeCommand& c) { core.onMode(c); });
     core.tick();
     failed_auth = endpoint.failedAuthentications();
+    deadline_misses = endpoint.offeredDeadlineMisses();
     node.heartbeatIfDue(lcmio::wallUtime(), config.rates.heartbeat_rate_hz);
   }
   node.setState(heartbeat_t::STATE_STOPPING);

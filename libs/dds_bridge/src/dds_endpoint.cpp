@@ -1,6 +1,7 @@
 // The one hand-written translation unit with Fast DDS (2.9, DDS API) in it; see dds_endpoint.h.
 #include "lcdr/dds_bridge/dds_endpoint.h"
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <mutex>
@@ -10,6 +11,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
@@ -301,13 +303,28 @@ class ParticipantListener : public dds::DomainParticipantListener {
   int failed_authentications_ = 0;
 };
 
+// Counts the offered-deadline misses of the writers it is attached to (a late publication).
+// Every writer has it: Fast DDS 2.9.1 dereferences a bad listener when a writer *without* a
+// listener misses its deadline and the participant has one (SIGSEGV in
+// DataWriterImpl::deadline_missed, fixed upstream in eProsima/Fast-DDS PR 3423, not in Debian's
+// 2.9.1+ds-1+deb12u2); the participant's listener also gets no DCPS statuses (mask none).
+class WriterListener : public dds::DataWriterListener {
+ public:
+  void on_offered_deadline_missed(dds::DataWriter*, const dds::OfferedDeadlineMissedStatus&) override { ++misses_; }
+  int misses() const { return misses_.load(); }
+
+ private:
+  std::atomic<int> misses_{0};
+};
+
 // A participant with one publisher and one subscriber; deletes everything on destruction.
 class Participant {
  public:
   explicit Participant(const ParticipantOptions& options) {
     auto* factory = dds::DomainParticipantFactory::get_instance();
+    // Discovery and authentication callbacks only (they are not DCPS statuses).
     participant_ = factory->create_participant(static_cast<dds::DomainId_t>(options.domain_id),
-                                               participantQos(options), &listener_);
+                                               participantQos(options), &listener_, dds::StatusMask::none());
     if (participant_ == nullptr) {
       throw std::runtime_error("cannot create the DDS participant on domain " + std::to_string(options.domain_id) +
                                (options.security.enabled() ? " (check the DDS-Security files)" : ""));
@@ -333,7 +350,8 @@ class Participant {
     return t;
   }
   dds::DataWriter* writer(const std::string& name, dds::TypeSupport type, Qos qos, double deadline_ms) {
-    dds::DataWriter* w = publisher_->create_datawriter(topic(name, type), writerQos(qos, deadline_ms));
+    dds::DataWriter* w = publisher_->create_datawriter(topic(name, type), writerQos(qos, deadline_ms), &writer_listener_,
+                                                       dds::StatusMask::offered_deadline_missed());
     if (w == nullptr) fail("writer on " + name);
     return w;
   }
@@ -343,6 +361,7 @@ class Participant {
     return r;
   }
   const ParticipantListener& listener() const { return listener_; }
+  int offeredDeadlineMisses() const { return writer_listener_.misses(); }
 
  private:
   [[noreturn]] void fail(const std::string& what) {
@@ -353,6 +372,7 @@ class Participant {
   }
 
   ParticipantListener listener_;
+  WriterListener writer_listener_;
   dds::DomainParticipant* participant_ = nullptr;
   dds::Publisher* publisher_ = nullptr;
   dds::Subscriber* subscriber_ = nullptr;
@@ -443,6 +463,8 @@ void BridgeEndpoint::takeCommands(const std::function<void(const MissionCommand&
 }
 
 int BridgeEndpoint::failedAuthentications() const { return impl_->participant.listener().failedAuthentications(); }
+
+int BridgeEndpoint::offeredDeadlineMisses() const { return impl_->participant.offeredDeadlineMisses(); }
 
 // ---- SupervisorEndpoint ------------------------------------------------------------------------
 

@@ -77,6 +77,8 @@ class BridgeEndpoint : public OutputSink {
 
   /// Remote participants whose authentication failed (security on), since start.
   int failedAuthentications() const;
+  /// Offered deadline misses of the state and health writers (the bridge published late).
+  int offeredDeadlineMisses() const;
 
  private:
   struct Impl;
