@@ -77,9 +77,10 @@ void BridgeCore::onPose(const pose_estimate_t& msg) {
 }
 
 void BridgeCore::onControllerStatus(const controller_status_t& msg) {
-  if (!finite3(msg.desired_position_m) || !finite3(msg.tracking_error_m) || msg.mode < 0 || msg.mode > 2) {
+  if (!finite3(msg.desired_position_m) || !finite3(msg.tracking_error_m) || !std::isfinite(msg.min_tension_n) ||
+      !std::isfinite(msg.max_tension_n) || msg.mode < 0 || msg.mode > 2) {
     ++rejected_msgs_;
-    node_.setError("CONTROLLER_STATUS rejected: non-finite position/error or unknown mode");
+    node_.setError("CONTROLLER_STATUS rejected: non-finite position/error/tension or unknown mode");
     return;
   }
   status_ = msg;
@@ -157,12 +158,7 @@ void BridgeCore::onMission(const MissionCommand& command) {
   const std::int64_t id = command.request.request_id;
   if (std::string e = admit(id); !e.empty()) return reject(kCommandMission, id, e);
   if (std::string e = validateMission(command, config_); !e.empty()) return reject(kCommandMission, id, e);
-  used_ids_.insert(id);
-  used_order_.push_back(id);
-  if (used_order_.size() > kUsedIdMemory) {
-    used_ids_.erase(used_order_.front());
-    used_order_.pop_front();
-  }
+  remember(id);
   mission_request_t msg = planning::toMessage(command.request);
   msg.utime = lcmio::wallUtime();
   pending_missions_[id] = PendingMission{clock_()};
@@ -175,8 +171,7 @@ void BridgeCore::onMode(const ModeCommand& command) {
   const std::int64_t id = command.request_id;
   if (std::string e = admit(id); !e.empty()) return reject(kCommandMode, id, e);
   if (std::string e = validateMode(command); !e.empty()) return reject(kCommandMode, id, e);
-  used_ids_.insert(id);
-  used_order_.push_back(id);
+  remember(id);
   if (pending_mode_) {
     reject(kCommandMode, pending_mode_->request_id, "superseded by request " + std::to_string(id));
   }
@@ -188,6 +183,15 @@ void BridgeCore::onMode(const ModeCommand& command) {
   pending_mode_ = PendingMode{id, command.mode, clock_()};
   node_.publish(channels::CONTROL_MODE, msg);
   ++forwarded_modes_;
+}
+
+void BridgeCore::remember(std::int64_t id) {
+  used_ids_.insert(id);
+  used_order_.push_back(id);
+  if (used_order_.size() > kUsedIdMemory) {
+    used_ids_.erase(used_order_.front());
+    used_order_.pop_front();
+  }
 }
 
 void BridgeCore::reject(std::uint8_t command, std::int64_t request_id, const std::string& reason) {

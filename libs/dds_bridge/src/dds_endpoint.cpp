@@ -274,7 +274,8 @@ dds::DataReaderQos readerQos(Qos kind, double deadline_ms) {
 // Records what remote participants announce (type names of writers) and failed authentications.
 class ParticipantListener : public dds::DomainParticipantListener {
  public:
-  void on_publisher_discovery(dds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
+  void on_publisher_discovery(dds::DomainParticipant* participant, rtps::WriterDiscoveryInfo&& info) override {
+    if (info.info.guid().guidPrefix == participant->guid().guidPrefix) return;   // our own writer
     std::lock_guard<std::mutex> lock(mutex_);
     if (info.status == rtps::WriterDiscoveryInfo::DISCOVERED_WRITER) {
       writer_types_[info.info.topicName().to_string()] = info.info.typeName().to_string();

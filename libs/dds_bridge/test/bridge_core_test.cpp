@@ -141,6 +141,22 @@ TEST_F(BridgeCoreTest, StateIsFreshOnlyWhileInputsArriveAndNeverRepeatsOldValues
   EXPECT_GT(sink_.positions.size(), positions);
 }
 
+TEST_F(BridgeCoreTest, BadLcmInputsAreCountedAndNotUsed) {
+  publishPose(NAN, 0.0, -0.4);
+  controller_status_t m{};
+  m.mode = controller_status_t::MODE_HOLD;
+  m.max_tension_n = INFINITY;
+  node_.lcm().publish(channels::CONTROLLER_STATUS, &m);
+  m.max_tension_n = 40.0;
+  m.mode = 9;
+  node_.lcm().publish(channels::CONTROLLER_STATUS, &m);
+  pump();
+  EXPECT_EQ(node_.counters().value("rejected_msgs"), 3);
+  const StateSample s = core_.currentState();
+  EXPECT_FALSE(s.estimate_fresh);
+  EXPECT_FALSE(s.controller_fresh);
+}
+
 TEST_F(BridgeCoreTest, DecimatesToTheConfiguredRate) {
   for (int i = 0; i < 2000; ++i) {   // 2 s of 1 kHz inputs
     now_ += 1000;

@@ -100,6 +100,8 @@ class BridgeCore {
   bool fresh(const std::optional<std::int64_t>& rx_us, std::int64_t now) const;
   /// Rate limit and duplicate id checks shared by both commands; "" = go on.
   std::string admit(std::int64_t request_id);
+  /// Marks a forwarded request id as used (the last 10000 are remembered).
+  void remember(std::int64_t request_id);
 
   const config::LcdrConfig& config_;
   lcmio::Node& node_;
