@@ -267,6 +267,7 @@ TEST(DdsBridge, Security) {
   auto counters = bridgeCounters(node, latest, 500);
   EXPECT_EQ(counters["rx_dds_mission"], 0) << "a command of an unauthenticated participant reached the bridge";
   std::printf("bridge: failed_authentications=%lld\n", static_cast<long long>(counters["failed_authentications"]));
+  EXPECT_GT(counters["failed_authentications"], 0) << "the foreign-CA participant was not refused by authentication";
 
   // The authorised supervisor's command arrives and is answered (REJECTED: outside the box).
   r = supervisor(domain, {"move-to", "--target", "0,0,-0.05", "--id", "9002", "--timeout", "10"}, authorised);
