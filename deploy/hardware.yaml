@@ -15,6 +15,7 @@ defaults:
   CABLE_MODEL: elastic
   DURATION: "0"
   START_POS: "0,0,-0.4"
+  DDS_DOMAIN: "0"           # DDS domain of the bridge (loopback only by default, config dds:)
 
 processes:
   - name: drive_gateway
@@ -33,3 +34,8 @@ processes:
     command: [lcdr-planner, --config, "${LCDR_CONFIG}"]
     required: true
     restart: never
+  - name: dds-bridge
+    # The door to external supervisors (DDS). Not required: the control chain runs on without it.
+    command: [lcdr-dds-bridge, --config, "${LCDR_CONFIG}", --domain, "${DDS_DOMAIN}"]
+    required: false
+    restart: on-failure

@@ -17,6 +17,7 @@ defaults:
   CABLE_MODEL: elastic      # not used here: drives turn drums, so the HIL chain is always elastic
   DURATION: "0"             # sim time [s]; 0 = until stopped; otherwise the sim's exit ends the run
   START_POS: "0,0,-0.4"     # initial platform position X,Y,Z [m] in {O}
+  DDS_DOMAIN: "0"           # DDS domain of the bridge (loopback only by default, config dds:)
   BUS: "unix:/tmp/lcdr-hil-bus.sock"   # the test bus (the simulator binds it, the gateway connects)
   DRIVE_FAULT: none         # WINCH:T[:CODE]: that winch's drive faults at sim time T (tests)
 
@@ -43,3 +44,8 @@ processes:
     command: [lcdr-planner, --config, "${LCDR_CONFIG}"]
     required: true
     restart: never
+  - name: dds-bridge
+    # The door to external supervisors (DDS). Not required: the control chain runs on without it.
+    command: [lcdr-dds-bridge, --config, "${LCDR_CONFIG}", --domain, "${DDS_DOMAIN}"]
+    required: false
+    restart: on-failure

@@ -11,6 +11,7 @@
 #   52, 56  record, replay, report (tests/operations_test.cpp)
 #   53..55  lcdr-launch supervision of a real deployment (tests/supervision_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
+#   70..79  DDS bridge (tests/dds_bridge_test.cpp: 70, 71, 72; DDS domains 170..179)
 #   80..89  hardware-in-the-loop tests (tests/hil_test.cpp: 80, 81 circle HIL vs sim, 82 drive fault, 83 watchdog, 84 argument errors)
 #   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92), systemd units (tests/systemd_units_test.cpp: 93)
 
@@ -32,7 +33,7 @@ lcdr_add_test(e2e
     EndToEnd.PaperCircleElasticCables
     EndToEnd.PaperDisturbanceSettlesWithinPoint3Seconds
     EndToEnd.ElasticDisturbanceSettlesWithinPoint3Seconds)
-add_dependencies(lcdr-test-e2e lcdr-run lcdr-report lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner)
+add_dependencies(lcdr-test-e2e lcdr-run lcdr-report lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner lcdr-dds-bridge)
 
 # lcdr-launch --record (lcm-logger) and lcm-logplayer replay (slots 50, 51).
 lcdr_add_test(record_replay
@@ -129,3 +130,16 @@ set_tests_properties(
   hil.Hil.GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies
   PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(lcdr-test-hil lcdr-run lcdr-launch lcdr-sim lcdr-drive-gateway lcdr-estimator lcdr-controller lcdr-planner)
+
+# lcdr-dds-bridge with lcdr-dds-supervisor as the external supervisor (LCM slots 70..72, DDS
+# domains 170..172, loopback only); one ctest test per case so that they run in parallel.
+lcdr_add_test(dds_bridge_process
+  SOURCES dds_bridge_test.cpp
+  DEPS lcdr::test_support lcdr::lcmio
+  TIMEOUT 180
+  CASES
+    DdsBridge.EndToEnd
+    DdsBridge.LcmRestart
+    DdsBridge.Security)
+add_dependencies(lcdr-test-dds_bridge_process lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
+  lcdr-dds-bridge lcdr-dds-supervisor)

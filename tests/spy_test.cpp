@@ -206,9 +206,9 @@ TEST(Spy, EveryChannelOfADeploymentDecodes) {
   testing::TempDir dir;
   const std::string url = testing::privateLcmUrl(90);
   testing::ChildProcess launch({testing::binary("lcdr-launch"), std::string(LCDR_SOURCE_DIR) + "/deploy/sim.yaml",
-                                "--lcm-url", url, "--set", "SIM_MODE=realtime"},
+                                "--lcm-url", url, "--set", "SIM_MODE=realtime", "--set", "DDS_DOMAIN=190"},
                                dir.path() + "/launch.log");
-  ASSERT_TRUE(waitForLog(launch, std::regex("started 4 processes"), 20s).has_value()) << launch.log();
+  ASSERT_TRUE(waitForLog(launch, std::regex("started \\d+ processes"), 20s).has_value()) << launch.log();
   ToolTraffic traffic(url);
   std::this_thread::sleep_for(1500ms);   // let the planner answer and the controller report
 

@@ -24,6 +24,9 @@ int main(int argc, char** argv) {
   app.add_option("--out", options.out_dir, "output directory (run.lcmlog, report.md, metrics.json, PNGs, logs)")->required();
   app.add_option("--deploy", options.manifest, "deployment manifest")->capture_default_str();
   app.add_option("--lcm-url", options.lcm_url, "LCM URL (default: a private loopback port, ttl=0)");
+  app.add_option("--dds-domain", options.dds_domain,
+                 "DDS domain of the deployment's bridge (default: derived from the LCM port, 100..159)")
+      ->check(CLI::Range(0, 232));
   app.add_option("--timeout", options.timeout_s, "wall-clock limit [s]")->check(CLI::PositiveNumber)->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -161,7 +162,9 @@ RunResult runScenario(const RunOptions& options) {
   std::vector<std::string> argv = {bin + "/lcdr-launch", options.manifest, "--lcm-url", url, "--config", config_path,
                                    "--set", std::string("CABLE_MODEL=") + config::toString(scenario.cable_model),
                                    "--set", "START_POS=" + vec(scenario.start_pos_m), "--set", "SIM_MODE=lockstep",
-                                   "--set", "DURATION=0"};
+                                   "--set", "DURATION=0", "--set",
+                                   "DDS_DOMAIN=" + std::to_string(options.dds_domain >= 0 ? options.dds_domain
+                                                                                          : ddsDomainFor(url))};
   // Record everything on the bus with the real lcm-logger, started before the deployment
   // so no message is missed, set up to keep up with a lockstep run (launch/recorder.h).
   const std::string log_path = options.out_dir + "/run.lcmlog";
@@ -309,6 +312,16 @@ RunResult runScenario(const RunOptions& options) {
         static_cast<long long>(analysis.metrics.lost_messages));
   result.message = "report written to " + written.report_md + " (metrics: " + written.metrics_json + ")";
   return result;
+}
+
+int ddsDomainFor(const std::string& lcm_url) {
+  if (lcm_url.rfind("udpm://", 0) != 0) return 0;
+  const std::size_t colon = lcm_url.find(':', 7);
+  if (colon == std::string::npos) return 0;
+  int port = 0;
+  for (std::size_t i = colon + 1; i < lcm_url.size() && std::isdigit(static_cast<unsigned char>(lcm_url[i])); ++i)
+    port = port * 10 + (lcm_url[i] - '0');
+  return 100 + ((port - 7700) % 60 + 60) % 60;
 }
 
 }  // namespace lcdr::experiment

@@ -22,6 +22,7 @@ struct RunOptions {
   std::string manifest;       ///< deployment manifest (default deploy/sim.yaml)
   std::string lcm_url;        ///< empty: $LCM_DEFAULT_URL, else a private loopback port
   std::string bin_dir;        ///< where lcdr-launch is
+  int dds_domain = -1;        ///< DDS domain of the deployment's bridge (DDS_DOMAIN); -1: ddsDomainFor(URL)
   double timeout_s = 300.0;   ///< wall-clock limit for the whole run
 };
 
@@ -33,5 +34,10 @@ struct RunResult {
 };
 
 RunResult runScenario(const RunOptions& options);
+
+/// The DDS domain a run's bridge gets when none is given: 100 + (port - 7700) mod 60 for a
+/// udpm URL (100..159, apart from the tests' own 170..179), so that runs on different LCM
+/// ports do not share a DDS domain either; 0 for other URLs.
+int ddsDomainFor(const std::string& lcm_url);
 
 }  // namespace lcdr::experiment
