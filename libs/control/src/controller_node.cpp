@@ -84,14 +84,20 @@ void ControllerNode::onEstimate(const pose_estimate_t& msg) {
     reject("POSE_ESTIMATE rejected: non-finite position/velocity or unknown health " + std::to_string(msg.health));
     return;
   }
+  // A late estimate still says the estimator is alive and how far it has got: count it for
+  // freshness even when its sample was already answered (as stale, from CABLE_STATE).
+  // Otherwise an estimator that fell behind once would be judged stale for ever: every
+  // CABLE_STATE would come first, be answered with HOLD, and make every estimate "late".
+  if (!have_estimate_ || msg.sensor_utime > last_estimate_sensor_utime_) {
+    last_estimate_sensor_utime_ = msg.sensor_utime;
+    have_estimate_ = true;
+  }
   if (msg.sensor_utime <= last_answered_utime_) return;   // already answered this sample
   Estimate e;
   e.sensor_utime = msg.sensor_utime;
   e.p_OM = Eigen::Vector3d(msg.position_m[0], msg.position_m[1], msg.position_m[2]);
   e.v_OM = Eigen::Vector3d(msg.velocity_mps[0], msg.velocity_mps[1], msg.velocity_mps[2]);
   e.healthy = msg.health != pose_estimate_t::HEALTH_LOST;
-  last_estimate_sensor_utime_ = msg.sensor_utime;
-  have_estimate_ = true;
   publish(controller_.step(e));
 }
 

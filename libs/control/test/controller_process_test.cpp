@@ -183,5 +183,51 @@ TEST_F(ControllerProcess, StaleEstimatesOnTheSensorClockForceHold) {
   EXPECT_EQ(c->cable_tension_n[0], 0.0);
 }
 
+// An estimator that falls behind once (its estimates arrive after the samples they answer
+// were already answered as stale) is fresh again as soon as it catches up: the next sample
+// is answered from its estimate, and an explicit TRACK resumes tracking. (Before, the late
+// estimates were dropped unread, every later sample was judged stale: HOLD for ever.)
+TEST_F(ControllerProcess, AnEstimatorThatCatchesUpIsFreshAgain) {
+  ASSERT_NE(exchange(estimate(0)), nullptr);
+  for (int k = 1; k <= 10; ++k) {   // samples 1..10 ms, no estimate: stale from 6 ms on
+    cable_state_t s{};
+    s.utime = k * 1000;
+    node_->publish(channels::CABLE_STATE, s);
+  }
+  drain(50);
+  ASSERT_FALSE(rx_.status.empty());
+  EXPECT_NE(rx_.status.back().mode_reason.find("stale"), std::string::npos) << rx_.status.back().mode_reason;
+  for (int k = 1; k <= 10; ++k) {   // then the estimator catches up
+    pose_estimate_t late = estimate(k * 1000);
+    node_->publish(channels::POSE_ESTIMATE, late);
+  }
+  drain(30);
+  const std::int32_t stale_before = rx_.status.back().stale_estimates;
+  // Sample 11 and its estimate, in the order they come live.
+  cable_state_t s{};
+  s.utime = 11000;
+  node_->publish(channels::CABLE_STATE, s);
+  const cable_cmd_t* c = exchange(estimate(11000));
+  ASSERT_NE(c, nullptr);
+  drain(20);
+  EXPECT_EQ(rx_.status.back().sensor_utime, 11000);
+  EXPECT_EQ(rx_.status.back().stale_estimates, stale_before) << "sample 11 was judged stale again";
+  // The operator's TRACK (the acknowledgement of the stale fault) is accepted and stays.
+  control_mode_t m{};
+  m.mode = control_mode_t::MODE_TRACK;
+  m.reason = "test: resume";
+  node_->publish(channels::CONTROL_MODE, m);
+  drain(20);
+  for (int k = 12; k <= 20; ++k) {
+    cable_state_t st{};
+    st.utime = k * 1000;
+    node_->publish(channels::CABLE_STATE, st);
+    ASSERT_NE(exchange(estimate(k * 1000)), nullptr);
+  }
+  drain(20);
+  EXPECT_EQ(rx_.status.back().mode, controller_status_t::MODE_TRACK) << rx_.status.back().mode_reason;
+  EXPECT_EQ(rx_.status.back().stale_estimates, stale_before);
+}
+
 }  // namespace
 }  // namespace lcdr
