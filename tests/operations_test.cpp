@@ -10,6 +10,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -185,17 +186,23 @@ TEST_F(Operations, ReportTroubleExitsWithTwo) {
 TEST_F(Operations, LogplayerReplayIsSeenAsALiveRun) {
   const std::string url = testing::privateLcmUrl(56);
   const std::string played = dir_->path() + "/played.lcmlog";
+  // lcm-spy first (a JVM takes a while to start), then the player once it listens.
+  testing::ChildProcess spy({testing::binary("lcdr-spy"), "--lcm-url", url, "--check", "5"}, dir_->path() + "/spy.log");
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (spy.log().find("listening") == std::string::npos && spy.running() &&
+         std::chrono::steady_clock::now() < give_up)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_NE(spy.log().find("listening"), std::string::npos) << spy.log();
   testing::ChildProcess launch({testing::binary("lcdr-launch"), kSourceDir + "/deploy/replay.yaml", "--lcm-url", url,
                                 "--set", "LOG=" + log(), "--record", played},
                                dir_->path() + "/replay_launch.log");
-  std::string spy;
-  const int spy_code =
-      testing::runCommand({testing::binary("lcdr-spy"), "--lcm-url", url, "--check", "1.5"}, &spy, std::chrono::seconds(30));
-  std::printf("%s", spy.c_str());
-  EXPECT_EQ(spy_code, 0) << spy;
+  int spy_code = -1;
+  ASSERT_TRUE(spy.wait(std::chrono::seconds(30), &spy_code)) << spy.log();
+  std::printf("%s", spy.log().c_str());
+  EXPECT_EQ(spy_code, 0) << spy.log();
   for (const char* channel : {"CABLE_STATE", "CABLE_CMD", "POSE_ESTIMATE", "CONTROLLER_STATUS", "SIM_TRUTH",
                               "HEARTBEAT"})
-    EXPECT_NE(spy.find(channel), std::string::npos) << channel << "\n" << spy;
+    EXPECT_NE(spy.log().find(channel), std::string::npos) << channel << "\n" << spy.log();
   int code = -1;
   ASSERT_TRUE(launch.wait(std::chrono::seconds(60), &code)) << launch.log();
   EXPECT_EQ(code, 0) << launch.log();   // the log played out: the player's exit ends it

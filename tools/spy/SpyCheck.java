@@ -61,6 +61,9 @@ public final class SpyCheck {
     lcm.subscribeAll(new LCMSubscriber() {
       @Override
       public void messageReceived(LCM l, String name, LCMDataInputStream ins) {
+        // LCM's own start-up probe (every udpm instance sends one): not a message type, and
+        // lcm-logger records it, so a played-back log carries it too.
+        if (name.equals("LCM_SELF_TEST")) return;
         synchronized (channels) {
           if (done) return;
           Channel c = channels.get(name);
