@@ -98,7 +98,7 @@ lcdr_add_test(systemd_units
   DEPS lcdr::test_support lcdr::lcmio
   TIMEOUT 180)
 add_dependencies(lcdr-test-systemd_units lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
-  lcdr-launch lcdr-mission lcdr-run lcdr-model)
+  lcdr-launch lcdr-mission lcdr-run lcdr-report lcdr-replay lcdr-model lcdr-drive-gateway lcdr-dds-bridge)
 if(TARGET lcdr-spy)
   add_dependencies(lcdr-test-systemd_units lcdr-spy)
 endif()

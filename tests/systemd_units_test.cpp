@@ -80,12 +80,16 @@ Verify verify(const std::vector<std::string>& units, const std::vector<std::stri
 std::vector<std::string> buildTreeUnitPaths(const std::string& dir) {
   std::vector<std::string> units;
   for (const auto& p : kProcesses) units.push_back(dir + "/lcdr@" + p + ".service");
+  // The processes that need a bus or DDS are verified, not run (below).
+  for (const char* p : {"drive-gateway", "dds-bridge"}) units.push_back(dir + "/lcdr@" + p + ".service");
   units.push_back(dir + "/lcdr.target");
   units.push_back(dir + "/lcdr-sim.target");
+  units.push_back(dir + "/lcdr-hardware.target");
   return units;
 }
 
-const std::vector<std::string> kNames = {"lcdr@", "lcdr.target", "lcdr-sim.target", "lcdr.env", "/deploy/systemd/"};
+const std::vector<std::string> kNames = {"lcdr@",    "lcdr.target", "lcdr-sim.target", "lcdr-hardware.target",
+                                         "lcdr.env", "robot.conf",  "/deploy/systemd/"};
 
 TEST(SystemdUnits, VerifyFindsNothingInTheUnits) {
   if (std::string(LCDR_SYSTEMD_ANALYZE).empty()) GTEST_SKIP() << "systemd-analyze is not installed (package systemd)";

@@ -16,9 +16,9 @@ set(LCDR_SYSCONF_DIR /etc/lcdr CACHE PATH
 set(LCDR_SYSTEMD_UNIT_DIR ${CMAKE_INSTALL_PREFIX}/lib/systemd/system CACHE PATH
     "where `cmake --install` puts the systemd units (/usr/local/lib/systemd/system is on systemd's path)")
 
-set(_units lcdr@.service lcdr.target lcdr-sim.target)
-set(_static_units lcdr.target lcdr-sim.target)
-set(_env_files lcdr.env sim.env)
+set(_units lcdr@.service lcdr.target lcdr-sim.target lcdr-hardware.target)
+set(_static_units lcdr.target lcdr-sim.target lcdr-hardware.target)
+set(_env_files lcdr.env sim.env drive-gateway.env)
 
 function(lcdr_generate_units dir bindir sysconfdir config docdir)
   set(LCDR_UNIT_BINDIR ${bindir})
@@ -27,9 +27,10 @@ function(lcdr_generate_units dir bindir sysconfdir config docdir)
   set(LCDR_UNIT_DOCDIR ${docdir})
   configure_file(lcdr@.service.in ${dir}/lcdr@.service @ONLY)
   configure_file(lcdr.env.in ${dir}/lcdr.env @ONLY)
-  foreach(_f IN LISTS _static_units ITEMS sim.env)
+  foreach(_f IN LISTS _static_units ITEMS sim.env drive-gateway.env)
     configure_file(${_f} ${dir}/${_f} COPYONLY)
   endforeach()
+  configure_file(lcdr@drive-gateway.service.d/robot.conf ${dir}/lcdr@drive-gateway.service.d/robot.conf COPYONLY)
 endfunction()
 
 set(LCDR_UNITS_INSTALLED_DIR ${CMAKE_CURRENT_BINARY_DIR}/installed)
@@ -44,7 +45,7 @@ set(LCDR_UNITS_BUILD_TREE_DIR ${LCDR_UNITS_BUILD_TREE_DIR} PARENT_SCOPE)
 
 # --- install ---
 # The processes the units run, and the operator's tools.
-set(_programs lcdr-sim lcdr-estimator lcdr-controller lcdr-planner lcdr-launch lcdr-mission lcdr-run lcdr-report lcdr-replay lcdr-model)
+set(_programs lcdr-sim lcdr-estimator lcdr-controller lcdr-planner lcdr-drive-gateway lcdr-dds-bridge lcdr-launch lcdr-mission lcdr-run lcdr-report lcdr-replay lcdr-model)
 if(TARGET lcdr-spy)
   list(APPEND _programs lcdr-spy)
   install(FILES ${LCDR_LCMTYPES_JAR} ${CMAKE_BINARY_DIR}/share/java/lcdr_spy_check.jar
@@ -58,9 +59,11 @@ install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 foreach(_u IN LISTS _units)
   install(FILES ${LCDR_UNITS_INSTALLED_DIR}/${_u} DESTINATION ${LCDR_SYSTEMD_UNIT_DIR})
 endforeach()
+install(FILES ${LCDR_UNITS_INSTALLED_DIR}/lcdr@drive-gateway.service.d/robot.conf
+        DESTINATION ${LCDR_SYSTEMD_UNIT_DIR}/lcdr@drive-gateway.service.d)
 # The config and env files are the operator's once installed: an existing one is kept (the new
 # one is put beside it as NAME.new).
-foreach(_f IN ITEMS lcdr.env sim.env lcdr.yaml)
+foreach(_f IN ITEMS lcdr.env sim.env drive-gateway.env lcdr.yaml)
   if(_f STREQUAL "lcdr.yaml")
     set(_src ${LCDR_DEFAULT_CONFIG})
   else()
