@@ -158,6 +158,15 @@ TEST_F(Operations, ReportOnTheRecordingMatchesTheRun) {
     EXPECT_NE(md.find(std::string("](") + png + ")"), std::string::npos) << png;
   }
   EXPECT_NE(md.find("RMS tracking error"), std::string::npos) << md;
+  // A relative --out (as scripts/demo gives lcdr-run) works from any working directory.
+  ASSERT_EQ(testing::runCommand({"/bin/sh", "-c",
+                                 "cd '" + dir_->path() + "' && exec '" + testing::binary("lcdr-report") + "' '" + log() +
+                                     "' --out relative/report"},
+                                &out, std::chrono::seconds(60)),
+            0)
+      << out;
+  EXPECT_TRUE(std::filesystem::exists(dir_->path() + "/relative/report/fig7_path_xy.png"));
+  EXPECT_EQ(readFile(dir_->path() + "/relative/report/metrics.json"), readFile(run_dir_ + "/metrics.json"));
   // A replayed log is a log like any other.
   const std::string replayed = dir_->path() + "/replayed.lcmlog";
   ASSERT_EQ(testing::runCommand({testing::binary("lcdr-replay"), log(), "--through", "estimator", "--out", replayed,

@@ -53,9 +53,10 @@ std::string literal(const std::string& text) {
   return out;
 }
 
-// Runs `gnuplot script`, output into `log_path`; throws with the log's tail on failure.
-void runGnuplot(const std::string& gnuplot, const std::string& script, const std::string& log_path,
-                const std::string& cwd) {
+// Runs `gnuplot script` (absolute paths), output into `log_path`; throws with the log on
+// failure. The script changes into the report directory itself (its first line), so this
+// process's working directory is never touched.
+void runGnuplot(const std::string& gnuplot, const std::string& script, const std::string& log_path) {
   std::vector<std::string> args = {gnuplot, script};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
@@ -65,12 +66,8 @@ void runGnuplot(const std::string& gnuplot, const std::string& script, const std
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  // gnuplot resolves the data files relative to the report directory.
-  const fs::path here = fs::current_path();
-  fs::current_path(cwd);
   pid_t pid = -1;
   const int rc = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  fs::current_path(here);
   posix_spawn_file_actions_destroy(&actions);
   if (rc != 0) throw ReportError("cannot start gnuplot (" + gnuplot + "): " + std::strerror(rc));
   int status = 0;
@@ -122,7 +119,7 @@ std::string markdown(const runlog::Analysis& a, const std::vector<std::string>& 
 }
 
 ReportResult writeReport(const runlog::Analysis& a, const ReportOptions& options) {
-  const fs::path dir = options.out_dir;
+  const fs::path dir = fs::absolute(options.out_dir);
   std::error_code ec;
   fs::create_directories(dir / "data", ec);
   if (ec) throw ReportError("cannot create " + (dir / "data").string() + ": " + ec.message());
@@ -185,7 +182,10 @@ ReportResult writeReport(const runlog::Analysis& a, const ReportOptions& options
   const Unit su = errorUnit(max_est_err);
   const std::string span = "sim time since the trajectory start [s]";
   std::ostringstream gp;
+  std::string quoted_dir;
+  for (char ch : dir.string()) quoted_dir += ch == '\'' ? std::string("''") : std::string(1, ch);
   gp << "# gnuplot script written by lcdr-report; data in data/. Redraw: gnuplot plots.gp\n"
+     << "cd '" << quoted_dir << "'\n"
      << "set terminal pngcairo size 1000,700 enhanced font 'Sans,12'\n"
      << "set grid\nset key outside right top\n";
   // Fig. 7
@@ -263,8 +263,8 @@ ReportResult writeReport(const runlog::Analysis& a, const ReportOptions& options
     out << gp.str();
   }
   for (const auto& p : pngs) fs::remove(dir / p, ec);
-  runGnuplot(options.gnuplot.empty() ? std::string(LCDR_GNUPLOT) : options.gnuplot, "plots.gp",
-             (dir / "gnuplot.log").string(), dir.string());
+  runGnuplot(options.gnuplot.empty() ? std::string(LCDR_GNUPLOT) : options.gnuplot, (dir / "plots.gp").string(),
+             (dir / "gnuplot.log").string());
   for (const auto& p : pngs) {
     const fs::path f = dir / p;
     if (!fs::exists(f, ec) || fs::file_size(f, ec) == 0) throw ReportError("gnuplot did not write " + f.string());
