@@ -5,13 +5,21 @@
 
 namespace lcdr::canopen {
 
-Frame makeFrame(std::uint32_t cob_id, const std::vector<std::uint8_t>& data) {
+Frame makeFrame(std::uint32_t cob_id, const std::uint8_t* data, std::size_t size) {
   Frame f;
   std::memset(&f, 0, sizeof f);
   f.can_id = cob_id & CAN_SFF_MASK;
-  f.can_dlc = static_cast<std::uint8_t>(data.size() > 8 ? 8 : data.size());
+  f.can_dlc = static_cast<std::uint8_t>(size > 8 ? 8 : size);
   for (std::size_t i = 0; i < f.can_dlc; ++i) f.data[i] = data[i];
   return f;
+}
+
+Frame makeFrame(std::uint32_t cob_id, const std::vector<std::uint8_t>& data) {
+  return makeFrame(cob_id, data.data(), data.size());
+}
+
+Frame makeFrame(std::uint32_t cob_id, std::initializer_list<std::uint8_t> data) {
+  return makeFrame(cob_id, data.begin(), data.size());
 }
 
 void putU16(std::uint8_t* p, std::uint16_t v) {
@@ -212,11 +220,21 @@ int pdoLength(const std::vector<MappedObject>& mapping) {
 }
 
 Frame packPdo(std::uint32_t cob_id, const std::vector<MappedObject>& mapping, const std::vector<std::uint32_t>& values) {
+  return packPdo(cob_id, mapping, values.data(), values.size());
+}
+
+Frame packPdo(std::uint32_t cob_id, const std::vector<MappedObject>& mapping, std::initializer_list<std::uint32_t> values) {
+  return packPdo(cob_id, mapping, values.begin(), values.size());
+}
+
+Frame packPdo(std::uint32_t cob_id, const std::vector<MappedObject>& mapping, const std::uint32_t* values,
+              std::size_t count) {
   const int len = pdoLength(mapping);
-  Frame f = makeFrame(cob_id, std::vector<std::uint8_t>(static_cast<std::size_t>(len < 0 ? 0 : len), 0));
+  static const std::uint8_t kZeros[8] = {};
+  Frame f = makeFrame(cob_id, kZeros, static_cast<std::size_t>(len < 0 ? 0 : len));
   int at = 0;
   for (std::size_t i = 0; i < mapping.size() && len >= 0; ++i) {
-    const std::uint32_t v = i < values.size() ? values[i] : 0;
+    const std::uint32_t v = i < count ? values[i] : 0;
     for (int b = 0; b < mapping[i].bits / 8; ++b) f.data[at++] = static_cast<std::uint8_t>((v >> (8 * b)) & 0xFF);
   }
   return f;

@@ -77,9 +77,9 @@ DriveSimulatorNode::DriveSimulatorNode(const config::LcdrConfig& config, const D
   fine_us_ = control_period_us_ / fine_steps_;
   base_ = snapshot(0);
   stats_.control_period_s = control_period_us_ * 1e-6;
-  for (const char* c : {"steps", "syncs", "rx_frames", "tx_frames", "connections", "drive_faults", "rejected_disturbances"}) {
-    node_.counters()[c];
-  }
+  lcmio::Counters& k = node_.counters();
+  counters_ = {&k["steps"],       &k["syncs"],        &k["rx_frames"],           &k["tx_frames"],
+               &k["connections"], &k["drive_faults"], &k["rejected_disturbances"]};
   node_.subscribe<sim_disturbance_t>(channels::SIM_DISTURBANCE, [this](const sim_disturbance_t& m) { onDisturbance(m); });
 }
 
@@ -88,7 +88,7 @@ DriveSimulatorNode::~DriveSimulatorNode() = default;
 void DriveSimulatorNode::onDisturbance(const sim_disturbance_t& msg) {
   const std::string why = SimulatorNode::validateDisturbance(msg);
   if (!why.empty()) {
-    ++node_.counters()["rejected_disturbances"];
+    ++*counters_.rejected_disturbances;
     node_.setError(why);
     return;
   }
@@ -96,19 +96,14 @@ void DriveSimulatorNode::onDisturbance(const sim_disturbance_t& msg) {
     disturbance_.reset();
     return;
   }
-  Disturbance d;
-  d.start_s = std::max(msg.start_utime, step_utime_us_) * 1e-6;
-  d.duration_s = msg.duration_s;
-  d.force_n = Eigen::Vector3d(msg.force_n[0], msg.force_n[1], msg.force_n[2]);
-  d.torque_nm = Eigen::Vector3d(msg.torque_nm[0], msg.torque_nm[1], msg.torque_nm[2]);
-  disturbance_ = d;
+  disturbance_ = disturbanceFrom(msg, step_utime_us_);
 }
 
 void DriveSimulatorNode::flush() {
   if (bus_) {
     for (const canopen::Frame& f : out_) {
       if (!bus_->write(f)) break;
-      ++node_.counters()["tx_frames"];
+      ++*counters_.tx_frames;
     }
   }
   out_.clear();
@@ -134,16 +129,6 @@ void DriveSimulatorNode::apply(const Applied& a) {
   }
 }
 
-void DriveSimulatorNode::applyDisturbance() {
-  const double t = sim_.time();
-  if (disturbance_ && t >= disturbance_->start_s - 1e-9 &&
-      (disturbance_->duration_s <= 0.0 || t < disturbance_->start_s + disturbance_->duration_s - 1e-9)) {
-    sim_.setDisturbance(disturbance_->force_n, disturbance_->torque_nm);
-  } else {
-    sim_.setDisturbance(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
-  }
-}
-
 void DriveSimulatorNode::rebase() {
   base_ = snapshot(0);
   apply(base_);
@@ -151,35 +136,19 @@ void DriveSimulatorNode::rebase() {
 
 void DriveSimulatorNode::advance(int substeps) {
   while (substeps_done_ < substeps && substeps_done_ < fine_steps_) {
-    applyDisturbance();
+    applyDisturbance(disturbance_, sim_);
     sim_.step();
     ++substeps_done_;
   }
 }
 
 void DriveSimulatorNode::publishTruth() {
-  const physics::Truth& truth = sim_.truth();
-  sim_truth_t& t = truth_msg_;
-  t.utime = step_utime_us_;
-  for (int i = 0; i < 3; ++i) {
-    t.position_m[i] = truth.p_OM[i];
-    t.velocity_mps[i] = truth.v_OM[i];
-    t.angular_velocity_radps[i] = truth.w_OM[i];
-    t.external_force_n[i] = truth.f_ext_n[i];
-    t.external_torque_nm[i] = truth.tau_ext_nm[i];
-  }
-  t.orientation_wxyz[0] = truth.q_OM.w();
-  t.orientation_wxyz[1] = truth.q_OM.x();
-  t.orientation_wxyz[2] = truth.q_OM.y();
-  t.orientation_wxyz[3] = truth.q_OM.z();
-  const int m = sim_.model().numCables();
-  t.num_cables = static_cast<std::int16_t>(m);
-  t.tension_n.assign(truth.cable_tension_n.data(), truth.cable_tension_n.data() + m);
-  node_.publish(channels::SIM_TRUTH, t);
+  fillTruth(sim_, step_utime_us_, truth_msg_);
+  node_.publish(channels::SIM_TRUTH, truth_msg_);
 }
 
 void DriveSimulatorNode::onSync() {
-  ++node_.counters()["syncs"];
+  ++*counters_.syncs;
   bool any_operational = false;
   for (const EmulatedDrive& d : drives_) any_operational = any_operational || d.nmt() == canopen::NmtState::kOperational;
   if (!any_operational) return;   // SYNC before NMT start: not a control period of the drives
@@ -189,13 +158,13 @@ void DriveSimulatorNode::onSync() {
     substeps_done_ = 0;
     step_utime_us_ += control_period_us_;
     ++stats_.steps;
-    node_.counters()["steps"] = stats_.steps;
+    *counters_.steps = stats_.steps;
   }
   first_sync_ = false;
   if (options_.fault && !fault_injected_ && sim_.time() >= options_.fault->at_s - 1e-9) {
     drives_[static_cast<std::size_t>(options_.fault->winch)].fault(options_.fault->error_code, out_);
     fault_injected_ = true;
-    ++node_.counters()["drive_faults"];
+    ++*counters_.drive_faults;
     std::fprintf(stderr, "lcdr-sim: injected fault 0x%04X in the drive of winch %d at sim t = %.3f s\n",
                  options_.fault->error_code, options_.fault->winch + 1, sim_.time());
   }
@@ -213,7 +182,7 @@ void DriveSimulatorNode::connectionLost() {
   for (EmulatedDrive& d : drives_) {
     if (d.state() == cia402::State::kOperationEnabled || d.state() == cia402::State::kQuickStopActive) {
       d.fault(0x8100, out_);
-      ++node_.counters()["drive_faults"];
+      ++*counters_.drive_faults;
     }
   }
   out_.clear();
@@ -240,7 +209,7 @@ SimStats DriveSimulatorNode::run() {
         bus_ = canopen::Bus::open(options_.bus);
       }
       if (bus_) {
-        ++node_.counters()["connections"];
+        ++*counters_.connections;
         for (EmulatedDrive& d : drives_) d.boot(out_);
         flush();
         last_sync_mono_ = lcmio::monotonicUtime();
@@ -264,7 +233,7 @@ SimStats DriveSimulatorNode::run() {
       canopen::Frame f;
       canopen::Bus::ReadResult rr;
       while ((rr = bus_->read(f, 0)) == canopen::Bus::kFrame) {
-        ++node_.counters()["rx_frames"];
+        ++*counters_.rx_frames;
         if (canopen::isSync(f)) {
           last_sync_mono_ = lcmio::monotonicUtime();
           onSync();
@@ -296,7 +265,7 @@ SimStats DriveSimulatorNode::run() {
       for (EmulatedDrive& d : drives_) {
         if (d.state() == cia402::State::kOperationEnabled) {
           d.fault(0x8100, out_);   // no SYNC: the setpoint stream stopped
-          ++node_.counters()["drive_faults"];
+          ++*counters_.drive_faults;
           rebase();
         }
       }

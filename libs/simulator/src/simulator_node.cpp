@@ -31,18 +31,18 @@ SimulatorNode::SimulatorNode(const config::LcdrConfig& config, const SimOptions&
       guard_(config, sim_.model()),
       disturbance_(options.disturbance),
       rejected_disturbances_(node.counters()["rejected_disturbances"]),
-      republished_(node.counters()["republished_states"]) {
+      republished_(node.counters()["republished_states"]),
+      steps_counter_(node.counters()["steps"]),
+      missed_counter_(node.counters()["missed_deadlines"]),
+      overruns_counter_(node.counters()["overruns"]),
+      watchdog_trips_counter_(node.counters()["watchdog_trips"]) {
   sim_.reset(options.start_pos, options.initial);
   startup_command_ = sim_.command();
   command_ = startup_command_;
   control_period_us_ = static_cast<std::int64_t>(std::llround(1e6 / config.rates.control_rate_hz));
   stats_.control_period_s = control_period_us_ * 1e-6;
   guard_.setWatchdogEnabled(options.mode == TimeMode::kRealtime);
-  node_.counters()["steps"];
-  node_.counters()["missed_deadlines"];
   node_.counters()["rejected_cmds"];
-  node_.counters()["watchdog_trips"];
-  node_.counters()["overruns"];
   node_.subscribe<cable_cmd_t>(channels::CABLE_CMD, [this](const cable_cmd_t& m) { onCommand(m); });
   node_.subscribe<sim_disturbance_t>(channels::SIM_DISTURBANCE,
                                      [this](const sim_disturbance_t& m) { onDisturbance(m); });
@@ -87,17 +87,49 @@ void SimulatorNode::onDisturbance(const sim_disturbance_t& msg) {
     disturbance_.reset();
     return;
   }
+  disturbance_ = disturbanceFrom(msg, step_utime_us_);
+}
+
+Disturbance disturbanceFrom(const sim_disturbance_t& msg, std::int64_t now_utime) {
   Disturbance d;
-  d.start_s = std::max(msg.start_utime, step_utime_us_) * 1e-6;   // a past start means now
+  d.start_s = std::max(msg.start_utime, now_utime) * 1e-6;   // a past start means now
   d.duration_s = msg.duration_s;
   d.force_n = Eigen::Vector3d(msg.force_n[0], msg.force_n[1], msg.force_n[2]);
   d.torque_nm = Eigen::Vector3d(msg.torque_nm[0], msg.torque_nm[1], msg.torque_nm[2]);
-  disturbance_ = d;
+  return d;
+}
+
+void applyDisturbance(const std::optional<Disturbance>& d, physics::PlatformSim& sim) {
+  const double t = sim.time();
+  if (d && t >= d->start_s - 1e-9 && (d->duration_s <= 0.0 || t < d->start_s + d->duration_s - 1e-9)) {
+    sim.setDisturbance(d->force_n, d->torque_nm);
+  } else {
+    sim.setDisturbance(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+  }
+}
+
+void fillTruth(const physics::PlatformSim& sim, std::int64_t utime, sim_truth_t& t) {
+  const physics::Truth& truth = sim.truth();
+  t.utime = utime;
+  for (int i = 0; i < 3; ++i) {
+    t.position_m[i] = truth.p_OM[i];
+    t.velocity_mps[i] = truth.v_OM[i];
+    t.angular_velocity_radps[i] = truth.w_OM[i];
+    t.external_force_n[i] = truth.f_ext_n[i];
+    t.external_torque_nm[i] = truth.tau_ext_nm[i];
+  }
+  t.orientation_wxyz[0] = truth.q_OM.w();
+  t.orientation_wxyz[1] = truth.q_OM.x();
+  t.orientation_wxyz[2] = truth.q_OM.y();
+  t.orientation_wxyz[3] = truth.q_OM.z();
+  const int m = sim.model().numCables();
+  t.num_cables = static_cast<std::int16_t>(m);
+  t.tension_n.assign(truth.cable_tension_n.data(), truth.cable_tension_n.data() + m);
 }
 
 void SimulatorNode::applyInputs() {
   guard_.tick(utime());
-  node_.counters()["watchdog_trips"] = guard_.watchdogTrips();
+  watchdog_trips_counter_ = guard_.watchdogTrips();
   sim_.setBraked(guard_.brakesOn());
   if (guard_.state() == actuator::ActuatorGuard::State::kActive) {
     const actuator::Setpoint& sp = guard_.setpoint();
@@ -109,22 +141,14 @@ void SimulatorNode::applyInputs() {
   } else if (guard_.state() == actuator::ActuatorGuard::State::kStartup) {
     sim_.setCommand(startup_command_);
   }
-  const double t = sim_.time();
-  if (disturbance_ && t >= disturbance_->start_s - 1e-9 &&
-      (disturbance_->duration_s <= 0.0 || t < disturbance_->start_s + disturbance_->duration_s - 1e-9)) {
-    sim_.setDisturbance(disturbance_->force_n, disturbance_->torque_nm);
-  } else {
-    sim_.setDisturbance(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
-  }
+  applyDisturbance(disturbance_, sim_);
   node_.setState(guard_.state() == actuator::ActuatorGuard::State::kBraked ? heartbeat_t::STATE_DEGRADED
                                                                            : heartbeat_t::STATE_RUNNING);
 }
 
 void SimulatorNode::publishStep() {
   const physics::SensorReading& r = sim_.sense();
-  const physics::Truth& truth = sim_.truth();
   const int n_w = sim_.model().numWinches();
-  const int m = sim_.model().numCables();
 
   // The messages are members: after the first step their arrays have capacity and the
   // 1 kHz loop allocates nothing here.
@@ -146,22 +170,8 @@ void SimulatorNode::publishStep() {
   state.missed_deadlines = static_cast<std::int32_t>(stats_.missed_deadlines);
   node_.publish(channels::CABLE_STATE, state);
 
-  sim_truth_t& t = truth_msg_;
-  t.utime = step_utime_us_;
-  for (int i = 0; i < 3; ++i) {
-    t.position_m[i] = truth.p_OM[i];
-    t.velocity_mps[i] = truth.v_OM[i];
-    t.angular_velocity_radps[i] = truth.w_OM[i];
-    t.external_force_n[i] = truth.f_ext_n[i];
-    t.external_torque_nm[i] = truth.tau_ext_nm[i];
-  }
-  t.orientation_wxyz[0] = truth.q_OM.w();
-  t.orientation_wxyz[1] = truth.q_OM.x();
-  t.orientation_wxyz[2] = truth.q_OM.y();
-  t.orientation_wxyz[3] = truth.q_OM.z();
-  t.num_cables = static_cast<std::int16_t>(m);
-  t.tension_n.assign(truth.cable_tension_n.data(), truth.cable_tension_n.data() + m);
-  node_.publish(channels::SIM_TRUTH, t);
+  fillTruth(sim_, step_utime_us_, truth_msg_);
+  node_.publish(channels::SIM_TRUTH, truth_msg_);
 }
 
 SimStats SimulatorNode::run() {
@@ -212,9 +222,9 @@ SimStats SimulatorNode::run() {
     sim_.step();
     step_utime_us_ += control_period_us_;
     ++stats_.steps;
-    node_.counters()["steps"] = stats_.steps;
-    node_.counters()["missed_deadlines"] = stats_.missed_deadlines;
-    node_.counters()["overruns"] = stats_.overruns;
+    steps_counter_ = stats_.steps;
+    missed_counter_ = stats_.missed_deadlines;
+    overruns_counter_ = stats_.overruns;
     publishStep();
     node_.heartbeatIfDue(step_utime_us_, hb_rate);
   }

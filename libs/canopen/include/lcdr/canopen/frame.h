@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <initializer_list>
 #include <vector>
 
 namespace lcdr::canopen {
@@ -40,7 +41,10 @@ inline std::uint32_t cobId(const Frame& f) { return f.can_id & CAN_SFF_MASK; }
 inline std::uint32_t functionCode(const Frame& f) { return cobId(f) & 0x780; }
 inline int nodeOf(const Frame& f) { return static_cast<int>(cobId(f) & 0x7F); }
 
+Frame makeFrame(std::uint32_t cob_id, const std::uint8_t* data, std::size_t size);
 Frame makeFrame(std::uint32_t cob_id, const std::vector<std::uint8_t>& data);
+/// The same from a brace list (no allocation: the cyclic frames are built this way).
+Frame makeFrame(std::uint32_t cob_id, std::initializer_list<std::uint8_t> data);
 
 // Little-endian helpers.
 void putU16(std::uint8_t* p, std::uint16_t v);
@@ -157,7 +161,11 @@ inline MappedObject mappedObject(std::uint32_t entry) {
 int pdoLength(const std::vector<MappedObject>& mapping);
 
 /// Packs raw values (one per mapped object, the low `bits` used) into a PDO frame.
+Frame packPdo(std::uint32_t cob_id, const std::vector<MappedObject>& mapping, const std::uint32_t* values,
+              std::size_t count);
 Frame packPdo(std::uint32_t cob_id, const std::vector<MappedObject>& mapping, const std::vector<std::uint32_t>& values);
+/// The same from a brace list, e.g. {controlword, torque}: no allocation in the 1 kHz cycle.
+Frame packPdo(std::uint32_t cob_id, const std::vector<MappedObject>& mapping, std::initializer_list<std::uint32_t> values);
 /// Unpacks; false if the DLC differs from the mapping's length.
 bool unpackPdo(const Frame& f, const std::vector<MappedObject>& mapping, std::vector<std::uint32_t>& values);
 

@@ -81,7 +81,6 @@ class DriveSimulatorNode {
   };
   Applied snapshot(std::int64_t offset_us) const;
   void apply(const Applied& a);
-  void applyDisturbance();
   void rebase();
   void advance(int substeps);   // runs sub-steps of the current period up to `substeps`
   void onSync();
@@ -111,6 +110,17 @@ class DriveSimulatorNode {
   std::int64_t last_sync_mono_ = 0;
   SimStats stats_;
   sim_truth_t truth_msg_{};
+  // HEARTBEAT counters, looked up once (Counters keeps their addresses): the 1 kHz loop
+  // and the per-frame paths only increment.
+  struct CounterRefs {
+    std::int64_t* steps;
+    std::int64_t* syncs;
+    std::int64_t* rx_frames;
+    std::int64_t* tx_frames;
+    std::int64_t* connections;
+    std::int64_t* drive_faults;
+    std::int64_t* rejected_disturbances;
+  } counters_{};
 };
 
 }  // namespace lcdr::simulator

@@ -41,6 +41,19 @@ struct Disturbance {
   Eigen::Vector3d torque_nm = Eigen::Vector3d::Zero();
 };
 
+/// The disturbance a validated SIM_DISTURBANCE (not `clear`) schedules, received at sim time
+/// `now_utime`: a start already past means now.
+Disturbance disturbanceFrom(const sim_disturbance_t& msg, std::int64_t now_utime);
+
+/// Sets `sim`'s external wrench to `d`'s at the sim's current time (zero outside its window
+/// or without one). Both simulator front ends (CABLE_CMD and emulated drives) call it every
+/// physics sub-step.
+void applyDisturbance(const std::optional<Disturbance>& d, physics::PlatformSim& sim);
+
+/// Fills SIM_TRUTH (all but seq) from the simulator's truth at sim time `utime`. `msg` is
+/// reused: its tension array keeps its capacity, so the 1 kHz loop allocates nothing.
+void fillTruth(const physics::PlatformSim& sim, std::int64_t utime, sim_truth_t& msg);
+
 struct SimOptions {
   TimeMode mode = TimeMode::kRealtime;
   config::CableModel cable_model = config::CableModel::kIdeal;
@@ -98,6 +111,11 @@ class SimulatorNode {
   SimStats stats_;
   std::int64_t& rejected_disturbances_;
   std::int64_t& republished_;
+  // Set every step: looked up once (Counters keeps their addresses).
+  std::int64_t& steps_counter_;
+  std::int64_t& missed_counter_;
+  std::int64_t& overruns_counter_;
+  std::int64_t& watchdog_trips_counter_;
   cable_state_t last_state_{};   // the step's CABLE_STATE (also what is repeated)
   sim_truth_t truth_msg_{};
 };
