@@ -20,16 +20,8 @@ namespace {
 
 const std::string kSourceDir = std::string(LCDR_DEFAULT_CONFIG).substr(0, std::string(LCDR_DEFAULT_CONFIG).rfind('/')) + "/..";
 
-// Reads one number (or null) from metrics.json.
-double metric(const std::string& json, const std::string& key) {
-  const std::regex re("\"" + key + "\": ([-+0-9.eE]+|null)");
-  std::smatch m;
-  if (!std::regex_search(json, m, re)) {
-    ADD_FAILURE() << "no " << key << " in " << json;
-    return std::nan("");
-  }
-  return m[1] == "null" ? std::nan("") : std::stod(m[1]);
-}
+// One number (NaN for null) of metrics.json.
+double metric(const std::string& json, const std::string& key) { return testing::jsonNumber(json, key); }
 
 std::string runScenario(const std::string& name, int slot) {
   testing::TempDir dir;

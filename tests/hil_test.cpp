@@ -28,22 +28,10 @@ namespace {
 
 const std::string kSourceDir = LCDR_SOURCE_DIR;
 
-double metric(const std::string& json, const std::string& key) {
-  const std::regex re("\"" + key + "\": ([-+0-9.eE]+|null)");
-  std::smatch m;
-  if (!std::regex_search(json, m, re)) {
-    ADD_FAILURE() << "no " << key << " in " << json;
-    return std::nan("");
-  }
-  return m[1] == "null" ? std::nan("") : std::stod(m[1]);
-}
+// One number (NaN for null) of metrics.json.
+double metric(const std::string& json, const std::string& key) { return testing::jsonNumber(json, key); }
 
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testing::readFile;
 
 struct RunResult {
   std::string metrics, launch_log;

@@ -21,12 +21,7 @@ namespace {
 
 const std::string kSourceDir = LCDR_SOURCE_DIR;
 
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testing::readFile;
 
 // One short lockstep run shared by the tests of this file.
 class Operations : public ::testing::Test {

@@ -47,12 +47,7 @@ std::string shellQuote(const std::string& s) {
   return q + "'";
 }
 
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using testing::readFile;
 
 struct Verify {
   int code = -1;

@@ -6,11 +6,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -178,6 +180,20 @@ bool processAlive(pid_t pid) {
   const std::size_t paren = line.rfind(')');
   return paren == std::string::npos || paren + 2 >= line.size() ||
          (line[paren + 2] != 'Z' && line[paren + 2] != 'X');
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+double jsonNumber(const std::string& json, const std::string& key) {
+  const std::regex re("\"" + key + "\": ([-+0-9.eE]+|null)");
+  std::smatch m;
+  if (!std::regex_search(json, m, re)) throw std::runtime_error("no \"" + key + "\" in " + json);
+  return m[1] == "null" ? std::nan("") : std::stod(m[1]);
 }
 
 }  // namespace lcdr::testing

@@ -18,6 +18,13 @@ std::string privateLcmUrl(int slot);
 /// True while `pid` exists and is not a zombie (reaps it first if it is our child).
 bool processAlive(pid_t pid);
 
+/// The whole file as a string ("" if it cannot be read).
+std::string readFile(const std::string& path);
+
+/// The number after `"key": ` in JSON text (metrics.json); NaN for null. Throws
+/// std::runtime_error naming the key if it is not there.
+double jsonNumber(const std::string& json, const std::string& key);
+
 /// Path of an executable in build/bin.
 std::string binary(const std::string& name);
 
