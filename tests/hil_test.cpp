@@ -80,8 +80,12 @@ TEST(Hil, PaperCircleElasticOnTheHilChainAndLatencyAgainstThePlainSimulator) {
   const bool found = std::regex_search(hil.launch_log, m, gw);
   EXPECT_TRUE(found) << "the gateway's latency line is missing:\n" << hil.launch_log;
   const RunResult sim = runScenario("paper_circle_elastic", "sim.yaml", 81, dir, "sim");
+  // The runner's figures come from the recorder's time stamps; with the chain at SCHED_FIFO
+  // 10 above the recorder (and the kernel's packet delivery) they are not reliable (the
+  // report says so); the gateway measures CABLE_STATE -> RPDO itself, on its own clock.
   std::printf(
-      "HIL latency: CABLE_STATE -> CABLE_CMD p50 %.0f us, p99 %.0f us (runner); CABLE_STATE -> RPDO on the bus "
+      "HIL latency: CABLE_STATE -> CABLE_CMD p50 %.0f us, p99 %.0f us (recorder, unreliable under chrt); "
+      "CABLE_STATE -> RPDO on the bus "
       "p50 %s us, p99 %s us (gateway)\nplain simulator (lockstep): CABLE_STATE -> CABLE_CMD p50 %.0f us, p99 %.0f us\n"
       "HIL circle: RMS error %.3f mm, min tension %.2f N; plain simulator: RMS error %.3f mm, min tension %.2f N\n",
       metric(hil.metrics, "loop_latency_us_p50"), metric(hil.metrics, "loop_latency_us_p99"),

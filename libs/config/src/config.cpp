@@ -493,6 +493,19 @@ const char* toString(CableModel model) {
   return model == CableModel::kElastic ? "elastic" : "ideal";
 }
 
+namespace {
+
+// One required section: parsed by `parse`, then every key it did not read is refused.
+template <class Parse>
+auto section(MapReader& top, const char* name, Parse parse) {
+  MapReader r(top.child(name), name);
+  auto out = parse(r);
+  r.rejectUnknownKeys();
+  return out;
+}
+
+}  // namespace
+
 LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) {
   YAML::Node root;
   try {
@@ -504,41 +517,13 @@ LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) 
     LcdrConfig config;
     config.source = source;
     MapReader top(root, "");
-    {
-      MapReader r(top.child("robot"), "robot");
-      config.robot = parseRobot(r);
-      r.rejectUnknownKeys();
-    }
-    {
-      MapReader r(top.child("limits"), "limits");
-      config.limits = parseLimits(r);
-      r.rejectUnknownKeys();
-    }
-    {
-      MapReader r(top.child("control"), "control");
-      config.control = parseControl(r);
-      r.rejectUnknownKeys();
-    }
-    {
-      MapReader r(top.child("rates"), "rates");
-      config.rates = parseRates(r);
-      r.rejectUnknownKeys();
-    }
-    {
-      MapReader r(top.child("sim"), "sim");
-      config.sim = parseSim(r);
-      r.rejectUnknownKeys();
-    }
-    {
-      MapReader r(top.child("estimator"), "estimator");
-      config.estimator = parseEstimator(r);
-      r.rejectUnknownKeys();
-    }
-    {
-      MapReader r(top.child("planner"), "planner");
-      config.planner = parsePlanner(r);
-      r.rejectUnknownKeys();
-    }
+    config.robot = section(top, "robot", parseRobot);
+    config.limits = section(top, "limits", parseLimits);
+    config.control = section(top, "control", parseControl);
+    config.rates = section(top, "rates", parseRates);
+    config.sim = section(top, "sim", parseSim);
+    config.estimator = section(top, "estimator", parseEstimator);
+    config.planner = section(top, "planner", parsePlanner);
     if (top.has("drives")) {   // optional: only the drive gateway and the emulated drives need it
       MapReader r(top.child("drives"), "drives");
       config.drives = parseDrives(r, config.robot, config.rates);

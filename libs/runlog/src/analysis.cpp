@@ -65,6 +65,7 @@ Analysis analyzeLog(const std::string& path) {
   std::optional<std::int64_t> last_disturbance;
   std::int64_t first_state_utime = -1, last_state_utime = -1, first_state_ts = 0, last_state_ts = 0;
   std::int64_t missed = 0;
+  std::int64_t cmd_before_state = 0;   // a CABLE_CMD recorded before the CABLE_STATE it answers
 
   cable_state_t state;
   cable_cmd_t cmd;
@@ -101,7 +102,11 @@ Analysis analyzeLog(const std::string& path) {
         s.utime = m.sensor_utime;
         if (!s.has_cmd) {   // the first answer to a sample is the loop's
           s.cmd_log_us = e.timestamp;
-          if (s.has_state) a.latencies_us.push_back(static_cast<double>(e.timestamp - s.state_log_us));
+          if (s.has_state) {
+            a.latencies_us.push_back(static_cast<double>(e.timestamp - s.state_log_us));
+          } else {
+            ++cmd_before_state;
+          }
         }
         s.has_cmd = true;
         for (int i = 0; i < 9 && i < m.num_cables; ++i) s.tension_cmd_n[i] = m.cable_tension_n[i];
@@ -204,6 +209,11 @@ Analysis analyzeLog(const std::string& path) {
   a.metrics.missed_deadlines = missed;
   const double wall = (last_state_ts - first_state_ts) * 1e-6;
   a.metrics.sim_realtime_factor = wall > 0 ? (last_state_utime - first_state_utime) * 1e-6 / wall : 0.0;
+  if (cmd_before_state > 0)
+    a.notes.push_back(std::to_string(cmd_before_state) +
+                      " CABLE_CMD were recorded before the CABLE_STATE they answer: the recorder (or the kernel's "
+                      "packet delivery) was starved, e.g. by processes at a real-time priority above it; the latency "
+                      "figures are not reliable");
   const std::int64_t lost = accounting.totalLost();
   a.metrics.lost_messages = lost;
   if (lost > 0) a.notes.push_back(std::to_string(lost) + " messages were sent but not recorded (seq gaps)");

@@ -185,6 +185,32 @@ TEST(Analysis, TheRunMarkerDecidesTheWindow) {
   EXPECT_EQ(a.metrics.steps, 100);   // 150..250 without 200
 }
 
+TEST(Analysis, ACommandRecordedBeforeItsSampleMakesTheLatencyUnreliable) {
+  testing::TempDir dir;
+  const std::string path = dir.path() + "/reordered.lcmlog";
+  {
+    lcm::LogFile log(path, "w");
+    for (int k = 0; k < 10; ++k) {
+      cable_state_t st{};
+      st.utime = k * 1000;
+      st.seq = k;
+      cable_cmd_t cmd{};
+      cmd.seq = k;
+      cmd.sensor_utime = st.utime;
+      // Steps 3 and 7: the answer is recorded first (as a starved recorder does).
+      if (k == 3 || k == 7) write(log, channels::CABLE_CMD, 1000 + k * 1000, cmd);
+      write(log, channels::CABLE_STATE, 1000 + k * 1000 + 1, st);
+      if (k != 3 && k != 7) write(log, channels::CABLE_CMD, 1000 + k * 1000 + 200, cmd);
+    }
+  }
+  const Analysis a = analyzeLog(path);
+  EXPECT_EQ(a.latencies_us.size(), 8u);
+  bool noted = false;
+  for (const auto& n : a.notes) noted = noted || n.rfind("2 CABLE_CMD were recorded before", 0) == 0;
+  EXPECT_TRUE(noted);
+  EXPECT_DOUBLE_EQ(a.metrics.loop_latency_us_p50, 199.0);
+}
+
 TEST(Analysis, UnreadableLogsAreLogErrors) {
   testing::TempDir dir;
   EXPECT_THROW(analyzeLog(dir.path() + "/none.lcmlog"), LogError);

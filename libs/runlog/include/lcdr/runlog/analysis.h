@@ -50,7 +50,7 @@ struct Analysis {
   std::optional<std::int64_t> window_start_utime, window_end_utime, disturbance_utime;
   std::vector<double> latencies_us;     ///< CABLE_STATE -> CABLE_CMD, recorder's clock
   scenario::Metrics metrics;
-  std::vector<std::string> notes;       ///< how the window was found, what is missing
+  std::vector<std::string> notes;       ///< how the window was found, what is missing, what is unreliable
 
   /// The steps' StepRecords for scenario::computeMetrics.
   std::vector<scenario::StepRecord> stepRecords() const;
