@@ -1,6 +1,7 @@
 #include "lcdr/lcmio/node.h"
 
 #include <poll.h>
+#include <sched.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
+#include <fstream>
 #include <stdexcept>
 
 #include "lcdr/channels.h"
@@ -41,6 +43,46 @@ std::int64_t monotonicUtime() {
       .count();
 }
 
+std::string hostName() {
+  char buf[256] = {};
+  if (::gethostname(buf, sizeof buf - 1) != 0 || buf[0] == '\0') return "unknown";
+  return buf;
+}
+
+std::string makeInstanceId() {
+  std::string boot_id;
+  std::ifstream in("/proc/sys/kernel/random/boot_id");
+  if (!(in >> boot_id)) boot_id = "no-boot-id";
+  return boot_id + ":" + std::to_string(::getpid()) + ":" + std::to_string(wallUtime());
+}
+
+SchedulingInfo currentScheduling() {
+  SchedulingInfo info;
+  const int policy = ::sched_getscheduler(0);
+  if (policy >= 0) info.policy = static_cast<std::int8_t>(policy & ~SCHED_RESET_ON_FORK);
+  sched_param param{};
+  if (::sched_getparam(0, &param) == 0) info.priority = static_cast<std::int16_t>(param.sched_priority);
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (::sched_getaffinity(0, sizeof set, &set) == 0) {
+    for (int cpu = 0; cpu < 64; ++cpu) {
+      if (CPU_ISSET(cpu, &set)) info.cpu_mask |= std::int64_t{1} << cpu;
+    }
+  }
+  std::ifstream status("/proc/self/status");
+  std::string key;
+  while (status >> key) {
+    if (key == "VmLck:") {
+      long kib = 0;
+      status >> kib;
+      info.memory_locked = kib > 0;
+      break;
+    }
+    status.ignore(1 << 12, '\n');
+  }
+  return info;
+}
+
 void installStopSignals() {
   struct sigaction sa {};
   sa.sa_handler = onSignal;
@@ -68,7 +110,8 @@ std::int64_t Counters::value(const std::string& name) const {
   return 0;
 }
 
-Node::Node(std::string name, const std::string& url) : name_(std::move(name)), url_(url), lcm_(url) {
+Node::Node(std::string name, const std::string& url)
+    : name_(std::move(name)), url_(url), lcm_(url), host_(hostName()), instance_id_(makeInstanceId()) {
   if (!lcm_.good()) throw std::runtime_error(name_ + ": cannot open LCM on '" + url + "'");
   counters_["decode_errors"];
 }
@@ -94,6 +137,14 @@ void Node::publishHeartbeat(std::int64_t utime) {
     hb.counter_values.push_back(c.second);
   }
   hb.last_error = last_error_;
+  hb.host = host_;
+  hb.instance_id = instance_id_;
+  const SchedulingInfo sched = currentScheduling();
+  hb.sched_policy = sched.policy;
+  hb.sched_priority = sched.priority;
+  hb.cpu_mask = sched.cpu_mask;
+  hb.memory_locked = sched.memory_locked;
+  hb.rt_warning = rt_warning_;
   publish(channels::HEARTBEAT, hb);
   last_heartbeat_mono_ = monotonicUtime();
 }

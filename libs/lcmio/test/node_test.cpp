@@ -97,5 +97,29 @@ TEST(Node, HeartbeatCarriesNameStateAndCounters) {
   EXPECT_TRUE(found);
 }
 
+TEST(Node, HeartbeatCarriesIdentityAndScheduling) {
+  Node a("controller", "memq://");
+  Node b("controller", "memq://");
+  std::vector<heartbeat_t> beats;
+  a.subscribe<heartbeat_t>(channels::HEARTBEAT, [&](const heartbeat_t& hb) { beats.push_back(hb); });
+  a.setRtWarning("SCHED_FIFO 20 refused: no CAP_SYS_NICE");
+  a.publishHeartbeat(1);
+  while (a.handle(10) > 0) {
+  }
+  ASSERT_EQ(beats.size(), 1u);
+  EXPECT_EQ(beats[0].host, hostName());
+  EXPECT_FALSE(beats[0].host.empty());
+  EXPECT_EQ(beats[0].instance_id, a.instanceId());
+  // "<boot id>:<pid>:<start>": the same boot id and pid for two nodes of one process.
+  EXPECT_EQ(a.instanceId().substr(0, a.instanceId().rfind(':')), b.instanceId().substr(0, b.instanceId().rfind(':')));
+  EXPECT_NE(a.instanceId().find(":" + std::to_string(::getpid()) + ":"), std::string::npos);
+  EXPECT_EQ(beats[0].rt_warning, "SCHED_FIFO 20 refused: no CAP_SYS_NICE");
+  const SchedulingInfo s = currentScheduling();
+  EXPECT_EQ(beats[0].sched_policy, s.policy);
+  EXPECT_EQ(beats[0].sched_priority, s.priority);
+  EXPECT_NE(beats[0].cpu_mask, 0);   // the process runs on some CPU
+  EXPECT_EQ(beats[0].cpu_mask, s.cpu_mask);
+}
+
 }  // namespace
 }  // namespace lcdr::lcmio

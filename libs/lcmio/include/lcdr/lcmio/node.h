@@ -32,6 +32,22 @@ std::int64_t wallUtime();
 /// Monotonic time in microseconds (for pacing and timeouts).
 std::int64_t monotonicUtime();
 
+/// The host name (gethostname), "unknown" if it cannot be read.
+std::string hostName();
+
+/// "<boot id>:<pid>:<start time us>": unique for this process start on any host (the kernel's
+/// boot id tells apart two hosts, and one host's boots, whose pids coincide).
+std::string makeInstanceId();
+
+/// The scheduling this process runs with, as the kernel reports it.
+struct SchedulingInfo {
+  std::int8_t policy = heartbeat_t::POLICY_OTHER;   ///< heartbeat_t::POLICY_*
+  std::int16_t priority = 0;
+  std::int64_t cpu_mask = 0;                        ///< bit i = CPU i
+  bool memory_locked = false;                       ///< VmLck > 0 in /proc/self/status
+};
+SchedulingInfo currentScheduling();
+
 /// Installs SIGINT/SIGTERM handlers that set a flag (and SIGPIPE ignore).
 void installStopSignals();
 bool stopRequested();
@@ -104,6 +120,9 @@ class Node {
   std::int8_t state() const { return state_; }
   void setError(const std::string& error) { last_error_ = error; }
   const std::string& lastError() const { return last_error_; }
+  /// Real-time settings that were asked for and not obtained (reported in HEARTBEAT).
+  void setRtWarning(const std::string& warning) { rt_warning_ = warning; }
+  const std::string& instanceId() const { return instance_id_; }
 
   /// Publishes HEARTBEAT now, with `utime` as its time stamp.
   void publishHeartbeat(std::int64_t utime);
@@ -136,6 +155,9 @@ class Node {
   std::map<std::string, Channel> channels_;
   std::int8_t state_ = heartbeat_t::STATE_STARTING;
   std::string last_error_;
+  std::string rt_warning_;
+  std::string host_;
+  std::string instance_id_;
   std::int64_t last_heartbeat_mono_ = 0;
 };
 
