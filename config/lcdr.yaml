@@ -69,12 +69,21 @@ control:
   kd: [120.0, 120.0, 120.0]           # 1/s
   ki: [64000.0, 64000.0, 64000.0]     # 1/s^3
   integrator_limit_ms: 0.01           # |int(E) dt| clamp per axis [m s] (anti-windup backstop)
+  # Riding through the estimator's gaps (docs/architecture.md, "Safety chain"): a sample whose
+  # POSE_ESTIMATE is late (the next sample came first, or estimate_wait_ms of wall time passed)
+  # is answered from the controller's own closed-form kinematics of that sample, bias-corrected
+  # against the estimator (degraded, reported); after fallback_max_s of that, or when no
+  # kinematics are possible and extrapolate_max_ms have passed, a fault stop brings the platform
+  # to rest on a smooth path.
+  estimate_wait_ms: 20.0              # lockstep keeps its determinism unless the host stalls this long
+  fallback_max_s: 2.0                 # covers an estimator restart (back-off + start-up)
+  extrapolate_max_ms: 20.0
+  max_setpoint_jump_m: 0.01           # a resume never jumps: a new path must start at the setpoint
 
 rates:
   control_rate_hz: 1000.0             # CABLE_STATE / CABLE_CMD rate
   physics_rate_hz: 10000.0            # simulator sub-step rate
   heartbeat_rate_hz: 10.0
-  estimate_stale_ms: 5.0              # controller goes to HOLD on an older estimate
   command_watchdog_ms: 50.0           # actuator layer brakes without a valid CABLE_CMD
 
 sim:

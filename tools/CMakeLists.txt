@@ -1,6 +1,7 @@
 add_subdirectory(bench)
 add_subdirectory(bench_estimator)
 add_subdirectory(dds_supervisor)
+add_subdirectory(fuzz)
 add_subdirectory(launch)
 add_subdirectory(mission)
 add_subdirectory(model)

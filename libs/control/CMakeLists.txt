@@ -4,13 +4,14 @@ lcdr_add_library(control
     src/controller_node.cpp
   DEPS
     lcdr::config
+    lcdr::contract
     lcdr::lcmio
     lcdr::model
     lcdr::tension
     lcdr::trajectory)
 
-lcdr_add_test(control SOURCES test/controller_test.cpp DEPS lcdr::control lcdr::physics)
+lcdr_add_test(control SOURCES test/controller_test.cpp test/controller_node_test.cpp DEPS lcdr::control lcdr::physics)
 lcdr_add_test(controller_process
   SOURCES test/controller_process_test.cpp
-  DEPS lcdr::control lcdr::test_support)
+  DEPS lcdr::control lcdr::model lcdr::test_support)
 add_dependencies(lcdr-test-controller_process lcdr-controller)

@@ -30,6 +30,7 @@ lcdr_add_library(dds_bridge
     src/logic.cpp
   DEPS
     lcdr::config
+    lcdr::contract
     lcdr::lcmio
     lcdr::lcmtypes
     lcdr::planning

@@ -13,6 +13,7 @@ lcdr_add_library(estimation
     src/winch_length_fit.cpp
   DEPS
     lcdr::config
+    lcdr::contract
     lcdr::lcmio
     lcdr::lcmtypes
     lcdr::model

@@ -10,6 +10,7 @@ lcdr_add_library(planning
     src/trajectory_slice.cpp
   DEPS
     lcdr::config
+    lcdr::contract
     lcdr::lcmio
     lcdr::lcmtypes
     lcdr::model

@@ -317,6 +317,10 @@ ControlConfig parseControl(MapReader& r) {
     }
   }
   c.integrator_limit_ms = r.positive("integrator_limit_ms");
+  c.estimate_wait_ms = r.positive("estimate_wait_ms");
+  c.fallback_max_s = r.positive("fallback_max_s");
+  c.extrapolate_max_ms = r.positive("extrapolate_max_ms");
+  c.max_setpoint_jump_m = r.positive("max_setpoint_jump_m");
   return c;
 }
 
@@ -331,7 +335,6 @@ RatesConfig parseRates(MapReader& r) {
       },
       "a whole multiple of rates.control_rate_hz (" + fmt(rates.control_rate_hz) + ")");
   rates.heartbeat_rate_hz = r.positive("heartbeat_rate_hz");
-  rates.estimate_stale_ms = r.positive("estimate_stale_ms");
   rates.command_watchdog_ms = r.positive("command_watchdog_ms");
   return rates;
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace lcdr::control {
@@ -21,6 +22,15 @@ const char* toString(Mode mode) {
   return "UNKNOWN";
 }
 
+const char* toString(Feedback feedback) {
+  switch (feedback) {
+    case Feedback::kEstimator: return "estimator";
+    case Feedback::kKinematics: return "own kinematics";
+    case Feedback::kExtrapolated: return "extrapolated";
+  }
+  return "unknown";
+}
+
 Controller::Controller(const config::LcdrConfig& config)
     : config_(config),
       model_(config.robot),
@@ -36,15 +46,30 @@ Controller::Controller(const config::LcdrConfig& config)
   out_.mode_reason = mode_reason_;
 }
 
-void Controller::setTrajectory(const trajectory::PiecewisePolynomial& trajectory, std::int64_t start_utime,
-                               std::int64_t id) {
-  trajectory_ = trajectory;
-  trajectory_start_utime_ = start_utime;
-  trajectory_id_ = id;
-  if (mode_ == Mode::kHold && !fault_latched_) {
-    mode_ = Mode::kTrack;
-    mode_reason_ = "tracking trajectory " + std::to_string(id);
+std::string Controller::setTrajectory(const trajectory::PiecewisePolynomial& trajectory,
+                                      std::int64_t start_utime, std::int64_t id) {
+  if (fault_latched_) {
+    return "trajectory " + std::to_string(id) + " refused: fault stop latched (" + mode_reason_ +
+           "); send TRACK to acknowledge";
   }
+  if (mode_ == Mode::kDisabled) return "trajectory " + std::to_string(id) + " refused: controller DISABLED";
+  if (have_good_ && !hold_pending_) {
+    // A resume never jumps: the new path must pass through the current setpoint now.
+    const trajectory::Sample now = trajectory.evaluate((last_utime_ - start_utime) * 1e-6);
+    const double jump = (now.p_OM - setpoint_.p_OM).norm();
+    if (jump > config_.control.max_setpoint_jump_m) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "trajectory %lld refused: its setpoint now is %.1f mm from the current one",
+                    static_cast<long long>(id), jump * 1e3);
+      return buf;
+    }
+  }
+  reference_ = trajectory;
+  reference_start_utime_ = start_utime;
+  trajectory_id_ = id;
+  mode_ = Mode::kTrack;
+  mode_reason_ = "tracking trajectory " + std::to_string(id);
+  return "";
 }
 
 void Controller::requestMode(Mode mode, const std::string& reason) {
@@ -53,35 +78,56 @@ void Controller::requestMode(Mode mode, const std::string& reason) {
       mode_ = Mode::kDisabled;
       mode_reason_ = reason;
       integrator_.setZero();
+      reference_.reset();
+      trajectory_id_ = 0;
       break;
     case Mode::kHold:
-      enterHold(last_good_p_, reason, false);
-      hold_pending_ = !have_good_;
+      stop(reason, false);
       break;
     case Mode::kTrack:
-      // An explicit TRACK is the acknowledgement that clears a fault latch; if the
-      // estimate is still bad the next step latches it again.
+      // An explicit TRACK acknowledges a fault stop. It never resumes an old trajectory: the
+      // reference stays what it is (at rest, or coming to rest) until a new trajectory.
       fault_latched_ = false;
+      if (mode_ == Mode::kDisabled) {
+        reference_.reset();
+        hold_pending_ = true;   // from DISABLED: hold where the platform is now
+      }
       mode_ = Mode::kTrack;
       mode_reason_ = reason;
-      hold_point_ = last_good_p_;
-      hold_pending_ = !have_good_;
+      trajectory_id_ = 0;
       break;
   }
 }
 
-void Controller::declareStale(const std::string& reason) {
-  ++stale_steps_;
-  if (mode_ != Mode::kDisabled && !(fault_latched_ && mode_ == Mode::kHold)) {
-    enterHold(last_good_p_, reason, true);
+void Controller::stop(const std::string& reason, bool fault) {
+  fault_latched_ = fault_latched_ || fault;
+  mode_reason_ = reason;
+  trajectory_id_ = 0;
+  if (mode_ == Mode::kDisabled) {
+    // From DISABLED (no tension): hold where the platform is at the next step.
+    mode_ = Mode::kHold;
+    reference_.reset();
+    hold_pending_ = true;
+    return;
   }
+  mode_ = Mode::kHold;
+  if (hold_pending_ || !have_good_) return;   // no setpoint yet: the first one is held
+  const bool at_rest = setpoint_.v_OM.squaredNorm() == 0.0 && setpoint_.a_OM.squaredNorm() == 0.0;
+  if (at_rest) {
+    reference_.reset();
+    return;
+  }
+  reference_ = trajectory::PiecewisePolynomial::stopFrom(setpoint_, config_.limits.max_accel_mps2);
+  reference_start_utime_ = last_utime_;
 }
 
-void Controller::enterHold(const Eigen::Vector3d& point, const std::string& reason, bool fault) {
-  mode_ = Mode::kHold;
-  hold_point_ = point;
-  mode_reason_ = reason;
-  fault_latched_ = fault_latched_ || fault;
+trajectory::Sample Controller::referenceAt(std::int64_t utime) const {
+  if (!reference_) {
+    trajectory::Sample rest;
+    rest.p_OM = setpoint_.p_OM;
+    return rest;
+  }
+  return reference_->evaluate((utime - reference_start_utime_) * 1e-6);
 }
 
 void Controller::feedforward(const trajectory::Sample& desired) {
@@ -116,13 +162,10 @@ const Output& Controller::step(const Estimate& estimate) {
     have_good_ = true;
     last_good_p_ = p;
   } else {
-    ++stale_steps_;
-    if (have_good_ && mode_ != Mode::kDisabled && !(fault_latched_ && mode_ == Mode::kHold)) {
-      enterHold(last_good_p_, "POSE_ESTIMATE LOST: holding the last good position", true);
-    }
-    p = last_good_p_;   // act on the last good position, at rest
+    p = last_good_p_;   // no information: act on the last good position, at rest
     v.setZero();
   }
+  out_.feedback = estimate.source;
   out_.winch_speed_ff_mps.setZero();
   out_.winch_accel_ff_mps2.setZero();
   out_.trajectory_id = trajectory_id_;
@@ -138,22 +181,23 @@ const Output& Controller::step(const Estimate& estimate) {
     out_.min_tension_n = out_.max_tension_n = 0.0;
     out_.error.setZero();
     out_.p_desired = p;
+    setpoint_ = trajectory::Sample{};
+    setpoint_.p_OM = p;
     integrator_.setZero();
     out_.integrator = integrator_;
     return out_;
   }
-  if (hold_pending_) {
-    hold_point_ = p;
+  if (hold_pending_) {   // the first setpoint: where the platform is, at rest
+    setpoint_ = trajectory::Sample{};
+    setpoint_.p_OM = p;
     hold_pending_ = false;
   }
 
-  // Desired state: the trajectory at the sensor time (TRACK) or the hold point at rest.
-  trajectory::Sample desired;
-  desired.p_OM = hold_point_;
-  if (mode_ == Mode::kTrack && trajectory_) {
-    desired = trajectory_->evaluate((estimate.sensor_utime - trajectory_start_utime_) * 1e-6);
-    feedforward(desired);
-  }
+  // Desired state: the reference (the mission's trajectory, or a stop) at the sensor time,
+  // or the setpoint at rest.
+  const trajectory::Sample desired = referenceAt(estimate.sensor_utime);
+  setpoint_ = desired;
+  if (reference_) feedforward(desired);
 
   // Eq. 19: a = Xdd_d + Kd Ed + Kp E + Ki int(E).
   const Eigen::Vector3d E = desired.p_OM - p;

@@ -1,6 +1,9 @@
 #include "lcdr/control/controller_node.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include <Eigen/Cholesky>
 
 #include "lcdr/cable_cmd_t.hpp"
 #include "lcdr/channels.h"
@@ -8,64 +11,47 @@
 #include "lcdr/heartbeat_t.hpp"
 
 namespace lcdr::control {
-namespace {
 
-constexpr int kMaxSegments = 1'000'000;
-constexpr double kBoxSlackM = 0.01;   // a trajectory may not leave the box by more than this
-
-bool finite3(const double v[3]) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
-
-std::string fmt3(const Eigen::Vector3d& p) {
-  char buf[96];
-  std::snprintf(buf, sizeof buf, "(%.4g, %.4g, %.4g)", p.x(), p.y(), p.z());
-  return buf;
-}
-
-}  // namespace
-
-std::string parseTrajectory(const trajectory_t& msg, const config::LcdrConfig& config,
-                            trajectory::PiecewisePolynomial& out) {
-  if (msg.trajectory_id <= 0) return "TRAJECTORY rejected: trajectory_id must be > 0";
-  if (msg.num_segments < 1 || msg.num_segments > kMaxSegments ||
-      static_cast<std::size_t>(msg.num_segments) != msg.segments.size()) {
-    return "TRAJECTORY rejected: num_segments = " + std::to_string(msg.num_segments) + " is not usable";
-  }
-  std::vector<trajectory::Segment> segments;
-  segments.reserve(msg.segments.size());
-  for (const auto& s : msg.segments) {
-    trajectory::Segment seg;
-    seg.duration_s = s.duration_s;
-    for (int a = 0; a < 3; ++a) {
-      for (int i = 0; i < 6; ++i) seg.coeffs[a][i] = s.coeffs[a][i];
-    }
-    segments.push_back(seg);
-  }
-  trajectory::PiecewisePolynomial traj(std::move(segments));
-  const std::string problem = traj.validate();
-  if (!problem.empty()) return "TRAJECTORY rejected: " + problem;
-  // The planner checked the path; the controller still refuses one that leaves the box.
-  const Eigen::Vector3d lo = config.limits.workspace_min_m - Eigen::Vector3d::Constant(kBoxSlackM);
-  const Eigen::Vector3d hi = config.limits.workspace_max_m + Eigen::Vector3d::Constant(kBoxSlackM);
-  const double duration = traj.duration_s();
-  const int samples = 200;
-  for (int i = 0; i <= samples; ++i) {
-    const Eigen::Vector3d p = traj.evaluate(duration * i / samples).p_OM;
-    if ((p.array() < lo.array()).any() || (p.array() > hi.array()).any()) {
-      return "TRAJECTORY rejected: it leaves the workspace box at " + fmt3(p) + " m";
-    }
-  }
-  out = std::move(traj);
-  return "";
-}
-
+// The controller's enums are the message's constants (docs/architecture.md, "The LCM contract").
+static_assert(static_cast<int>(Mode::kDisabled) == cable_cmd_t::MODE_DISABLED, "Mode = cable_cmd_t.MODE_*");
+static_assert(static_cast<int>(Mode::kHold) == cable_cmd_t::MODE_HOLD, "Mode = cable_cmd_t.MODE_*");
+static_assert(static_cast<int>(Mode::kTrack) == cable_cmd_t::MODE_TRACK, "Mode = cable_cmd_t.MODE_*");
+static_assert(cable_cmd_t::MODE_TRACK == controller_status_t::MODE_TRACK &&
+                  cable_cmd_t::MODE_HOLD == controller_status_t::MODE_HOLD &&
+                  cable_cmd_t::MODE_DISABLED == controller_status_t::MODE_DISABLED &&
+                  cable_cmd_t::MODE_TRACK == control_mode_t::MODE_TRACK &&
+                  cable_cmd_t::MODE_HOLD == control_mode_t::MODE_HOLD &&
+                  cable_cmd_t::MODE_DISABLED == control_mode_t::MODE_DISABLED,
+              "MODE_* agree across messages");
+static_assert(static_cast<int>(SolveStatus::kOk) == cable_cmd_t::SOLVE_OK, "SolveStatus = SOLVE_*");
+static_assert(static_cast<int>(SolveStatus::kSaturated) == cable_cmd_t::SOLVE_SATURATED, "SolveStatus = SOLVE_*");
+static_assert(static_cast<int>(SolveStatus::kInfeasible) == cable_cmd_t::SOLVE_INFEASIBLE, "SolveStatus = SOLVE_*");
+static_assert(cable_cmd_t::SOLVE_SATURATED == controller_status_t::SOLVE_SATURATED &&
+                  cable_cmd_t::SOLVE_INFEASIBLE == controller_status_t::SOLVE_INFEASIBLE,
+              "SOLVE_* agree across messages");
+static_assert(static_cast<int>(Feedback::kEstimator) == controller_status_t::FEEDBACK_ESTIMATOR &&
+                  static_cast<int>(Feedback::kKinematics) == controller_status_t::FEEDBACK_KINEMATICS &&
+                  static_cast<int>(Feedback::kExtrapolated) == controller_status_t::FEEDBACK_EXTRAPOLATED,
+              "Feedback = controller_status_t.FEEDBACK_*");
 ControllerNode::ControllerNode(const config::LcdrConfig& config, lcmio::Node& node)
     : config_(config),
       node_(node),
       controller_(config),
-      stale_us_(static_cast<std::int64_t>(config.rates.estimate_stale_ms * 1000.0)),
+      bounds_(contract::boundsFor(config)),
+      model_(config.robot),
+      clock_(contract::sensorClock()),
+      wait_us_(static_cast<std::int64_t>(config.control.estimate_wait_ms * 1000.0)),
+      fallback_max_us_(static_cast<std::int64_t>(config.control.fallback_max_s * 1e6)),
+      extrapolate_max_us_(static_cast<std::int64_t>(config.control.extrapolate_max_ms * 1000.0)),
+      period_us_(std::max<std::int64_t>(1, std::llround(1e6 / config.rates.control_rate_hz))),
+      lengths_(Eigen::VectorXd::Zero(model_.numWinches())),
+      J_(model_.numWinches(), 3),
       rejected_(node.counters()["rejected_msgs"]),
       steps_(node.counters()["steps"]),
-      stale_(node.counters()["stale_estimates"]) {
+      stale_(node.counters()["stale_estimates"]),
+      reanswered_(node.counters()["reanswered_samples"]),
+      skipped_(node.counters()["skipped_samples"]),
+      refused_trajectories_(node.counters()["refused_trajectories"]) {
   node_.subscribe<pose_estimate_t>(channels::POSE_ESTIMATE, [this](const pose_estimate_t& m) { onEstimate(m); });
   node_.subscribe<trajectory_t>(channels::TRAJECTORY, [this](const trajectory_t& m) { onTrajectory(m); });
   node_.subscribe<control_mode_t>(channels::CONTROL_MODE, [this](const control_mode_t& m) { onMode(m); });
@@ -77,53 +63,204 @@ void ControllerNode::reject(const std::string& why) {
   node_.setError(why);
 }
 
+ControllerNode::Kinematics ControllerNode::kinematicsOf(const cable_state_t& msg, std::uint32_t bad_winches) {
+  Kinematics k;
+  k.utime = msg.utime;
+  const int n_w = model_.numWinches();
+  for (int w = 0; w < n_w; ++w) lengths_[w] = msg.length_m[static_cast<std::size_t>(w)];
+  // The mirror solution nearer the last feedback (the paper's rule); before any, the lower one.
+  const model::ForwardKinematics fk =
+      model_.forwardKinematics(lengths_, last_feedback_utime_ >= 0 ? &last_p_ : nullptr);
+  if (fk.status != model::FkStatus::kOk || !fk.p_OM.allFinite()) return k;
+  // The closed form uses the upper winches: any of them bad makes it unusable.
+  const auto& fk_winches = model_.fkWinches();
+  for (int w : fk_winches) {
+    if ((bad_winches >> w) & 1u) return k;
+  }
+  // Velocity: least squares of J v = cable speeds over the good winches.
+  model_.winchLengthJacobian(fk.p_OM, J_);
+  Eigen::Matrix3d JtJ = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d Jts = Eigen::Vector3d::Zero();
+  for (int w = 0; w < n_w; ++w) {
+    if ((bad_winches >> w) & 1u) continue;
+    const Eigen::RowVector3d row = J_.row(w);
+    JtJ.noalias() += row.transpose() * row;
+    Jts.noalias() += row.transpose() * msg.speed_mps[static_cast<std::size_t>(w)];
+  }
+  const Eigen::Vector3d v = JtJ.ldlt().solve(Jts);
+  if (!v.allFinite()) return k;
+  k.ok = true;
+  k.p_OM = fk.p_OM;
+  k.v_OM = v;
+  return k;
+}
+
+const ControllerNode::Kinematics* ControllerNode::findKinematics(std::int64_t utime) const {
+  for (const Kinematics& k : kinematics_) {
+    if (k.utime == utime) return &k;
+  }
+  return nullptr;
+}
+
 void ControllerNode::onEstimate(const pose_estimate_t& msg) {
-  if (!finite3(msg.position_m) || !finite3(msg.velocity_mps) ||
-      (msg.health != pose_estimate_t::HEALTH_OK && msg.health != pose_estimate_t::HEALTH_DEGRADED &&
-       msg.health != pose_estimate_t::HEALTH_LOST)) {
-    reject("POSE_ESTIMATE rejected: non-finite position/velocity or unknown health " + std::to_string(msg.health));
+  const std::string why = contract::validatePoseEstimate(msg, bounds_);
+  if (!why.empty()) {
+    reject(why);
     return;
   }
-  // A late estimate still says the estimator is alive and how far it has got: count it for
-  // freshness even when its sample was already answered (as stale, from CABLE_STATE).
-  // Otherwise an estimator that fell behind once would be judged stale for ever: every
-  // CABLE_STATE would come first, be answered with HOLD, and make every estimate "late".
-  if (!have_estimate_ || msg.sensor_utime > last_estimate_sensor_utime_) {
-    last_estimate_sensor_utime_ = msg.sensor_utime;
-    have_estimate_ = true;
+  if (msg.sensor_utime != newest_utime_ && findKinematics(msg.sensor_utime) == nullptr) {
+    // Not a sample this controller has seen from the actuator layer (or far too old).
+    reject("POSE_ESTIMATE rejected: sensor_utime " + std::to_string(msg.sensor_utime) +
+           " is not a recent CABLE_STATE sample");
+    return;
   }
-  if (msg.sensor_utime <= last_answered_utime_) return;   // already answered this sample
+  const bool healthy = msg.health != pose_estimate_t::HEALTH_LOST;
+  const Eigen::Vector3d p(msg.position_m[0], msg.position_m[1], msg.position_m[2]);
+  const Eigen::Vector3d v(msg.velocity_mps[0], msg.velocity_mps[1], msg.velocity_mps[2]);
+  if (healthy) {
+    if (const Kinematics* k = findKinematics(msg.sensor_utime); k != nullptr && k->ok) {
+      // The estimator's corrections (stretch, tilt) relative to the closed form, low-passed:
+      // it changes with the tensions, slowly against the 1 kHz loop.
+      // The corrections are a fraction of a millimetre; an offset beyond kMaxBiasM means the two
+      // disagree about the pose itself and is not learnt.
+      constexpr double kBiasGain = 0.05;
+      constexpr double kMaxBiasM = 0.005;
+      const Eigen::Vector3d offset = p - k->p_OM;
+      if (offset.norm() <= kMaxBiasM) {
+        bias_ = have_bias_ ? Eigen::Vector3d(bias_ + kBiasGain * (offset - bias_)) : offset;
+        have_bias_ = true;
+      }
+    }
+    have_estimate_ = true;
+    if (in_fallback_ && msg.sensor_utime == newest_utime_) {
+      in_fallback_ = false;   // the estimator keeps up again
+      node_.setError("POSE_ESTIMATE back after " +
+                     std::to_string((newest_utime_ - fallback_since_utime_) / 1000) + " ms on own kinematics");
+    }
+  }
+  if (msg.sensor_utime != newest_utime_ || newest_answered_) return;   // late: that sample is answered or skipped
+  if (!healthy) {
+    answerWithoutEstimate(msg.sensor_utime, "POSE_ESTIMATE LOST");
+    return;
+  }
   Estimate e;
   e.sensor_utime = msg.sensor_utime;
-  e.p_OM = Eigen::Vector3d(msg.position_m[0], msg.position_m[1], msg.position_m[2]);
-  e.v_OM = Eigen::Vector3d(msg.velocity_mps[0], msg.velocity_mps[1], msg.velocity_mps[2]);
-  e.healthy = msg.health != pose_estimate_t::HEALTH_LOST;
+  e.p_OM = p;
+  e.v_OM = v;
+  e.healthy = true;
+  e.source = Feedback::kEstimator;
+  last_p_ = p;
+  last_v_ = v;
+  last_feedback_utime_ = msg.sensor_utime;
   publish(controller_.step(e));
 }
 
-void ControllerNode::onCableState(const cable_state_t& msg) {
-  // Only the sensor time matters here: is the latest estimate too old for this sample?
-  if (!have_estimate_ || msg.utime <= last_answered_utime_) return;
-  if (msg.utime - last_estimate_sensor_utime_ <= stale_us_) return;
-  controller_.declareStale("POSE_ESTIMATE stale: none for " +
-                           std::to_string((msg.utime - last_estimate_sensor_utime_) / 1000) + " ms");
+void ControllerNode::answerWithoutEstimate(std::int64_t utime, const std::string& why) {
+  if (!have_estimate_) return;   // never started on an estimate: nothing to fall back from
+  if (!in_fallback_) {
+    in_fallback_ = true;
+    fallback_since_utime_ = utime;
+    fallback_reason_ = why;
+    node_.setError(why + ": answering from own kinematics");
+  }
+  ++fallback_steps_;
+  stale_ = fallback_steps_;
   Estimate e;
-  e.sensor_utime = msg.utime;
-  e.p_OM = controller_.lastGoodPosition();
-  e.healthy = false;   // no new information: hold the last good position at rest
+  e.sensor_utime = utime;
+  const Kinematics* k = findKinematics(utime);
+  if (k != nullptr && k->ok) {
+    e.p_OM = k->p_OM + (have_bias_ ? bias_ : Eigen::Vector3d::Zero());
+    e.v_OM = k->v_OM;
+    e.source = Feedback::kKinematics;
+  } else if (last_feedback_utime_ >= 0 && utime - last_feedback_utime_ <= extrapolate_max_us_) {
+    e.p_OM = last_p_ + last_v_ * ((utime - last_feedback_utime_) * 1e-6);
+    e.v_OM = last_v_;
+    e.source = Feedback::kExtrapolated;
+  } else {
+    e.healthy = false;   // blind: hold the last good position
+    e.source = Feedback::kExtrapolated;
+    if (controller_.mode() != Mode::kDisabled && !controller_.faultLatched()) {
+      controller_.stop(why + ", and no usable cable lengths: fault stop", true);
+    }
+  }
+  if (e.healthy && e.source == Feedback::kKinematics) {
+    last_p_ = e.p_OM;
+    last_v_ = e.v_OM;
+    last_feedback_utime_ = utime;
+  }
+  checkFallbackLimit(utime);
   publish(controller_.step(e));
+}
+
+void ControllerNode::checkFallbackLimit(std::int64_t utime) {
+  if (!in_fallback_ || controller_.faultLatched() || controller_.mode() == Mode::kDisabled) return;
+  if (utime - fallback_since_utime_ > fallback_max_us_) {
+    controller_.stop(fallback_reason_ + " for " + std::to_string((utime - fallback_since_utime_) / 1000) +
+                         " ms: fault stop on own kinematics",
+                     true);
+  }
+}
+
+void ControllerNode::onCableState(const cable_state_t& msg) {
+  const contract::CableStateCheck check = contract::checkCableState(msg, bounds_);
+  if (!check.ok()) {
+    reject(check.error);
+    return;
+  }
+  switch (clock_.offer(msg.utime, msg.seq)) {
+    case contract::SampleClock::Verdict::kRejected:
+      reject("CABLE_STATE rejected: utime " + std::to_string(msg.utime) + " is out of line with the sensor clock (" +
+             std::to_string(clock_.now()) + ")");
+      return;
+    case contract::SampleClock::Verdict::kRepeat:
+      // The actuator layer repeats a sample it has no command for: the command was lost.
+      if (newest_answered_ && last_answered_utime_ == msg.utime) republish();
+      return;
+    case contract::SampleClock::Verdict::kAccepted:
+      break;
+  }
+  if (!newest_answered_ && newest_utime_ >= 0) ++skipped_;   // its estimate never came in time
+  const bool previous_unanswered = !newest_answered_ && newest_utime_ >= 0;
+  newest_utime_ = msg.utime;
+  newest_rx_mono_us_ = lcmio::monotonicUtime();
+  newest_answered_ = false;
+  Kinematics& slot = kinematics_[static_cast<std::size_t>((msg.utime / period_us_) % static_cast<std::int64_t>(kinematics_.size()))];
+  slot = kinematicsOf(msg, check.bad_winches);
+  if (previous_unanswered) {
+    answerWithoutEstimate(msg.utime, "POSE_ESTIMATE late (a newer sample came first)");
+  } else if (in_fallback_) {
+    answerWithoutEstimate(msg.utime, fallback_reason_);
+  }
+}
+
+void ControllerNode::onTimer(std::int64_t now_us) {
+  if (newest_answered_ || newest_utime_ < 0) return;
+  if (now_us - newest_rx_mono_us_ < wait_us_) return;
+  answerWithoutEstimate(newest_utime_, "POSE_ESTIMATE late (none within " +
+                                           std::to_string(static_cast<int>(config_.control.estimate_wait_ms)) +
+                                           " ms)");
+}
+
+std::int64_t ControllerNode::nextTimerUs() const {
+  if (newest_answered_ || newest_utime_ < 0 || !have_estimate_) return -1;
+  return newest_rx_mono_us_ + wait_us_;
 }
 
 void ControllerNode::onTrajectory(const trajectory_t& msg) {
   if (msg.trajectory_id != 0 && msg.trajectory_id == last_trajectory_id_) return;   // the planner's 1 Hz re-send
   trajectory::PiecewisePolynomial traj;
-  const std::string why = parseTrajectory(msg, config_, traj);
+  const std::string why = contract::trajectoryFromMessage(msg, bounds_, traj);
   if (!why.empty()) {
     reject(why);
     return;
   }
-  controller_.setTrajectory(traj, msg.start_utime, msg.trajectory_id);
   last_trajectory_id_ = msg.trajectory_id;
+  const std::string refused = controller_.setTrajectory(traj, msg.start_utime, msg.trajectory_id);
+  if (!refused.empty()) {
+    ++refused_trajectories_;
+    node_.setError(refused);
+    return;
+  }
   node_.counters()["trajectories"]++;
 }
 
@@ -134,14 +271,20 @@ void ControllerNode::onMode(const control_mode_t& msg) {
     return;
   }
   const std::string reason = "CONTROL_MODE " + std::string(toString(static_cast<Mode>(msg.mode))) +
-                             (msg.reason.empty() ? "" : ": " + msg.reason);
+                             (msg.reason.empty() ? "" : ": " + contract::printableText(msg.reason));
   controller_.requestMode(static_cast<Mode>(msg.mode), reason);
+}
+
+void ControllerNode::republish() {
+  if (!have_cmd_) return;
+  ++reanswered_;
+  node_.publish(channels::CABLE_CMD, cmd_msg_);
 }
 
 void ControllerNode::publish(const Output& out) {
   last_answered_utime_ = out.sensor_utime;
+  if (out.sensor_utime == newest_utime_) newest_answered_ = true;
   ++steps_;
-  stale_ = controller_.staleSteps();
   const int m = static_cast<int>(out.cable_tension_n.size());
   const int n_w = static_cast<int>(out.winch_tension_n.size());
 
@@ -158,12 +301,18 @@ void ControllerNode::publish(const Output& out) {
   cmd.winch_accel_ff_mps2.assign(out.winch_accel_ff_mps2.data(), out.winch_accel_ff_mps2.data() + n_w);
   cmd.solve_status = static_cast<std::int8_t>(out.solve_status);
   node_.publish(channels::CABLE_CMD, cmd);
+  have_cmd_ = true;
 
   controller_status_t& st = status_msg_;
   st.utime = out.sensor_utime;
   st.sensor_utime = out.sensor_utime;
   st.mode = static_cast<std::int8_t>(out.mode);
-  st.mode_reason = out.mode_reason;
+  if (out.feedback == Feedback::kEstimator) {
+    st.mode_reason = out.mode_reason;
+  } else {
+    // Rare (a late estimator): the allocation of this string does not matter then.
+    st.mode_reason = out.mode_reason + " [degraded: " + toString(out.feedback) + ", " + fallback_reason_ + "]";
+  }
   st.trajectory_id = out.trajectory_id;
   for (int i = 0; i < 3; ++i) {
     st.desired_position_m[i] = out.p_desired[i];
@@ -176,10 +325,12 @@ void ControllerNode::publish(const Output& out) {
   st.max_tension_n = out.max_tension_n;
   st.solve_time_us = out.solve_time_us;
   st.rejected_msgs = static_cast<std::int32_t>(rejected_);
-  st.stale_estimates = static_cast<std::int32_t>(controller_.staleSteps());
+  st.stale_estimates = static_cast<std::int32_t>(fallback_steps_);
+  st.feedback = static_cast<std::int8_t>(out.feedback);
+  st.fault_latched = controller_.faultLatched();
   node_.publish(channels::CONTROLLER_STATUS, st);
 
-  const bool degraded = controller_.faultLatched() || out.solve_status == SolveStatus::kInfeasible;
+  const bool degraded = controller_.faultLatched() || in_fallback_ || out.solve_status == SolveStatus::kInfeasible;
   node_.setState(degraded ? heartbeat_t::STATE_DEGRADED : heartbeat_t::STATE_RUNNING);
   node_.heartbeatIfDue(out.sensor_utime, config_.rates.heartbeat_rate_hz);
 }
@@ -188,7 +339,11 @@ void ControllerNode::run() {
   node_.setState(heartbeat_t::STATE_STARTING);
   node_.publishHeartbeat(0);
   while (!lcmio::stopRequested()) {
-    node_.handle(100);
+    std::int64_t timeout_us = 100'000;
+    const std::int64_t timer = nextTimerUs();
+    if (timer >= 0) timeout_us = std::clamp<std::int64_t>(timer - lcmio::monotonicUtime(), 0, timeout_us);
+    node_.handleFor(timeout_us);
+    onTimer(lcmio::monotonicUtime());
     node_.heartbeatIfDue(last_answered_utime_ < 0 ? 0 : last_answered_utime_, config_.rates.heartbeat_rate_hz);
   }
   node_.setState(heartbeat_t::STATE_STOPPING);

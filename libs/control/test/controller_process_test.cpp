@@ -11,7 +11,9 @@
 #include "lcdr/control_mode_t.hpp"
 #include "lcdr/controller_status_t.hpp"
 #include "lcdr/heartbeat_t.hpp"
+#include "lcdr/config/config.h"
 #include "lcdr/lcmio/node.h"
+#include "lcdr/model/robot_model.h"
 #include "lcdr/pose_estimate_t.hpp"
 #include "lcdr/testing/process.h"
 #include "lcdr/trajectory_t.hpp"
@@ -30,6 +32,25 @@ pose_estimate_t estimate(std::int64_t utime, double x = 0.0, double z = -0.4) {
   e.num_winches = 6;
   e.residual_m.assign(6, 0.0);
   return e;
+}
+
+// The CABLE_STATE of the platform at (x, 0, z), at rest, with the static-hold tensions.
+cable_state_t sample(std::int64_t utime, double x = 0.0, double z = -0.4) {
+  static const config::LcdrConfig config = config::loadConfig(LCDR_DEFAULT_CONFIG);
+  static const model::RobotModel model(config.robot);
+  Eigen::VectorXd lengths;
+  model.winchLengths(Eigen::Vector3d(x, 0.0, z), lengths);
+  cable_state_t s{};
+  s.utime = utime;
+  s.source = cable_state_t::SOURCE_SIMULATOR;
+  s.actuator_mode = cable_state_t::ACT_HOLD;
+  s.num_winches = 6;
+  s.length_m.assign(lengths.data(), lengths.data() + 6);
+  s.speed_mps.assign(6, 0.0);
+  s.tension_n.assign(6, 40.0);
+  s.fault.assign(6, 0);
+  s.drive_state.assign(6, cable_state_t::DRIVE_NONE);
+  return s;
 }
 
 struct Rx {
@@ -54,13 +75,20 @@ class ControllerProcess : public ::testing::Test {
     ASSERT_FALSE(rx_.beats.empty()) << proc_->log();
   }
 
-  // Publishes and waits for the command answering `utime`.
+  // Publishes a sample and its estimate, as they come live, and waits for the command
+  // answering it.
   const cable_cmd_t* exchange(pose_estimate_t e) {
+    cable_state_t s = sample(e.sensor_utime, e.position_m[0], e.position_m[2]);
+    node_->publish(channels::CABLE_STATE, s);
     node_->publish(channels::POSE_ESTIMATE, e);
+    return awaitCommand(e.sensor_utime);
+  }
+
+  const cable_cmd_t* awaitCommand(std::int64_t utime) {
     for (int i = 0; i < 200; ++i) {
       node_->handle(5);
       for (const auto& c : rx_.cmds) {
-        if (c.sensor_utime == e.sensor_utime) return &c;
+        if (c.sensor_utime == utime) return &c;
       }
     }
     return nullptr;
@@ -128,9 +156,21 @@ TEST_F(ControllerProcess, AnswersEachEstimateAndTracksATrajectory) {
 TEST_F(ControllerProcess, RejectsBadInputAndKeepsRunning) {
   ASSERT_NE(exchange(estimate(0)), nullptr);
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  cable_state_t s1 = sample(1000);
+  node_->publish(channels::CABLE_STATE, s1);
   pose_estimate_t bad = estimate(1000);
   bad.position_m[1] = nan;
   node_->publish(channels::POSE_ESTIMATE, bad);
+  pose_estimate_t absurd = estimate(1000);
+  absurd.position_m[0] = 1e9;   // well formed, not this robot
+  node_->publish(channels::POSE_ESTIMATE, absurd);
+  // A sample from the far future, and one of a robot with 100 winches: neither may become
+  // the sensor clock, neither is answered.
+  cable_state_t future = sample(1'500'000'000'000'000'000);
+  node_->publish(channels::CABLE_STATE, future);
+  cable_state_t wrong = sample(3000);
+  wrong.num_winches = 100;
+  node_->publish(channels::CABLE_STATE, wrong);
   trajectory_t t{};
   t.trajectory_id = 9;
   t.num_segments = 1;
@@ -143,35 +183,64 @@ TEST_F(ControllerProcess, RejectsBadInputAndKeepsRunning) {
   m.mode = 9;
   node_->publish(channels::CONTROL_MODE, m);
   drain(50);
-  // Still answering, still holding, nothing tracked.
+  // Still answering real samples, still holding, nothing tracked.
   const cable_cmd_t* c = exchange(estimate(2000));
   ASSERT_NE(c, nullptr);
   EXPECT_EQ(c->mode, cable_cmd_t::MODE_HOLD);
   drain(20);
-  EXPECT_EQ(rx_.status.back().rejected_msgs, 3);
+  EXPECT_EQ(rx_.status.back().rejected_msgs, 6);
   EXPECT_EQ(rx_.status.back().trajectory_id, 0);
-  for (const auto& cmd : rx_.cmds) EXPECT_NE(cmd.sensor_utime, 1000);   // the NaN estimate got no answer
+  for (const auto& cmd : rx_.cmds) {
+    EXPECT_NE(cmd.sensor_utime, 3000);
+    EXPECT_NE(cmd.sensor_utime, 1'500'000'000'000'000'000);
+  }
 }
 
-TEST_F(ControllerProcess, StaleEstimatesOnTheSensorClockForceHold) {
+// The estimator falls silent: every sample is still answered, from the controller's own
+// kinematics of that sample (degraded, reported, counted once per sample), and the loop stays
+// closed; when estimates come back they are used again. No fault HOLD.
+TEST_F(ControllerProcess, ASilentEstimatorIsRiddenThroughOnOwnKinematics) {
   ASSERT_NE(exchange(estimate(0)), nullptr);
-  // CABLE_STATE keeps coming, estimates stop: after rates.estimate_stale_ms (5 ms) of
-  // sensor time the controller answers the samples itself with a latched HOLD.
-  for (int k = 1; k <= 10; ++k) {
-    cable_state_t s{};
-    s.utime = k * 1000;
-    s.num_winches = 0;
+  for (int k = 1; k <= 10; ++k) {   // samples 1..10 ms, 1 mm along -x each, no estimate
+    cable_state_t s = sample(k * 1000, -0.001 * k);
     node_->publish(channels::CABLE_STATE, s);
+    ASSERT_NE(awaitCommand(k * 1000), nullptr) << "sample " << k << " unanswered";
   }
-  drain(100);
-  bool answered_stale = false;
-  for (const auto& c : rx_.cmds) answered_stale = answered_stale || c.sensor_utime == 10000;
-  EXPECT_TRUE(answered_stale);
+  drain(20);
   ASSERT_FALSE(rx_.status.empty());
-  EXPECT_EQ(rx_.status.back().mode, controller_status_t::MODE_HOLD);
-  EXPECT_NE(rx_.status.back().mode_reason.find("stale"), std::string::npos) << rx_.status.back().mode_reason;
-  EXPECT_GT(rx_.status.back().stale_estimates, 0);
-  // CONTROL_MODE DISABLED -> zero tensions.
+  const controller_status_t& st = rx_.status.back();
+  EXPECT_EQ(st.sensor_utime, 10000);
+  EXPECT_EQ(st.mode, controller_status_t::MODE_HOLD);
+  EXPECT_NE(st.mode_reason.find("own kinematics"), std::string::npos) << st.mode_reason;
+  EXPECT_NEAR(st.estimated_position_m[0], -0.010, 1e-6);   // the closed form of sample 10
+  EXPECT_EQ(st.stale_estimates, 10);                        // once per sample, not twice
+  for (const auto& cmd : rx_.cmds) EXPECT_EQ(cmd.mode, cable_cmd_t::MODE_HOLD);
+  // The estimator is back: the next sample is answered from its estimate.
+  ASSERT_NE(exchange(estimate(11000, -0.011)), nullptr);
+  ASSERT_NE(exchange(estimate(12000, -0.012)), nullptr);
+  drain(20);
+  EXPECT_EQ(rx_.status.back().sensor_utime, 12000);
+  EXPECT_EQ(rx_.status.back().mode_reason.find("own kinematics"), std::string::npos) << rx_.status.back().mode_reason;
+  EXPECT_LE(rx_.status.back().stale_estimates, 11);
+}
+
+// Lockstep: the simulator repeats a sample whose command was lost; the controller answers it
+// again with the same command.
+TEST_F(ControllerProcess, ARepeatedSampleIsAnsweredAgain) {
+  const cable_cmd_t* c = exchange(estimate(0));
+  ASSERT_NE(c, nullptr);
+  const cable_cmd_t first = *c;
+  rx_.cmds.clear();
+  cable_state_t again = sample(0);
+  node_->publish(channels::CABLE_STATE, again);
+  const cable_cmd_t* c2 = awaitCommand(0);
+  ASSERT_NE(c2, nullptr);
+  EXPECT_EQ(c2->cable_tension_n, first.cable_tension_n);
+  EXPECT_EQ(c2->mode, first.mode);
+}
+
+TEST_F(ControllerProcess, DisabledCommandsZeroTension) {
+  ASSERT_NE(exchange(estimate(0)), nullptr);
   control_mode_t m{};
   m.mode = control_mode_t::MODE_DISABLED;
   m.reason = "test";
@@ -181,52 +250,6 @@ TEST_F(ControllerProcess, StaleEstimatesOnTheSensorClockForceHold) {
   ASSERT_NE(c, nullptr);
   EXPECT_EQ(c->mode, cable_cmd_t::MODE_DISABLED);
   EXPECT_EQ(c->cable_tension_n[0], 0.0);
-}
-
-// An estimator that falls behind once (its estimates arrive after the samples they answer
-// were already answered as stale) is fresh again as soon as it catches up: the next sample
-// is answered from its estimate, and an explicit TRACK resumes tracking. (Before, the late
-// estimates were dropped unread, every later sample was judged stale: HOLD for ever.)
-TEST_F(ControllerProcess, AnEstimatorThatCatchesUpIsFreshAgain) {
-  ASSERT_NE(exchange(estimate(0)), nullptr);
-  for (int k = 1; k <= 10; ++k) {   // samples 1..10 ms, no estimate: stale from 6 ms on
-    cable_state_t s{};
-    s.utime = k * 1000;
-    node_->publish(channels::CABLE_STATE, s);
-  }
-  drain(50);
-  ASSERT_FALSE(rx_.status.empty());
-  EXPECT_NE(rx_.status.back().mode_reason.find("stale"), std::string::npos) << rx_.status.back().mode_reason;
-  for (int k = 1; k <= 10; ++k) {   // then the estimator catches up
-    pose_estimate_t late = estimate(k * 1000);
-    node_->publish(channels::POSE_ESTIMATE, late);
-  }
-  drain(30);
-  const std::int32_t stale_before = rx_.status.back().stale_estimates;
-  // Sample 11 and its estimate, in the order they come live.
-  cable_state_t s{};
-  s.utime = 11000;
-  node_->publish(channels::CABLE_STATE, s);
-  const cable_cmd_t* c = exchange(estimate(11000));
-  ASSERT_NE(c, nullptr);
-  drain(20);
-  EXPECT_EQ(rx_.status.back().sensor_utime, 11000);
-  EXPECT_EQ(rx_.status.back().stale_estimates, stale_before) << "sample 11 was judged stale again";
-  // The operator's TRACK (the acknowledgement of the stale fault) is accepted and stays.
-  control_mode_t m{};
-  m.mode = control_mode_t::MODE_TRACK;
-  m.reason = "test: resume";
-  node_->publish(channels::CONTROL_MODE, m);
-  drain(20);
-  for (int k = 12; k <= 20; ++k) {
-    cable_state_t st{};
-    st.utime = k * 1000;
-    node_->publish(channels::CABLE_STATE, st);
-    ASSERT_NE(exchange(estimate(k * 1000)), nullptr);
-  }
-  drain(20);
-  EXPECT_EQ(rx_.status.back().mode, controller_status_t::MODE_TRACK) << rx_.status.back().mode_reason;
-  EXPECT_EQ(rx_.status.back().stale_estimates, stale_before);
 }
 
 }  // namespace

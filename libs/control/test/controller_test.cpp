@@ -191,30 +191,61 @@ TEST(Controller, InfeasibleKeepsTheLastFeasibleTensionsAndFreezesTheIntegrator) 
   EXPECT_EQ(out.integrator, Eigen::Vector3d::Zero());
 }
 
-TEST(Controller, LostEstimateLatchesHoldUntilTrackIsRequested) {
-  Controller c(loadDefault());
+TEST(Controller, FaultStopComesToRestSmoothlyWithTautCablesAndIsLatched) {
+  // Closed loop on the ideal physics with the true state as feedback; a fault stop at
+  // t = 1.5 s, the fastest part of the circle (~0.25 m/s).
+  const config::LcdrConfig config = loadDefault();
+  physics::PlatformSim sim(config, config::CableModel::kIdeal);
+  sim.reset(kStart, physics::InitialTensions::kStatic);
+  Controller c(config);
+  const trajectory::PiecewisePolynomial circle = paperCircle();
+  ASSERT_EQ(c.setTrajectory(circle, 0, 3), "");
+  double max_setpoint_step_m = 0.0, min_tension_n = 1e9;
+  Eigen::Vector3d previous = kStart;
+  Eigen::Vector3d p_at_stop = Eigen::Vector3d::Zero();
+  for (int k = 0; k <= 3000; ++k) {
+    const std::int64_t utime = k * 1000;
+    if (k == 1500) {
+      c.stop("POSE_ESTIMATE LOST", true);
+      p_at_stop = sim.truth().p_OM;
+    }
+    const Output& out = c.step(fromTruth(sim, utime));
+    if (k > 0) max_setpoint_step_m = std::max(max_setpoint_step_m, (out.p_desired - previous).norm());
+    previous = out.p_desired;
+    if (k >= 1500) min_tension_n = std::min(min_tension_n, sim.truth().cable_tension_n.minCoeff());
+    sim.setCommand(toCommand(out));
+    sim.step();
+  }
+  // No jump: the setpoint moves at most the path speed times one step (0.25 m/s * 1 ms).
+  EXPECT_LT(max_setpoint_step_m, 0.35e-3);
+  EXPECT_EQ(c.mode(), Mode::kHold);
+  EXPECT_TRUE(c.faultLatched());
+  EXPECT_LT(sim.truth().v_OM.norm(), 1e-4);                    // at rest
+  EXPECT_LT((sim.truth().p_OM - p_at_stop).norm(), 0.02);      // within a braking distance
+  EXPECT_GE(min_tension_n, config.limits.t_min_n - 1.0);       // taut all the way
+  // A new trajectory does not leave a fault stop; an explicit TRACK acknowledges it and holds.
+  EXPECT_NE(c.setTrajectory(circle, 3'000'000, 4).find("fault stop latched"), std::string::npos);
+  const Eigen::Vector3d rest = c.setpoint().p_OM;
+  c.requestMode(Mode::kTrack, "operator");
+  EXPECT_FALSE(c.faultLatched());
+  EXPECT_EQ(c.step(fromTruth(sim, 3'001'000)).p_desired, rest);   // the expired circle is not resumed
+}
+
+TEST(Controller, AResumeNeverJumps) {
+  const config::LcdrConfig config = loadDefault();
+  Controller c(config);
   Estimate e;
   e.p_OM = kStart;
+  c.step(e);   // holds kStart
+  // The paper circle started 2 s ago would put the setpoint ~0.14 m away: refused.
+  e.sensor_utime = 2'000'000;
   c.step(e);
-  c.setTrajectory(paperCircle(), 0, 3);
-  EXPECT_EQ(c.mode(), Mode::kTrack);
-  e.sensor_utime = 1000;
-  e.healthy = false;
-  e.p_OM = Eigen::Vector3d(1, 2, 3);   // garbage from a lost estimator must not be used
-  const Output& out = c.step(e);
-  EXPECT_EQ(out.mode, Mode::kHold);
-  EXPECT_TRUE(c.faultLatched());
-  EXPECT_EQ(out.p_desired, kStart);
-  EXPECT_EQ(out.p_estimated, kStart);
-  EXPECT_NE(out.mode_reason.find("LOST"), std::string::npos);
-  // A new trajectory does not leave a fault HOLD ...
-  c.setTrajectory(paperCircle(), 0, 4);
+  const std::string why = c.setTrajectory(paperCircle(), 0, 5);
+  EXPECT_NE(why.find("mm from the current one"), std::string::npos) << why;
   EXPECT_EQ(c.mode(), Mode::kHold);
-  // ... an explicit TRACK does.
-  c.requestMode(Mode::kTrack, "operator");
+  // The same circle starting now begins at the setpoint: accepted.
+  EXPECT_EQ(c.setTrajectory(paperCircle(), 2'000'000, 6), "");
   EXPECT_EQ(c.mode(), Mode::kTrack);
-  EXPECT_FALSE(c.faultLatched());
-  EXPECT_EQ(c.staleSteps(), 1);
 }
 
 TEST(Controller, DisabledCommandsNoTension) {

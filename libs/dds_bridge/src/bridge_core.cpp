@@ -22,8 +22,6 @@ std::string num(double v) {
 
 Eigen::Vector3d vec(const double (&a)[3]) { return {a[0], a[1], a[2]}; }
 
-bool finite3(const double (&a)[3]) { return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]); }
-
 const char* modeName(int mode) {
   switch (mode) {
     case control_mode_t::MODE_DISABLED: return "DISABLED";
@@ -66,10 +64,9 @@ BridgeCore::BridgeCore(const config::LcdrConfig& config, lcmio::Node& node, Outp
 // ---- LCM inputs: validated, the last good one kept with its arrival time -------------------
 
 void BridgeCore::onPose(const pose_estimate_t& msg) {
-  if (!finite3(msg.position_m) || !finite3(msg.velocity_mps) || msg.health < pose_estimate_t::HEALTH_OK ||
-      msg.health > pose_estimate_t::HEALTH_LOST) {
+  if (std::string why = contract::validatePoseEstimate(msg, bounds_); !why.empty()) {
     ++rejected_msgs_;
-    node_.setError("POSE_ESTIMATE rejected: non-finite position/velocity or unknown health");
+    node_.setError(why);
     return;
   }
   pose_ = msg;
@@ -77,10 +74,9 @@ void BridgeCore::onPose(const pose_estimate_t& msg) {
 }
 
 void BridgeCore::onControllerStatus(const controller_status_t& msg) {
-  if (!finite3(msg.desired_position_m) || !finite3(msg.tracking_error_m) || !std::isfinite(msg.min_tension_n) ||
-      !std::isfinite(msg.max_tension_n) || msg.mode < 0 || msg.mode > 2) {
+  if (std::string why = contract::validateControllerStatus(msg, bounds_); !why.empty()) {
     ++rejected_msgs_;
-    node_.setError("CONTROLLER_STATUS rejected: non-finite position/error/tension or unknown mode");
+    node_.setError(why);
     return;
   }
   status_ = msg;
@@ -102,10 +98,9 @@ void BridgeCore::onControllerStatus(const controller_status_t& msg) {
 }
 
 void BridgeCore::onPlannerStatus(const planner_status_t& msg) {
-  if (msg.status < planner_status_t::STATUS_IDLE || msg.status > planner_status_t::STATUS_COMPLETED ||
-      !std::isfinite(msg.progress)) {
+  if (std::string why = contract::validatePlannerStatus(msg); !why.empty()) {
     ++rejected_msgs_;
-    node_.setError("PLANNER_STATUS rejected: unknown status or non-finite progress");
+    node_.setError(why);
     return;
   }
   planner_ = msg;
@@ -123,10 +118,9 @@ void BridgeCore::onPlannerStatus(const planner_status_t& msg) {
 }
 
 void BridgeCore::onHeartbeat(const heartbeat_t& msg) {
-  if (msg.name.empty() || msg.name.size() > kMaxTextLength || msg.state < heartbeat_t::STATE_STARTING ||
-      msg.state > heartbeat_t::STATE_STOPPING) {
+  if (std::string why = contract::validateHeartbeat(msg); !why.empty()) {
     ++rejected_msgs_;
-    node_.setError("HEARTBEAT rejected: empty or long name, or unknown state");
+    node_.setError(why);
     return;
   }
   if (processes_.size() >= 256 && processes_.count(msg.name) == 0) {

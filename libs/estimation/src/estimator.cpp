@@ -113,6 +113,7 @@ Estimator::~Estimator() = default;
 void Estimator::reset() {
   filter_.reset();
   has_fix_ = false;
+  lost_streak_ = 0;
   has_sample_ = false;
   last_utime_ = 0;
   last_fix_utime_ = 0;
@@ -301,7 +302,12 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   }
 
   // 2. Initial guess.
-  if (has_fix_ && static_cast<double>(utime - last_fix_utime_) * 1e-6 > kMaxFilterGapS) filter_.reset();
+  if (has_fix_ && (static_cast<double>(utime - last_fix_utime_) * 1e-6 > kMaxFilterGapS ||
+                   lost_streak_ >= kReacquireAfterLost)) {
+    filter_.reset();
+    has_fix_ = false;   // start over from the closed form
+    lost_streak_ = 0;
+  }
   if (filter_.initialised()) filter_.predict(utime);
   Eigen::Vector3d guess = workspace_centre_;
   bool tracking = false;
@@ -369,9 +375,11 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
     out_.health = a.excluded >= 0 ? Health::kDegraded : Health::kOk;
     has_fix_ = true;
     last_fix_utime_ = utime;
+    lost_streak_ = 0;
     last_excluded_ = unusable == 0 ? a.excluded : -1;
   }
   if (!ok || !out_.v_OM.allFinite() || !out_.cov_v_OM.allFinite()) {
+    if (unusable <= 1) ++lost_streak_;
     out_.health = Health::kLost;
     out_.excluded_winch = -1;
     out_.p_OM = last_p_OM_;

@@ -40,33 +40,13 @@ EstimatorNode::EstimatorNode(const config::LcdrConfig& config, lcmio::Node& node
       estimates_(node.counters()["estimates"]),
       rejected_(node.counters()["rejected_msgs"]),
       degraded_(node.counters()["degraded"]),
-      lost_(node.counters()["lost"]) {
+      lost_(node.counters()["lost"]),
+      bad_readings_(node.counters()["bad_readings"]),
+      bounds_(contract::boundsFor(config)),
+      clock_(contract::sensorClock()) {
   msg_.num_winches = static_cast<std::int16_t>(estimator_.model().numWinches());
   msg_.residual_m.assign(static_cast<std::size_t>(msg_.num_winches), 0.0);
   node_.subscribe<cable_state_t>(channels::CABLE_STATE, [this](const cable_state_t& m) { onCableState(m); });
-}
-
-std::string EstimatorNode::validateCableState(const cable_state_t& msg, int num_winches) {
-  if (msg.num_winches != num_winches) {
-    return rejection("num_winches = " + std::to_string(msg.num_winches) + ", the robot has " +
-                     std::to_string(num_winches));
-  }
-  for (const std::string& why :
-       {sizeProblem("length_m", msg.length_m, num_winches), sizeProblem("speed_mps", msg.speed_mps, num_winches),
-        sizeProblem("tension_n", msg.tension_n, num_winches), sizeProblem("fault", msg.fault, num_winches),
-        sizeProblem("drive_state", msg.drive_state, num_winches)}) {
-    if (!why.empty()) return why;
-  }
-  for (std::size_t w = 0; w < msg.length_m.size(); ++w) {
-    if (!(std::isfinite(msg.length_m[w]) && msg.length_m[w] > 0.0)) {
-      return valueProblem("length_m", w, msg.length_m[w], "finite and > 0");
-    }
-    if (!std::isfinite(msg.speed_mps[w])) return valueProblem("speed_mps", w, msg.speed_mps[w], "finite");
-    if (!(std::isfinite(msg.tension_n[w]) && msg.tension_n[w] >= 0.0)) {
-      return valueProblem("tension_n", w, msg.tension_n[w], "finite and >= 0");
-    }
-  }
-  return "";
 }
 
 void EstimatorNode::toMessage(const Estimate& e, pose_estimate_t& msg) {
@@ -88,16 +68,29 @@ void EstimatorNode::toMessage(const Estimate& e, pose_estimate_t& msg) {
 
 void EstimatorNode::onCableState(const cable_state_t& msg) {
   const int n_w = estimator_.model().numWinches();
-  const std::string why = validateCableState(msg, n_w);
-  if (!why.empty()) {
+  const contract::CableStateCheck check = contract::checkCableState(msg, bounds_);
+  if (!check.ok()) {
     ++rejected_;
-    node_.setError(why);
+    node_.setError(check.error);
+    return;
+  }
+  const contract::SampleClock::Verdict verdict = clock_.offer(msg.utime, msg.seq);
+  if (verdict == contract::SampleClock::Verdict::kRejected) {
+    ++rejected_;
+    node_.setError("CABLE_STATE rejected: utime " + std::to_string(msg.utime) +
+                   " is out of line with the sensor clock (" + std::to_string(clock_.now()) + ")");
+    return;
+  }
+  if (verdict == contract::SampleClock::Verdict::kRepeat && estimates_ > 0) {
+    node_.publish(channels::POSE_ESTIMATE, msg_);   // a re-sent sample: the same answer
     return;
   }
   last_utime_ = msg.utime;
-  std::uint32_t invalid = 0;
-  for (int w = 0; w < n_w; ++w) {
-    if (msg.fault[static_cast<std::size_t>(w)] & cable_state_t::FAULT_ENCODER) invalid |= 1u << w;
+  // A bad reading excludes its winch (DEGRADED), never the whole sample.
+  const std::uint32_t invalid = check.bad_winches;
+  if (invalid != 0) {
+    ++bad_readings_;
+    node_.setError("CABLE_STATE " + check.winch_problem + ": winch excluded");
   }
   const Eigen::Map<const Eigen::VectorXd> lengths(msg.length_m.data(), n_w);
   const Eigen::Map<const Eigen::VectorXd> tensions(msg.tension_n.data(), n_w);

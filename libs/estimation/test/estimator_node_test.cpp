@@ -77,14 +77,9 @@ TEST_F(EstimatorNodeTest, AnswersEverySampleWithItsSensorTime) {
   EXPECT_EQ(node_.state(), heartbeat_t::STATE_RUNNING);
 }
 
-TEST_F(EstimatorNodeTest, BadSamplesAreRejectedCountedAndUnanswered) {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
+TEST_F(EstimatorNodeTest, MalformedSamplesAreRejectedCountedAndUnanswered) {
   cable_state_t m = cableState(model_, Eigen::Vector3d(0, 0, -0.4), 1000);
   cable_state_t bad = m;
-  bad.length_m[3] = nan;
-  send(bad);
-  EXPECT_NE(node_.lastError().find("length_m[3]"), std::string::npos) << node_.lastError();
-  bad = m;
   bad.num_winches = 5;
   bad.length_m.resize(5);
   bad.speed_mps.resize(5);
@@ -94,16 +89,48 @@ TEST_F(EstimatorNodeTest, BadSamplesAreRejectedCountedAndUnanswered) {
   send(bad);
   EXPECT_NE(node_.lastError().find("num_winches"), std::string::npos) << node_.lastError();
   bad = m;
-  bad.tension_n[0] = -1.0;
-  send(bad);
-  bad = m;
-  bad.length_m[0] = 0.0;
+  bad.drive_state[2] = 99;
   send(bad);
   EXPECT_TRUE(estimates_.empty());
-  EXPECT_EQ(node_.counters().value("rejected_msgs"), 4);
+  EXPECT_EQ(node_.counters().value("rejected_msgs"), 2);
   send(m);   // still alive
   ASSERT_EQ(estimates_.size(), 1u);
   EXPECT_EQ(estimates_[0].sensor_utime, 1000);
+  // A sample far from the sensor clock is not adopted as the clock.
+  cable_state_t future = cableState(model_, Eigen::Vector3d(0, 0, -0.4), 1'500'000'000'000'000'000);
+  send(future);
+  EXPECT_EQ(estimates_.size(), 1u);
+  EXPECT_EQ(node_.counters().value("rejected_msgs"), 3);
+  cable_state_t next = cableState(model_, Eigen::Vector3d(0, 0, -0.4), 2000);
+  send(next);
+  ASSERT_EQ(estimates_.size(), 2u);
+  EXPECT_EQ(estimates_[1].sensor_utime, 2000);
+}
+
+// One policy for a bad reading, whatever is wrong with it: that winch is excluded and the
+// estimate is DEGRADED; the sample is never dropped.
+TEST_F(EstimatorNodeTest, ABadReadingExcludesItsWinch) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::int64_t utime = 1000;
+  const auto variants = {0, 1, 2, 3};
+  for (int variant : variants) {
+    cable_state_t m = cableState(model_, Eigen::Vector3d(0.01, 0.0, -0.4), utime);
+    switch (variant) {
+      case 0: m.length_m[3] = nan; break;
+      case 1: m.length_m[3] = 0.0; break;
+      case 2: m.tension_n[3] = -1.0; break;
+      case 3: m.speed_mps[3] = std::numeric_limits<double>::infinity(); break;
+    }
+    send(m);
+    ASSERT_EQ(estimates_.size(), static_cast<std::size_t>(variant + 1)) << "variant " << variant;
+    EXPECT_EQ(estimates_.back().health, pose_estimate_t::HEALTH_DEGRADED) << "variant " << variant;
+    EXPECT_EQ(estimates_.back().excluded_winch, 3) << "variant " << variant;
+    EXPECT_NEAR(estimates_.back().position_m[0], 0.01, 1e-9);
+    EXPECT_NE(node_.lastError().find("winch 4"), std::string::npos) << node_.lastError();
+    utime += 1000;
+  }
+  EXPECT_EQ(node_.counters().value("bad_readings"), 4);
+  EXPECT_EQ(node_.counters().value("rejected_msgs"), 0);
 }
 
 TEST_F(EstimatorNodeTest, EncoderFaultBitExcludesThatWinch) {
@@ -126,26 +153,6 @@ TEST_F(EstimatorNodeTest, EncoderFaultBitExcludesThatWinch) {
   EXPECT_EQ(node_.counters().value("lost"), 1);
   EXPECT_EQ(node_.state(), heartbeat_t::STATE_FAULT);
   EXPECT_NEAR(estimates_[1].position_m[0], 0.02, 1e-9);   // the last good one
-}
-
-TEST(EstimatorNode, ValidationNamesTheProblem) {
-  const auto config = config::loadConfig(LCDR_DEFAULT_CONFIG);
-  const model::RobotModel model(config.robot);
-  const cable_state_t good = cableState(model, Eigen::Vector3d(0, 0, -0.4), 0);
-  EXPECT_EQ(EstimatorNode::validateCableState(good, 6), "");
-  cable_state_t m = good;
-  m.drive_state.pop_back();
-  EXPECT_NE(EstimatorNode::validateCableState(m, 6).find("drive_state"), std::string::npos);
-  m = good;
-  m.speed_mps[2] = std::numeric_limits<double>::infinity();
-  EXPECT_NE(EstimatorNode::validateCableState(m, 6).find("speed_mps[2]"), std::string::npos);
-  m = good;
-  m.tension_n[5] = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_NE(EstimatorNode::validateCableState(m, 6).find("tension_n[5]"), std::string::npos);
-  m = good;
-  m.length_m[1] = -0.3;
-  EXPECT_NE(EstimatorNode::validateCableState(m, 6).find("length_m[1]"), std::string::npos);
-  EXPECT_NE(EstimatorNode::validateCableState(good, 5).find("num_winches"), std::string::npos);
 }
 
 }  // namespace

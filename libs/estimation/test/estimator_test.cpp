@@ -675,6 +675,33 @@ TEST(Estimator, TimeGoingBackwardsRestarts) {
   EXPECT_LE((e.p_OM - Eigen::Vector3d(0, 0, -0.4)).norm(), 20e-6);
 }
 
+// A stalled estimator (SIGSTOP, a restart) finds the platform elsewhere, moving fast and
+// with the elastic platform's tensions: it must re-acquire at once, not stay LOST
+// refining from a prediction that no longer means anything.
+TEST(Estimator, ReacquiresAtOnceAfterAGap) {
+  const auto c = defaultConfig();
+  Encoders enc(c, 0.0, 9);
+  Estimator est(c);
+  Eigen::Vector3d p(0.0, 0.0, -0.4);
+  std::int64_t utime = 0;
+  for (int i = 0; i < 100; ++i, utime += kPeriodUs) {
+    p.x() += 0.0002;   // 0.2 m/s along x
+    est.update(utime, enc.read(p), zeros6());
+  }
+  std::mt19937_64 rng(21);
+  for (int trial = 0; trial < 50; ++trial) {
+    // 200 ms without samples; the platform is now somewhere else in the box.
+    utime += 200'000;
+    p = randomWorkspacePoint(c, rng);
+    for (int i = 0; i < 5; ++i, utime += kPeriodUs) {
+      p.y() -= 0.0003;   // and moving the other way
+      const Estimate& e = est.update(utime, enc.read(p), zeros6());
+      ASSERT_NE(e.health, Health::kLost) << "trial " << trial << ", sample " << i;
+      ASSERT_LE((e.p_OM - p).norm(), 30e-6) << "trial " << trial << ", sample " << i;
+    }
+  }
+}
+
 TEST(Estimator, RejectsUnusableSettings) {
   auto c = defaultConfig();
   c.robot.winches[1].encoder_counts_per_rev = 0;

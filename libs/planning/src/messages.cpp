@@ -64,55 +64,17 @@ mission_request_t toMessage(const MissionRequest& r) {
   return msg;
 }
 
-std::string fromMessage(const pose_estimate_t& msg, int expected_winches, PoseInput& out) {
-  if (msg.sensor_utime < 0) return "POSE_ESTIMATE sensor_utime must be >= 0, got " + std::to_string(msg.sensor_utime);
-  const Eigen::Vector3d p = vector3(msg.position_m);
-  const Eigen::Vector3d v = vector3(msg.velocity_mps);
-  if (!p.allFinite() || !v.allFinite()) return "POSE_ESTIMATE position or velocity is not finite";
-  if (msg.health < pose_estimate_t::HEALTH_OK || msg.health > pose_estimate_t::HEALTH_LOST) {
-    return "POSE_ESTIMATE health " + std::to_string(static_cast<int>(msg.health)) + " is unknown";
-  }
-  if (msg.num_winches != expected_winches || msg.residual_m.size() != static_cast<std::size_t>(expected_winches)) {
-    return "POSE_ESTIMATE num_winches = " + std::to_string(msg.num_winches) + ", expected " +
-           std::to_string(expected_winches);
-  }
-  if (msg.excluded_winch < -1 || msg.excluded_winch >= expected_winches) {
-    return "POSE_ESTIMATE excluded_winch = " + std::to_string(static_cast<int>(msg.excluded_winch)) +
-           " is not -1 or a winch index";
-  }
+std::string fromMessage(const pose_estimate_t& msg, const contract::Bounds& bounds, PoseInput& out) {
+  const std::string why = contract::validatePoseEstimate(msg, bounds);
+  if (!why.empty()) return why;
   out.sensor_utime = msg.sensor_utime;
-  out.p_OM = p;
+  out.p_OM = vector3(msg.position_m);
   out.position_valid = msg.health != pose_estimate_t::HEALTH_LOST;
   return {};
 }
 
 trajectory_t toMessage(const ActiveTrajectory& a, std::int64_t utime) {
-  trajectory_t msg{};
-  msg.utime = utime;
-  msg.trajectory_id = a.trajectory_id;
-  msg.start_utime = a.start_utime;
-  msg.num_segments = static_cast<std::int16_t>(a.path.numSegments());
-  msg.segments.resize(a.path.numSegments());
-  for (std::size_t k = 0; k < a.path.numSegments(); ++k) {
-    const trajectory::Segment& seg = a.path.segments()[k];
-    trajectory_segment_t& out = msg.segments[k];
-    out.duration_s = seg.duration_s;
-    for (int j = 0; j < 3; ++j) {
-      for (int i = 0; i < 6; ++i) out.coeffs[j][i] = seg.coeffs[j][i];
-    }
-  }
-  return msg;
-}
-
-trajectory::PiecewisePolynomial fromMessage(const trajectory_t& msg) {
-  std::vector<trajectory::Segment> segments(msg.segments.size());
-  for (std::size_t k = 0; k < msg.segments.size(); ++k) {
-    segments[k].duration_s = msg.segments[k].duration_s;
-    for (int j = 0; j < 3; ++j) {
-      for (int i = 0; i < 6; ++i) segments[k].coeffs[j][i] = msg.segments[k].coeffs[j][i];
-    }
-  }
-  return trajectory::PiecewisePolynomial(std::move(segments));
+  return contract::trajectoryToMessage(a.path, a.trajectory_id, a.start_utime, utime);
 }
 
 }  // namespace lcdr::planning

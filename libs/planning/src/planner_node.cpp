@@ -26,6 +26,32 @@ PlannerNode::PlannerNode(const config::LcdrConfig& config, lcmio::Node& node, co
   node_.subscribe<mission_request_t>(channels::MISSION_REQUEST,
                                      [this](const mission_request_t& m) { onRequest(m); });
   node_.subscribe<pose_estimate_t>(channels::POSE_ESTIMATE, [this](const pose_estimate_t& m) { onPose(m); });
+  node_.subscribe<controller_status_t>(channels::CONTROLLER_STATUS,
+                                       [this](const controller_status_t& m) { onControllerStatus(m); });
+}
+
+void PlannerNode::onControllerStatus(const controller_status_t& msg) {
+  const std::string why = contract::validateControllerStatus(msg, bounds_);
+  if (!why.empty()) {
+    ++rejected_msgs_;
+    node_.setError(why);
+    return;
+  }
+  have_controller_ = true;
+  controller_mode_ = msg.mode;
+  controller_fault_ = msg.fault_latched;
+  controller_reason_ = contract::printableText(msg.mode_reason);
+  const ActiveTrajectory* a = planner_.active();
+  if (a == nullptr || !planner_.running()) return;
+  if (msg.mode == controller_status_t::MODE_TRACK && msg.trajectory_id == a->trajectory_id) {
+    followed_id_ = a->trajectory_id;
+  } else if (msg.sensor_utime >= a->start_utime && abandoned_id_ != a->trajectory_id &&
+             (followed_id_ == a->trajectory_id || msg.sensor_utime - a->start_utime > kTakeOverUs)) {
+    // Tracked and then left, or never taken up although it has started.
+    abandoned_id_ = a->trajectory_id;
+    abandoned_reason_ = "not completed: the controller stopped following trajectory " +
+                        std::to_string(a->trajectory_id) + " (" + controller_reason_ + ")";
+  }
 }
 
 void PlannerNode::spinOnce(int timeout_ms) {
@@ -64,10 +90,18 @@ void PlannerNode::onRequest(const mission_request_t& msg) {
 
 void PlannerNode::onPose(const pose_estimate_t& msg) {
   PoseInput in;
-  const std::string invalid = fromMessage(msg, static_cast<int>(config_.robot.winches.size()), in);
+  const std::string invalid = fromMessage(msg, bounds_, in);
   if (!invalid.empty()) {
     ++rejected_msgs_;
     node_.setError(invalid);
+    return;
+  }
+  // A far jump of the sensor clock is never adopted from one message (a restarted chain is
+  // followed once its estimates come steadily: SampleClock).
+  if (clock_.offer(in.sensor_utime, msg.seq) == contract::SampleClock::Verdict::kRejected) {
+    ++rejected_msgs_;
+    node_.setError("POSE_ESTIMATE rejected: sensor_utime " + std::to_string(in.sensor_utime) +
+                   " is out of line with the sensor clock (" + std::to_string(clock_.now()) + ")");
     return;
   }
   const std::int64_t before_utime = planner_.now_utime();
@@ -127,6 +161,12 @@ void PlannerNode::answer(const mission_request_t& msg) {
     refuse(stale);
     return;
   }
+  if (have_controller_ && request.kind != MissionKind::kStop &&
+      (controller_fault_ || controller_mode_ == controller_status_t::MODE_DISABLED)) {
+    refuse(std::string("the controller is ") + (controller_fault_ ? "in a fault stop" : "DISABLED") + " (" +
+           controller_reason_ + "): acknowledge with CONTROL_MODE TRACK (lcdr-mission mode track) first");
+    return;
+  }
   Plan plan = planner_.plan(request);
   if (!plan.accepted) {
     refuse(plan.reason);
@@ -178,7 +218,12 @@ void PlannerNode::periodic() {
     }
   } else if (completed_id_ != a->trajectory_id) {
     completed_id_ = a->trajectory_id;
-    publishStatus(a->request_id, planner_status_t::STATUS_COMPLETED, "", a->trajectory_id, 1.0);
+    if (abandoned_id_ == a->trajectory_id) {
+      ++rejected_;
+      publishStatus(a->request_id, planner_status_t::STATUS_REJECTED, abandoned_reason_, a->trajectory_id, 1.0);
+    } else {
+      publishStatus(a->request_id, planner_status_t::STATUS_COMPLETED, "", a->trajectory_id, 1.0);
+    }
   }
 }
 

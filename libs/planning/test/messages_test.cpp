@@ -95,29 +95,33 @@ TEST(MissionMessages, InconsistentSizesAndUnknownKindsAreRejected) {
 }
 
 TEST(PoseMessages, ValidEstimatesPassAndBadOnesAreNamed) {
+  const contract::Bounds b = contract::boundsFor(test::defaultConfig());
   PoseInput in;
-  EXPECT_EQ(fromMessage(pose(123), 6, in), "");
+  EXPECT_EQ(fromMessage(pose(123), b, in), "");
   EXPECT_EQ(in.sensor_utime, 123);
   EXPECT_TRUE(in.position_valid);
   pose_estimate_t lost = pose(124);
   lost.health = pose_estimate_t::HEALTH_LOST;
-  EXPECT_EQ(fromMessage(lost, 6, in), "");
+  EXPECT_EQ(fromMessage(lost, b, in), "");
   EXPECT_FALSE(in.position_valid);
   pose_estimate_t bad = pose(125);
   bad.position_m[0] = std::nan("");
-  EXPECT_EQ(fromMessage(bad, 6, in), "POSE_ESTIMATE position or velocity is not finite");
+  EXPECT_TRUE(contains(fromMessage(bad, b, in), "position_m"));
   bad = pose(-1);
-  EXPECT_EQ(fromMessage(bad, 6, in), "POSE_ESTIMATE sensor_utime must be >= 0, got -1");
+  EXPECT_TRUE(contains(fromMessage(bad, b, in), "sensor_utime is negative"));
   bad = pose(126);
   bad.health = 7;
-  EXPECT_EQ(fromMessage(bad, 6, in), "POSE_ESTIMATE health 7 is unknown");
+  EXPECT_TRUE(contains(fromMessage(bad, b, in), "unknown health 7"));
   bad = pose(127);
   bad.num_winches = 5;
   bad.residual_m.resize(5);
-  EXPECT_EQ(fromMessage(bad, 6, in), "POSE_ESTIMATE num_winches = 5, expected 6");
+  EXPECT_TRUE(contains(fromMessage(bad, b, in), "num_winches = 5"));
   bad = pose(128);
   bad.excluded_winch = 6;
-  EXPECT_TRUE(contains(fromMessage(bad, 6, in), "excluded_winch = 6"));
+  EXPECT_TRUE(contains(fromMessage(bad, b, in), "excluded_winch = 6"));
+  bad = pose(129);
+  bad.position_m[0] = 1e9;   // well formed, not this robot
+  EXPECT_TRUE(contains(fromMessage(bad, b, in), "outside the workspace box"));
 }
 
 TEST(TrajectoryMessages, RoundTripIsBitExact) {
@@ -134,8 +138,8 @@ TEST(TrajectoryMessages, RoundTripIsBitExact) {
   ASSERT_GT(msg.encode(buf.data(), 0, static_cast<int>(buf.size())), 0);
   trajectory_t decoded{};
   ASSERT_GT(decoded.decode(buf.data(), 0, static_cast<int>(buf.size())), 0);
-  const trajectory::PiecewisePolynomial back = fromMessage(decoded);
-  EXPECT_EQ(back.validate(), "");
+  trajectory::PiecewisePolynomial back;
+  EXPECT_EQ(contract::trajectoryFromMessage(decoded, contract::boundsFor(test::defaultConfig()), back), "");
   ASSERT_EQ(back.numSegments(), a.path.numSegments());
   for (std::size_t k = 0; k < back.numSegments(); ++k) {
     EXPECT_EQ(back.segments()[k].duration_s, a.path.segments()[k].duration_s);

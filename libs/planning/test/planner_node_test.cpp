@@ -15,6 +15,7 @@
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/planning/messages.h"
 #include "lcdr/trajectory_t.hpp"
+#include "lcdr/controller_status_t.hpp"
 #include "test_helpers.h"
 
 namespace lcdr::planning {
@@ -94,7 +95,8 @@ TEST_F(PlannerNodeTest, AcceptedCirclePublishesTheTrajectoryThenTheAnswer) {
   EXPECT_EQ(t.start_utime, kT0_us + kStartLead_us);
   EXPECT_EQ(t.utime, kT0_us);
   EXPECT_EQ(t.num_segments, 500);
-  EXPECT_EQ(fromMessage(t).validate(), "");
+  trajectory::PiecewisePolynomial path;
+  EXPECT_EQ(contract::trajectoryFromMessage(t, contract::boundsFor(test::defaultConfig()), path), "");
   EXPECT_EQ(node_.counters().value("requests"), 1);
   EXPECT_EQ(node_.counters().value("accepted"), 1);
 }
@@ -132,6 +134,52 @@ TEST_F(PlannerNodeTest, ReportsActiveAtTenHertzCompletedOnceAndRepublishesAtOneH
   // The first publication, then one per second of sensor time (also after it has ended).
   EXPECT_EQ(trajectories_.size(), 7u);
   for (const auto& t : trajectories_) EXPECT_EQ(t.trajectory_id, id);
+}
+
+// What the controller does with the plan decides its outcome: a trajectory it stops following
+// is "not completed" (REJECTED with the controller's reason), never COMPLETED; while it is in a
+// fault stop, missions are refused.
+TEST_F(PlannerNodeTest, ATrajectoryTheControllerAbandonedIsNotCompleted) {
+  PlannerNode planner(config_, node_, {});
+  const auto status = [this](std::int64_t utime, std::int8_t mode, std::int64_t trajectory_id, bool fault,
+                             const std::string& reason) {
+    controller_status_t c{};
+    c.utime = c.sensor_utime = utime;
+    c.mode = mode;
+    c.trajectory_id = trajectory_id;
+    c.fault_latched = fault;
+    c.mode_reason = reason;
+    c.desired_position_m[2] = c.estimated_position_m[2] = -0.4;
+    c.min_tension_n = 20.0;
+    c.max_tension_n = 40.0;
+    node_.publish(channels::CONTROLLER_STATUS, c);
+  };
+  pose(kT0_us);
+  status(kT0_us, controller_status_t::MODE_HOLD, 0, false, "start-up");
+  spin(planner);
+  request(test::circle(8));
+  spin(planner);
+  ASSERT_EQ(trajectories_.size(), 1u);
+  const std::int64_t id = trajectories_[0].trajectory_id;
+  for (std::int64_t t = kT0_us + 10000; t <= kT0_us + 6000000; t += 10000) {
+    pose(t);
+    const bool faulted = t > kT0_us + 2000000;   // a fault stop 2 s into the circle
+    status(t, faulted ? controller_status_t::MODE_HOLD : controller_status_t::MODE_TRACK, faulted ? 0 : id, faulted,
+           faulted ? "POSE_ESTIMATE LOST, and no usable cable lengths: fault stop" : "tracking");
+    spin(planner);
+  }
+  EXPECT_TRUE(withStatus(planner_status_t::STATUS_COMPLETED).empty());
+  const auto rejected = withStatus(planner_status_t::STATUS_REJECTED);
+  ASSERT_EQ(rejected.size(), 1u);
+  EXPECT_EQ(rejected[0].request_id, 8);
+  EXPECT_TRUE(contains(rejected[0].reason, "not completed")) << rejected[0].reason;
+  EXPECT_TRUE(contains(rejected[0].reason, "fault stop")) << rejected[0].reason;
+  // A new mission while the fault stop holds is refused with what to do.
+  request(test::circle(9));
+  spin(planner);
+  ASSERT_EQ(statuses_.back().request_id, 9);
+  EXPECT_EQ(statuses_.back().status, planner_status_t::STATUS_REJECTED);
+  EXPECT_TRUE(contains(statuses_.back().reason, "mode track")) << statuses_.back().reason;
 }
 
 TEST_F(PlannerNodeTest, BadRequestsAreRejectedWithAReasonAndCounted) {

@@ -108,7 +108,8 @@ TEST_F(PlannerProcessTest, AcceptsTheCirclePublishesItsTrajectoryAndReportsCompl
   EXPECT_EQ(t.num_segments, 500);
   EXPECT_GE(t.start_utime, before + kStartLead_us);   // a lead after the sensor clock it saw
   EXPECT_LE(t.start_utime, feeder.latest() + kStartLead_us);
-  EXPECT_EQ(fromMessage(t).validate(), "");
+  trajectory::PiecewisePolynomial path;
+  EXPECT_EQ(contract::trajectoryFromMessage(t, contract::boundsFor(test::defaultConfig()), path), "");
 
   // ACTIVE reports, then COMPLETED once.
   const auto completed = [&] {

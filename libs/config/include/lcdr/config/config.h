@@ -66,13 +66,17 @@ struct ControlConfig {
   Eigen::Vector3d kd = Eigen::Vector3d::Zero();   ///< [1/s]
   Eigen::Vector3d ki = Eigen::Vector3d::Zero();   ///< [1/s^3]
   double integrator_limit_ms = 0.0;               ///< clamp of |int E dt| per axis [m s]
+  // Riding through a late, silent or LOST estimator (docs/architecture.md, "Safety chain").
+  double estimate_wait_ms = 0.0;      ///< wall time a sample waits for its estimate before own kinematics answer it
+  double fallback_max_s = 0.0;        ///< longest stretch on own kinematics before a fault stop
+  double extrapolate_max_ms = 0.0;    ///< no usable sample either: extrapolate this long, then a fault stop
+  double max_setpoint_jump_m = 0.0;   ///< a trajectory whose setpoint now is further from the current one is refused
 };
 
 struct RatesConfig {
   double control_rate_hz = 0.0;
   double physics_rate_hz = 0.0;
   double heartbeat_rate_hz = 0.0;
-  double estimate_stale_ms = 0.0;
   double command_watchdog_ms = 0.0;
 };
 

@@ -13,11 +13,21 @@
 // saturated or infeasible), and is clamped to control.integrator_limit_ms per axis.
 // On INFEASIBLE the last feasible tensions are kept and the status says so.
 //
-// Modes: DISABLED (zero tensions: the actuator layer brakes), HOLD (hold a point at rest:
-// the last good estimate when HOLD began), TRACK (follow the trajectory). A stale or
-// LOST estimate forces HOLD at the last good estimate, latched as a fault: it takes an
-// explicit TRACK request (CONTROL_MODE) to leave it. A new trajectory starts tracking
-// from an operator HOLD (not from a fault HOLD, nor from DISABLED).
+// Modes: DISABLED (zero tensions: the actuator layer stops), HOLD (come to rest and stay),
+// TRACK (follow the trajectory). The reference is always a trajectory: the mission's in
+// TRACK; in HOLD a stop (PiecewisePolynomial::stopFrom) that starts at the current setpoint
+// with its velocity and acceleration and ends at rest within limits.max_accel_mps2, so
+// entering HOLD never jumps and every cable stays within [t_min, t_max] as long as the
+// tension solve is feasible. A fault stop (stop(reason, true)) is latched: new trajectories are
+// refused (with the reason) until an explicit TRACK request acknowledges it. TRACK never
+// resumes an old trajectory: it holds the current setpoint at rest until a new trajectory
+// arrives, and a new trajectory is refused if its setpoint now is further than
+// control.max_setpoint_jump_m from the current one (the planner plans from the current
+// estimate, so a fresh path starts where the platform is). See docs/architecture.md.
+//
+// Feedback: each step gets a position and velocity from the node, tagged with where they
+// came from (the estimator, the controller's own kinematics of the sample, or an
+// extrapolation); the control law is the same, the source is reported.
 // Feedforward: winch cable speed and acceleration along the trajectory (from the
 // cable-length kinematics), so the actuator layer can compensate drum inertia.
 #pragma once
@@ -40,12 +50,21 @@ enum class SolveStatus : std::int8_t { kOk = 0, kSaturated = 1, kInfeasible = 2 
 
 const char* toString(Mode mode);
 
+/// Where the feedback of a step comes from.
+enum class Feedback : std::int8_t {
+  kEstimator = 0,     ///< POSE_ESTIMATE of this sample
+  kKinematics = 1,    ///< the controller's own closed-form kinematics of the sample (degraded)
+  kExtrapolated = 2,  ///< the last feedback moved on by its velocity (no usable sample)
+};
+const char* toString(Feedback feedback);
+
 /// A pose estimate as the controller uses it.
 struct Estimate {
   std::int64_t sensor_utime = 0;
   Eigen::Vector3d p_OM = Eigen::Vector3d::Zero();
   Eigen::Vector3d v_OM = Eigen::Vector3d::Zero();
-  bool healthy = true;   ///< false: LOST (DEGRADED counts as healthy: one winch excluded)
+  bool healthy = true;   ///< false: no usable position (hold the last good one at rest)
+  Feedback source = Feedback::kEstimator;
 };
 
 /// One control step's result, everything CABLE_CMD and CONTROLLER_STATUS carry.
@@ -53,6 +72,7 @@ struct Output {
   std::int64_t sensor_utime = 0;
   Mode mode = Mode::kHold;
   std::string mode_reason;
+  Feedback feedback = Feedback::kEstimator;
   std::int64_t trajectory_id = 0;
   Eigen::Vector3d p_desired = Eigen::Vector3d::Zero();
   Eigen::Vector3d p_estimated = Eigen::Vector3d::Zero();
@@ -73,14 +93,14 @@ class Controller {
   /// Throws std::invalid_argument if the robot is not one the tension solver handles.
   explicit Controller(const config::LcdrConfig& config);
 
-  /// A validated trajectory starting at start_utime (sensor clock).
-  void setTrajectory(const trajectory::PiecewisePolynomial& trajectory, std::int64_t start_utime,
-                     std::int64_t id);
+  /// A validated trajectory starting at start_utime (sensor clock). Returns "" if it is
+  /// now the reference, else why it was refused (fault latched, DISABLED, or a jump).
+  std::string setTrajectory(const trajectory::PiecewisePolynomial& trajectory, std::int64_t start_utime,
+                            std::int64_t id);
   /// An operator mode request (CONTROL_MODE); `reason` is reported.
   void requestMode(Mode mode, const std::string& reason);
-  /// Forces HOLD at the last good estimate because the estimate is stale (no estimate
-  /// within rates.estimate_stale_ms); latched.
-  void declareStale(const std::string& reason);
+  /// Comes to rest on a smooth path from the current setpoint (HOLD); `fault` latches it.
+  void stop(const std::string& reason, bool fault);
 
   /// One control step for `estimate` (Eq. 19, 22). Never throws.
   const Output& step(const Estimate& estimate);
@@ -90,11 +110,12 @@ class Controller {
   bool faultLatched() const { return fault_latched_; }
   bool hasGoodEstimate() const { return have_good_; }
   const Eigen::Vector3d& lastGoodPosition() const { return last_good_p_; }
-  std::int64_t staleSteps() const { return stale_steps_; }
+  /// The setpoint of the last step (position, velocity, acceleration), at rest before any.
+  const trajectory::Sample& setpoint() const { return setpoint_; }
 
  private:
-  void enterHold(const Eigen::Vector3d& point, const std::string& reason, bool fault);
   void feedforward(const trajectory::Sample& desired);
+  trajectory::Sample referenceAt(std::int64_t utime) const;
 
   config::LcdrConfig config_;
   model::RobotModel model_;
@@ -102,17 +123,17 @@ class Controller {
   Mode mode_ = Mode::kHold;
   std::string mode_reason_ = "start-up";
   bool fault_latched_ = false;
-  bool hold_pending_ = true;            // HOLD point not chosen yet (no estimate yet)
-  Eigen::Vector3d hold_point_ = Eigen::Vector3d::Zero();
-  std::optional<trajectory::PiecewisePolynomial> trajectory_;
-  std::int64_t trajectory_start_utime_ = 0;
-  std::int64_t trajectory_id_ = 0;
+  bool hold_pending_ = true;            // no setpoint yet (no estimate yet): hold the first one
+  trajectory::Sample setpoint_;         // the last step's desired state
+  // The reference: the mission's trajectory (TRACK) or a stop (HOLD); none: hold setpoint_.
+  std::optional<trajectory::PiecewisePolynomial> reference_;
+  std::int64_t reference_start_utime_ = 0;
+  std::int64_t trajectory_id_ = 0;      // the mission trajectory being tracked, 0 = none
   bool have_good_ = false;
   Eigen::Vector3d last_good_p_ = Eigen::Vector3d::Zero();
   std::int64_t last_utime_ = 0;
   bool have_last_utime_ = false;
   bool have_feasible_ = false;
-  std::int64_t stale_steps_ = 0;
   Eigen::Vector3d integrator_ = Eigen::Vector3d::Zero();
   // Workspace (allocated once).
   model::Matrix6Xd W_;

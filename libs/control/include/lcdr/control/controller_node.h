@@ -1,35 +1,46 @@
-// lcdr-controller's LCM side: POSE_ESTIMATE, TRAJECTORY, CONTROL_MODE and CABLE_STATE
-// in; CABLE_CMD, CONTROLLER_STATUS and HEARTBEAT out. Event-driven: one control step
-// per POSE_ESTIMATE, nothing between messages.
+// lcdr-controller's LCM side: POSE_ESTIMATE, TRAJECTORY, CONTROL_MODE and CABLE_STATE in;
+// CABLE_CMD, CONTROLLER_STATUS and HEARTBEAT out. Every sample (CABLE_STATE) is answered by
+// exactly one CABLE_CMD, and never a sample the actuator layer did not produce.
 //
-// Staleness is judged on the sensor clock, so it means the same in lockstep and in real
-// time: when CABLE_STATE samples keep coming but no POSE_ESTIMATE newer than
-// rates.estimate_stale_ms has arrived, the controller goes to HOLD at the last good
-// estimate (latched, reported) and answers each further CABLE_STATE with that HOLD
-// command, so the actuator layer keeps receiving valid setpoints.
+// Feedback, per sample k (docs/architecture.md, "Safety chain"):
+//   1. POSE_ESTIMATE of k arrives in time and is healthy: the control step uses it. Its
+//      offset from the controller's own kinematics of k (below) updates the bias estimate.
+//   2. The estimate of k is late (CABLE_STATE k+1 arrived first, or control.estimate_wait_ms
+//      of wall time passed), or LOST: the controller answers from its own closed-form forward
+//      kinematics of sample k (Eq. 10-11, the upper winches) plus the bias (which carries the
+//      estimator's stretch and tilt corrections), and the velocity from the measured cable
+//      speeds (least squares through the winch-length Jacobian). Reported as degraded
+//      ("own kinematics"); while it lasts, each sample is answered as it arrives. A healthy
+//      estimate of the newest sample ends it. Only the newest sample is answered: a backlog
+//      after a stall is skipped, never replayed.
+//   3. No usable kinematics either (a bad upper winch): the last feedback is extrapolated by
+//      its velocity for up to control.extrapolate_max_ms.
+//   Longer than control.fallback_max_s on 2, or past 3: a fault stop (Controller::stop),
+//   still closed on the best feedback there is.
+// Lockstep: a repeated CABLE_STATE (the simulator re-sends an unanswered one) is answered
+// again with the same command, so a lost CABLE_CMD costs one re-send period, not a timeout.
 //
-// Every input is validated; a bad message is rejected (counted, reported in HEARTBEAT
-// and CONTROLLER_STATUS), and the previous state stays.
+// Every input is checked by lcdr::contract (the same rules as every other reader); a bad
+// message is rejected (counted, reported in HEARTBEAT and CONTROLLER_STATUS), and the
+// previous state stays. Sample times go through a contract::SampleClock.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 
 #include "lcdr/cable_cmd_t.hpp"
 #include "lcdr/cable_state_t.hpp"
-#include "lcdr/controller_status_t.hpp"
 #include "lcdr/config/config.h"
+#include "lcdr/contract/messages.h"
 #include "lcdr/control/controller.h"
 #include "lcdr/control_mode_t.hpp"
+#include "lcdr/controller_status_t.hpp"
 #include "lcdr/lcmio/node.h"
 #include "lcdr/pose_estimate_t.hpp"
 #include "lcdr/trajectory_t.hpp"
 
 namespace lcdr::control {
-
-/// Converts and validates a TRAJECTORY; returns an error message, or "" and fills `out`.
-std::string parseTrajectory(const trajectory_t& msg, const config::LcdrConfig& config,
-                            trajectory::PiecewisePolynomial& out);
 
 class ControllerNode {
  public:
@@ -40,29 +51,74 @@ class ControllerNode {
 
   const Controller& controller() const { return controller_; }
 
-  // Message handlers (public for in-process tests).
+  // Message handlers (public for in-process tests and log replay).
   void onEstimate(const pose_estimate_t& msg);
   void onTrajectory(const trajectory_t& msg);
   void onMode(const control_mode_t& msg);
   void onCableState(const cable_state_t& msg);
+  /// Answers a pending sample whose estimate has waited control.estimate_wait_ms of
+  /// monotonic time `now_us` (run() calls it when it wakes).
+  void onTimer(std::int64_t now_us);
+  /// When onTimer next has something to do (monotonic us), or -1.
+  std::int64_t nextTimerUs() const;
+
+  /// Samples answered without their estimate (own kinematics or extrapolation), each once.
+  std::int64_t fallbackSteps() const { return fallback_steps_; }
 
  private:
+  struct Kinematics {
+    std::int64_t utime = -1;
+    bool ok = false;
+    Eigen::Vector3d p_OM = Eigen::Vector3d::Zero();
+    Eigen::Vector3d v_OM = Eigen::Vector3d::Zero();
+  };
   void publish(const Output& out);
+  void republish();
   void reject(const std::string& why);
+  Kinematics kinematicsOf(const cable_state_t& msg, std::uint32_t bad_winches);
+  const Kinematics* findKinematics(std::int64_t utime) const;
+  void answerWithoutEstimate(std::int64_t utime, const std::string& why);
+  void checkFallbackLimit(std::int64_t utime);
 
   config::LcdrConfig config_;
   lcmio::Node& node_;
   Controller controller_;
-  std::int64_t last_estimate_sensor_utime_ = 0;
-  bool have_estimate_ = false;
+  contract::Bounds bounds_;
+  model::RobotModel model_;
+  contract::SampleClock clock_;
+  std::int64_t wait_us_ = 0;
+  std::int64_t fallback_max_us_ = 0;
+  std::int64_t extrapolate_max_us_ = 0;
+  std::int64_t period_us_ = 1000;
+  // The newest sample and whether it has been answered.
+  std::int64_t newest_utime_ = -1;
+  std::int64_t newest_rx_mono_us_ = 0;
+  bool newest_answered_ = true;
   std::int64_t last_answered_utime_ = -1;
-  std::int64_t last_trajectory_id_ = 0;   // the trajectory already handed to the controller
-  std::int64_t stale_us_ = 0;
+  bool have_estimate_ = false;
+  // Fallback state.
+  bool in_fallback_ = false;
+  std::int64_t fallback_since_utime_ = 0;
+  std::string fallback_reason_;
+  Eigen::Vector3d bias_ = Eigen::Vector3d::Zero();   // estimate - own kinematics, low-passed
+  bool have_bias_ = false;
+  Eigen::Vector3d last_p_ = Eigen::Vector3d::Zero(), last_v_ = Eigen::Vector3d::Zero();
+  std::int64_t last_feedback_utime_ = -1;
+  std::array<Kinematics, 64> kinematics_{};   // the last samples' own kinematics, by utime
+  std::int64_t last_trajectory_id_ = 0;        // the trajectory already handed to the controller
+  std::int64_t fallback_steps_ = 0;
+  // Workspace.
+  Eigen::VectorXd lengths_;
+  Eigen::MatrixX3d J_;
   std::int64_t& rejected_;
   std::int64_t& steps_;
   std::int64_t& stale_;
+  std::int64_t& reanswered_;
+  std::int64_t& skipped_;
+  std::int64_t& refused_trajectories_;
   cable_cmd_t cmd_msg_{};
   controller_status_t status_msg_{};
+  bool have_cmd_ = false;
 };
 
 }  // namespace lcdr::control

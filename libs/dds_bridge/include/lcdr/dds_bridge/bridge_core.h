@@ -31,6 +31,7 @@
 #include <string>
 
 #include "lcdr/config/config.h"
+#include "lcdr/contract/messages.h"
 #include "lcdr/controller_status_t.hpp"
 #include "lcdr/dds_bridge/logic.h"
 #include "lcdr/heartbeat_t.hpp"
@@ -104,6 +105,7 @@ class BridgeCore {
   void remember(std::int64_t request_id);
 
   const config::LcdrConfig& config_;
+  const contract::Bounds bounds_ = contract::boundsFor(config_);
   lcmio::Node& node_;
   OutputSink& sink_;
   Clock clock_;

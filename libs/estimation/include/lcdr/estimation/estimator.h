@@ -39,8 +39,9 @@
 //   6. Velocity: PositionFilter (constant velocity, white acceleration accel_noise_mps2,
 //      measurement covariance Sigma_p). Its initial velocity std dev is
 //      limits.max_speed_mps. A sample older than the previous one restarts the estimator
-//      (log replay from the start); a gap without fixes longer than kMaxFilterGapS
-//      restarts the filter.
+//      (log replay from the start); a gap without fixes longer than kMaxFilterGapS, or
+//      kReacquireAfterLost LOST samples in a row, re-acquire from the closed form as at
+//      start-up (the estimator never stays LOST on healthy data).
 //
 // LOST: the fit is not used; the filter only predicts. position and velocity repeat the
 // last good ones (zero before any), covariance is the filter's predicted position
@@ -96,8 +97,13 @@ struct Estimate {
 
 class Estimator {
  public:
-  /// Unused filter history: a gap longer than this between fixes restarts the filter.
-  static constexpr double kMaxFilterGapS = 0.5;
+  /// Re-acquisition: after a gap longer than this without a fix (a stalled or restarted
+  /// estimator, lost samples), the previous state says nothing useful about where the
+  /// platform is now: the estimator starts over from the closed form (the start-up rule).
+  static constexpr double kMaxFilterGapS = 0.02;
+  /// ... and so it does after this many LOST samples in a row with usable readings: the
+  /// prediction it was refining from has led it astray, the data may well be healthy.
+  static constexpr int kReacquireAfterLost = 3;
   /// Position variance reported before any fix [m^2] ("unknown": 1 m std dev).
   static constexpr double kNoFixVariance_m2 = 1.0;
   /// A reading longer than this times the longest winch length in the workspace box is
@@ -168,6 +174,7 @@ class Estimator {
 
   // State between samples.
   bool has_fix_ = false;
+  int lost_streak_ = 0;   // LOST samples in a row with at most one unusable reading
   bool has_sample_ = false;
   std::int64_t last_utime_ = 0;
   std::int64_t last_fix_utime_ = 0;

@@ -1,11 +1,12 @@
 // The estimator process's logic (services/estimator/main.cpp only parses arguments):
 // CABLE_STATE in, POSE_ESTIMATE out, one estimate per valid sample (architecture.md).
 //
-//   - Every CABLE_STATE is validated (validateCableState): num_winches equal to the
-//     robot's, every per-winch array of that size, lengths finite and > 0, speeds finite,
-//     tensions finite and >= 0. A bad one is counted ("rejected_msgs"), reported
-//     (setError) and answered with nothing. A winch with FAULT_ENCODER set is handed to
-//     the Estimator as invalid (excluded, DEGRADED).
+//   - Every CABLE_STATE is checked by lcdr::contract (checkCableState, and its utime by a
+//     SampleClock): a malformed one, or one out of line with the sensor clock, is counted
+//     ("rejected_msgs"), reported (setError) and answered with nothing. A bad reading of one
+//     winch (FAULT_ENCODER, or an implausible length, speed or tension) excludes that winch
+//     (the Estimator reports DEGRADED; counted as "bad_readings"). A repeated sample (the
+//     simulator re-sends an unanswered one in lockstep) gets the same estimate again.
 //   - POSE_ESTIMATE: sensor_utime = utime = the CABLE_STATE's utime (the sensor clock, so
 //     lockstep runs are deterministic); solve_time_us is the wall-clock time of the update.
 //   - Counters in HEARTBEAT: estimates, rejected_msgs, degraded, lost (estimates of that
@@ -22,6 +23,7 @@
 
 #include "lcdr/cable_state_t.hpp"
 #include "lcdr/config/config.h"
+#include "lcdr/contract/messages.h"
 #include "lcdr/estimation/estimator.h"
 #include "lcdr/lcmio/node.h"
 #include "lcdr/pose_estimate_t.hpp"
@@ -40,10 +42,6 @@ class EstimatorNode {
   /// Handles one CABLE_STATE as if it had arrived (run() calls it for each message).
   void onCableState(const cable_state_t& msg);
 
-  /// Empty if `msg` is usable for a robot with `num_winches` winches, else why not
-  /// ("CABLE_STATE rejected: length_m[2] = nan, must be finite and > 0").
-  static std::string validateCableState(const cable_state_t& msg, int num_winches);
-
   /// Fills a POSE_ESTIMATE from an estimate (seq is set by Node::publish).
   static void toMessage(const Estimate& estimate, pose_estimate_t& msg);
 
@@ -59,6 +57,9 @@ class EstimatorNode {
   std::int64_t& rejected_;
   std::int64_t& degraded_;
   std::int64_t& lost_;
+  std::int64_t& bad_readings_;
+  contract::Bounds bounds_;
+  contract::SampleClock clock_;
 };
 
 }  // namespace lcdr::estimation

@@ -107,6 +107,8 @@ class RobotModel {
   /// Never throws: problems come back as a status.
   ForwardKinematics forwardKinematics(const Eigen::VectorXd& winch_lengths_m,
                                       const Eigen::Vector3d* p_near = nullptr) const;
+  /// The three winches whose lengths the closed form uses.
+  const std::array<int, 3>& fkWinches() const { return fk_winches_; }
 
   // ---- Statics and dynamics (Eq. 12-17) ----------------------------------------
 

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "lcdr/contract/messages.h"
 #include "lcdr/mission_request_t.hpp"
 #include "lcdr/planning/mission.h"
 #include "lcdr/planning/planner.h"
@@ -34,15 +35,12 @@ struct PoseInput {
   bool position_valid = false;     ///< false for health LOST
 };
 
-/// Validates a POSE_ESTIMATE: sensor_utime >= 0, a finite position and velocity, a known health,
-/// num_winches == expected_winches, excluded_winch in [-1, num_winches). Returns "" or the reason.
-std::string fromMessage(const pose_estimate_t& msg, int expected_winches, PoseInput& out);
+/// Validates a POSE_ESTIMATE (contract::validatePoseEstimate) and takes what the planner uses.
+/// Returns "" or the reason.
+std::string fromMessage(const pose_estimate_t& msg, const contract::Bounds& bounds, PoseInput& out);
 
 /// An active trajectory as a TRAJECTORY message (utime = the publisher's clock). The caller
 /// guarantees numSegments() <= kMaxMessageSegments (the planner refuses longer ones).
 trajectory_t toMessage(const ActiveTrajectory& active, std::int64_t utime);
-
-/// TRAJECTORY -> PiecewisePolynomial, as a receiver does (validate() it before use).
-trajectory::PiecewisePolynomial fromMessage(const trajectory_t& msg);
 
 }  // namespace lcdr::planning

@@ -12,7 +12,15 @@
 //                    loop, one at a time, so a long path check never runs inside an LCM handler.
 //                    On ACCEPTED with motion, TRAJECTORY is published first, then the status.
 //   POSE_ESTIMATE    the planner's clock and, at rest with no trajectory, its position (see
-//                    planner.h). Invalid ones count in rejected_msgs and are ignored.
+//                    planner.h). Invalid ones (contract::validatePoseEstimate, or a sensor_utime
+//                    out of line with the clock: contract::SampleClock) count in rejected_msgs and
+//                    are ignored.
+//   CONTROLLER_STATUS what the controller does with the plan. A mission is refused while the
+//                    controller is DISABLED or in a latched fault stop (it would refuse the path),
+//                    and a trajectory the controller stopped following (a fault stop, an operator
+//                    HOLD, a refused path) ends with REJECTED "not completed: ..." and the
+//                    controller's reason instead of COMPLETED. Without any CONTROLLER_STATUS (a
+//                    planner on its own) every trajectory completes on time, as before.
 //   TRAJECTORY       on acceptance, and again every kRepublishPeriod_us of sensor time (same id),
 //                    so a controller that starts late still gets it. The latest trajectory is
 //                    re-published also after it has ended: the point it ended at is the planner's
@@ -41,6 +49,8 @@
 #include <string>
 
 #include "lcdr/config/config.h"
+#include "lcdr/contract/messages.h"
+#include "lcdr/controller_status_t.hpp"
 #include "lcdr/lcmio/node.h"
 #include "lcdr/mission_request_t.hpp"
 #include "lcdr/planner_status_t.hpp"
@@ -53,6 +63,9 @@ namespace lcdr::planning {
 inline constexpr std::int64_t kActivePeriod_us = 100000;
 /// TRAJECTORY re-publication period [us of sensor time] (1 Hz).
 inline constexpr std::int64_t kRepublishPeriod_us = 1000000;
+/// A started trajectory the controller has not taken up after this [us of sensor time] was
+/// refused by it (the controller takes a new trajectory at its next step).
+inline constexpr std::int64_t kTakeOverUs = 200000;
 /// Requests waiting to be planned beyond this are refused at once ("queue full").
 inline constexpr std::size_t kMaxQueuedRequests = 64;
 
@@ -80,6 +93,7 @@ class PlannerNode {
  private:
   void onRequest(const mission_request_t& msg);
   void onPose(const pose_estimate_t& msg);
+  void onControllerStatus(const controller_status_t& msg);
   void processQueue();
   void answer(const mission_request_t& msg);
   void drain();
@@ -90,6 +104,9 @@ class PlannerNode {
   bool estimateStale(std::string* reason) const;
 
   config::LcdrConfig config_;
+  contract::Bounds bounds_ = contract::boundsFor(config_);
+  // Estimates may pause for seconds (an estimator restart): a wider jump than a sample stream's.
+  contract::SampleClock clock_ = contract::SampleClock(10'000'000, 20);
   PlannerNodeOptions options_;
   lcmio::Node& node_;
   Planner planner_;
@@ -99,6 +116,14 @@ class PlannerNode {
   std::int64_t last_published_utime_ = 0;  // sensor time of the last TRAJECTORY
   std::int64_t completed_id_ = 0;          // trajectory whose COMPLETED has been sent
   bool draining_ = false;
+  // The controller, as its CONTROLLER_STATUS says.
+  bool have_controller_ = false;
+  std::int8_t controller_mode_ = controller_status_t::MODE_DISABLED;
+  bool controller_fault_ = false;
+  std::string controller_reason_;
+  std::int64_t followed_id_ = 0;    // the active trajectory the controller has been seen tracking
+  std::int64_t abandoned_id_ = 0;   // ... and then stopped tracking
+  std::string abandoned_reason_;
   std::int64_t& requests_;
   std::int64_t& accepted_;
   std::int64_t& rejected_;

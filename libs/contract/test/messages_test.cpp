@@ -1,0 +1,234 @@
+#include "lcdr/contract/messages.h"
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace lcdr::contract {
+namespace {
+
+const config::LcdrConfig& cfg() {
+  static const config::LcdrConfig c = config::loadConfig(LCDR_DEFAULT_CONFIG);
+  return c;
+}
+
+cable_state_t goodState() {
+  cable_state_t m{};
+  m.utime = 1000;
+  m.source = cable_state_t::SOURCE_SIMULATOR;
+  m.actuator_mode = cable_state_t::ACT_TRACK;
+  m.num_winches = 6;
+  m.length_m.assign(6, 0.6);
+  m.speed_mps.assign(6, 0.0);
+  m.tension_n.assign(6, 40.0);
+  m.fault.assign(6, 0);
+  m.drive_state.assign(6, cable_state_t::DRIVE_NONE);
+  return m;
+}
+
+pose_estimate_t goodEstimate() {
+  pose_estimate_t m{};
+  m.sensor_utime = 1000;
+  m.position_m[2] = -0.4;
+  m.health = pose_estimate_t::HEALTH_OK;
+  m.excluded_winch = -1;
+  m.num_winches = 6;
+  m.residual_m.assign(6, 0.0);
+  return m;
+}
+
+TEST(CableState, GoodSampleHasNoBadWinch) {
+  const CableStateCheck c = checkCableState(goodState(), boundsFor(cfg()));
+  EXPECT_TRUE(c.ok()) << c.error;
+  EXPECT_EQ(c.bad_winches, 0u);
+}
+
+TEST(CableState, StructuralProblemsRejectTheSample) {
+  const Bounds b = boundsFor(cfg());
+  auto expectRejected = [&](cable_state_t m, const char* what) {
+    EXPECT_FALSE(checkCableState(m, b).ok()) << what;
+  };
+  cable_state_t m = goodState();
+  m.num_winches = 100;
+  expectRejected(m, "num_winches 100");
+  m = goodState();
+  m.tension_n.resize(5);
+  expectRejected(m, "short array");
+  m = goodState();
+  m.source = 9;
+  expectRejected(m, "unknown source");
+  m = goodState();
+  m.actuator_mode = 7;
+  expectRejected(m, "unknown mode");
+  m = goodState();
+  m.fault[2] = 1 << 20;
+  expectRejected(m, "unknown fault bit");
+  m = goodState();
+  m.drive_state[1] = 42;
+  expectRejected(m, "unknown drive state");
+  m = goodState();
+  m.utime = -5;
+  expectRejected(m, "negative time");
+}
+
+TEST(CableState, BadReadingsExcludeTheirWinchOnly) {
+  const Bounds b = boundsFor(cfg());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  struct Case {
+    int winch;
+    double length, speed, tension;
+    std::int32_t fault;
+  };
+  const Case cases[] = {{0, nan, 0, 40, 0},   {1, -0.1, 0, 40, 0}, {2, 1e9, 0, 40, 0},
+                        {3, 0.6, 1e3, 40, 0}, {4, 0.6, 0, -3, 0},  {5, 0.6, 0, 1e7, 0},
+                        {2, 0.6, 0, 40, cable_state_t::FAULT_ENCODER}};
+  for (const Case& k : cases) {
+    cable_state_t m = goodState();
+    const auto i = static_cast<std::size_t>(k.winch);
+    m.length_m[i] = k.length;
+    m.speed_mps[i] = k.speed;
+    m.tension_n[i] = k.tension;
+    m.fault[i] = k.fault;
+    const CableStateCheck c = checkCableState(m, b);
+    EXPECT_TRUE(c.ok()) << c.error;
+    EXPECT_EQ(c.bad_winches, 1u << k.winch) << "winch " << k.winch;
+    EXPECT_NE(c.winch_problem.find("winch " + std::to_string(k.winch + 1)), std::string::npos) << c.winch_problem;
+  }
+}
+
+TEST(PoseEstimate, AbsurdButWellFormedEstimatesAreRejected) {
+  const Bounds b = boundsFor(cfg());
+  EXPECT_EQ(validatePoseEstimate(goodEstimate(), b), "");
+  pose_estimate_t m = goodEstimate();
+  m.position_m[0] = 1e9;
+  EXPECT_NE(validatePoseEstimate(m, b), "");
+  m = goodEstimate();
+  m.position_m[2] = -1e300;
+  EXPECT_NE(validatePoseEstimate(m, b), "");
+  m = goodEstimate();
+  m.num_winches = 7;
+  m.residual_m.assign(7, 0.0);
+  EXPECT_NE(validatePoseEstimate(m, b), "");
+  m = goodEstimate();
+  m.excluded_winch = 99;
+  EXPECT_NE(validatePoseEstimate(m, b), "");
+  m = goodEstimate();
+  m.velocity_mps[1] = 50.0;
+  EXPECT_NE(validatePoseEstimate(m, b), "");
+  m = goodEstimate();
+  m.health = 3;
+  EXPECT_NE(validatePoseEstimate(m, b), "");
+  m = goodEstimate();
+  m.covariance_m2[1][2] = std::numeric_limits<double>::infinity();
+  EXPECT_NE(validatePoseEstimate(m, b), "");
+}
+
+TEST(PlannerAndControllerStatus, EnumsRangesAndProgress) {
+  planner_status_t p{};
+  p.status = planner_status_t::STATUS_ACTIVE;
+  p.progress = 0.5;
+  EXPECT_EQ(validatePlannerStatus(p), "");
+  p.progress = 1.5;
+  EXPECT_NE(validatePlannerStatus(p), "");
+  p.progress = 0.5;
+  p.status = 17;
+  EXPECT_NE(validatePlannerStatus(p), "");
+
+  const Bounds b = boundsFor(cfg());
+  controller_status_t c{};
+  c.mode = controller_status_t::MODE_TRACK;
+  c.desired_position_m[2] = c.estimated_position_m[2] = -0.4;
+  c.min_tension_n = 20.0;
+  c.max_tension_n = 60.0;
+  EXPECT_EQ(validateControllerStatus(c, b), "");
+  c.solve_status = 5;
+  EXPECT_NE(validateControllerStatus(c, b), "");
+  c.solve_status = 0;
+  c.max_tension_n = 1e9;
+  EXPECT_NE(validateControllerStatus(c, b), "");
+}
+
+TEST(Heartbeat, InvalidStatePidOrNameIsRejected) {
+  heartbeat_t h{};
+  h.name = "controller";
+  h.pid = 12;
+  h.state = heartbeat_t::STATE_RUNNING;
+  EXPECT_EQ(validateHeartbeat(h), "");
+  heartbeat_t bad = h;
+  bad.pid = 0;
+  EXPECT_NE(validateHeartbeat(bad), "");
+  bad = h;
+  bad.state = 9;
+  EXPECT_NE(validateHeartbeat(bad), "");
+  bad = h;
+  bad.name = "con\ntroller";
+  EXPECT_NE(validateHeartbeat(bad), "");
+  bad = h;
+  bad.num_counters = 3;
+  EXPECT_NE(validateHeartbeat(bad), "");
+}
+
+TEST(PrintableText, NothingThatCarriesMeaningSurvives) {
+  const std::string hostile = "ok\"\n set output '/etc/x' `rm` | $HOME \\ \x01\xff";
+  const std::string s = printableText(hostile);
+  for (char ch : s) {
+    EXPECT_TRUE(ch >= 0x20 && ch <= 0x7e) << static_cast<int>(ch);
+    EXPECT_EQ(std::string("\"\\`|$'").find(ch), std::string::npos) << ch;
+  }
+  EXPECT_EQ(printableText("paper_circle"), "paper_circle");
+  EXPECT_EQ(printableText(std::string(1000, 'a')).size(), kMaxTextLength);
+}
+
+TEST(SampleClock, ForgedTimesNeverMoveTheClock) {
+  SampleClock clock = sensorClock();
+  std::mt19937_64 rng(7);
+  std::int64_t t = 0, seq = 0;
+  std::int64_t forged_total = 0;
+  for (int k = 0; k < 5000; ++k) {
+    t += 1000;
+    ASSERT_EQ(clock.offer(t, ++seq), SampleClock::Verdict::kAccepted) << "sample " << k;
+    // Up to 5 forgeries between two real samples (fewer than the re-sync count): older than
+    // the clock, or further ahead than a stalled publisher could be.
+    const int forged = static_cast<int>(rng() % 6);
+    for (int f = 0; f < forged; ++f) {
+      const bool older = (rng() & 1u) != 0u;
+      const std::int64_t bogus = older ? t - 1 - static_cast<std::int64_t>(rng() % static_cast<std::uint64_t>(t))
+                                       : t + 1'000'001 + static_cast<std::int64_t>(rng() % (std::uint64_t{1} << 60));
+      EXPECT_EQ(clock.offer(bogus, seq + 1), SampleClock::Verdict::kRejected) << bogus;
+      ++forged_total;
+    }
+    EXPECT_EQ(clock.now(), t);
+  }
+  EXPECT_GT(forged_total, 10000);
+  EXPECT_EQ(clock.rejected(), forged_total);
+  EXPECT_EQ(clock.resyncs(), 0);
+  // A re-send of the newest sample (a newer seq) is a repeat; a forged copy with a stale seq,
+  // or a plausible time from another publisher (its own seq), is rejected.
+  EXPECT_EQ(clock.offer(clock.now(), ++seq), SampleClock::Verdict::kRepeat);
+  EXPECT_EQ(clock.offer(clock.now(), seq - 5), SampleClock::Verdict::kRejected);
+  EXPECT_EQ(clock.offer(clock.now() + 1000, 0), SampleClock::Verdict::kRejected);
+  EXPECT_EQ(clock.offer(clock.now() + 1000, seq + 1), SampleClock::Verdict::kAccepted);
+}
+
+TEST(SampleClock, RestartedPublisherIsFollowedAfterASteadyStream) {
+  SampleClock clock(1'000'000, 20);
+  std::int64_t seq = 0;
+  for (std::int64_t t = 0; t <= 5'000'000; t += 1000) clock.offer(t, seq++);
+  // The simulator restarts: its clock and its seq begin again at 0.
+  int rejected = 0;
+  std::int64_t t = 0;
+  seq = 0;
+  for (; t < 30'000; t += 1000) {
+    if (clock.offer(t, seq++) == SampleClock::Verdict::kRejected) ++rejected;
+    if (clock.now() == t) break;
+  }
+  EXPECT_EQ(rejected, 19);
+  EXPECT_EQ(clock.now(), t);
+  EXPECT_EQ(clock.resyncs(), 1);
+  EXPECT_EQ(clock.offer(t + 1000, seq++), SampleClock::Verdict::kAccepted);
+}
+
+}  // namespace
+}  // namespace lcdr::contract

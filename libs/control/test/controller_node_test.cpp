@@ -1,0 +1,154 @@
+// ControllerNode in process (memq://): the ride-through policy, message by message, with no
+// timing involved (the handlers are called directly, as log replay does).
+#include "lcdr/control/controller_node.h"
+
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "lcdr/channels.h"
+#include "lcdr/model/robot_model.h"
+
+namespace lcdr::control {
+namespace {
+
+class ControllerNodeTest : public ::testing::Test {
+ protected:
+  ControllerNodeTest()
+      : config_(config::loadConfig(LCDR_DEFAULT_CONFIG)), model_(config_.robot), node_("controller", "memq://"),
+        controller_(config_, node_) {}
+
+  cable_state_t sample(std::int64_t utime, const Eigen::Vector3d& p, const Eigen::Vector3d& v = Eigen::Vector3d::Zero()) {
+    Eigen::VectorXd lengths;
+    model_.winchLengths(p, lengths);
+    Eigen::MatrixX3d J;
+    model_.winchLengthJacobian(p, J);
+    const Eigen::VectorXd speeds = J * v;
+    cable_state_t s{};
+    s.utime = utime;
+    s.seq = seq_++;   // the simulator's message counter
+    s.source = cable_state_t::SOURCE_SIMULATOR;
+    s.actuator_mode = cable_state_t::ACT_TRACK;
+    s.num_winches = 6;
+    s.length_m.assign(lengths.data(), lengths.data() + 6);
+    s.speed_mps.assign(speeds.data(), speeds.data() + 6);
+    s.tension_n.assign(6, 40.0);
+    s.fault.assign(6, 0);
+    s.drive_state.assign(6, cable_state_t::DRIVE_NONE);
+    return s;
+  }
+
+  pose_estimate_t estimate(std::int64_t utime, const Eigen::Vector3d& p, std::int8_t health = pose_estimate_t::HEALTH_OK) {
+    pose_estimate_t e{};
+    e.utime = e.sensor_utime = utime;
+    for (int i = 0; i < 3; ++i) e.position_m[i] = p[i];
+    e.health = health;
+    e.excluded_winch = -1;
+    e.num_winches = 6;
+    e.residual_m.assign(6, 0.0);
+    return e;
+  }
+
+  // The last CONTROLLER_STATUS the node published (memq delivers on handle()).
+  void collect() {
+    while (node_.handle(0) > 0) {
+    }
+  }
+
+  void SetUp() override {
+    node_.subscribe<controller_status_t>(channels::CONTROLLER_STATUS,
+                                         [this](const controller_status_t& m) { status_.push_back(m); });
+    node_.subscribe<cable_cmd_t>(channels::CABLE_CMD, [this](const cable_cmd_t& m) { cmds_.push_back(m); });
+    controller_.onCableState(sample(0, home_));
+    controller_.onEstimate(estimate(0, home_));
+    collect();
+    ASSERT_EQ(cmds_.size(), 1u);
+  }
+
+  const Eigen::Vector3d home_{0.0, 0.0, -0.4};
+  std::int64_t seq_ = 0;
+  config::LcdrConfig config_;
+  model::RobotModel model_;
+  lcmio::Node node_;
+  ControllerNode controller_;
+  std::vector<controller_status_t> status_;
+  std::vector<cable_cmd_t> cmds_;
+};
+
+TEST_F(ControllerNodeTest, ALostEstimateIsReplacedByOwnKinematicsWithTheEstimatorsBias) {
+  // The estimator's corrections (e.g. stretch) show as an offset from the closed form: carried on.
+  const Eigen::Vector3d offset(0.0002, -0.0001, 0.0003);
+  for (int k = 1; k <= 200; ++k) {
+    controller_.onCableState(sample(k * 1000, home_));
+    controller_.onEstimate(estimate(k * 1000, home_ + offset));
+    collect();
+  }
+  controller_.onCableState(sample(201000, home_));
+  controller_.onEstimate(estimate(201000, home_ + offset, pose_estimate_t::HEALTH_LOST));
+  collect();
+  const controller_status_t& st = status_.back();
+  EXPECT_EQ(st.sensor_utime, 201000);
+  EXPECT_EQ(st.feedback, controller_status_t::FEEDBACK_KINEMATICS);
+  EXPECT_FALSE(st.fault_latched);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(st.estimated_position_m[i], home_[i] + offset[i], 2e-6) << i;
+}
+
+TEST_F(ControllerNodeTest, VelocityComesFromTheMeasuredCableSpeeds) {
+  const Eigen::Vector3d v(0.1, -0.05, 0.02);
+  controller_.onCableState(sample(1000, home_, v));
+  controller_.onCableState(sample(2000, home_ + v * 1e-3, v));   // estimate of 1000 late: 2000 answered
+  collect();
+  EXPECT_EQ(cmds_.back().sensor_utime, 2000);
+  EXPECT_EQ(status_.back().feedback, controller_status_t::FEEDBACK_KINEMATICS);
+  // The tracking error's derivative is not in the status; check through the estimated position
+  // one sample later: the closed form moves with v.
+  controller_.onCableState(sample(3000, home_ + v * 2e-3, v));
+  collect();
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(status_.back().estimated_position_m[i], home_[i] + v[i] * 2e-3, 1e-9);
+  EXPECT_EQ(controller_.fallbackSteps(), 2);
+}
+
+TEST_F(ControllerNodeTest, TooLongOnOwnKinematicsIsAFaultStopStillClosedOnThem) {
+  const std::int64_t limit_us = static_cast<std::int64_t>(config_.control.fallback_max_s * 1e6);
+  std::int64_t t = 1000;
+  controller_.onCableState(sample(t, home_));
+  for (t = 2000; t <= limit_us + 10000; t += 1000) {
+    controller_.onCableState(sample(t, home_));
+    collect();   // memq queues at most 30 messages per subscription
+  }
+  const controller_status_t& st = status_.back();
+  EXPECT_TRUE(st.fault_latched);
+  EXPECT_EQ(st.mode, controller_status_t::MODE_HOLD);
+  EXPECT_EQ(st.feedback, controller_status_t::FEEDBACK_KINEMATICS);   // not blind
+  EXPECT_NE(st.mode_reason.find("fault stop"), std::string::npos) << st.mode_reason;
+  // Every sample was answered exactly once, but 1000 (its estimate was awaited, 2000 came first).
+  EXPECT_EQ(static_cast<std::int64_t>(cmds_.size()), t / 1000 - 1);
+}
+
+TEST_F(ControllerNodeTest, NoUsableKinematicsExtrapolatesThenStops) {
+  const std::int64_t extrapolate_us = static_cast<std::int64_t>(config_.control.extrapolate_max_ms * 1000.0);
+  std::int64_t t = 1000;
+  for (; t <= extrapolate_us + 5000; t += 1000) {
+    cable_state_t s = sample(t, home_);
+    s.fault[0] = cable_state_t::FAULT_ENCODER;   // an upper winch: no closed form
+    controller_.onCableState(s);
+    controller_.onTimer(lcmio::monotonicUtime() + 1'000'000);   // its estimate never comes
+    collect();
+    if (t <= extrapolate_us) {
+      EXPECT_EQ(status_.back().feedback, controller_status_t::FEEDBACK_EXTRAPOLATED) << t;
+      EXPECT_FALSE(status_.back().fault_latched) << t;
+    }
+  }
+  EXPECT_TRUE(status_.back().fault_latched);
+  EXPECT_EQ(status_.back().mode, controller_status_t::MODE_HOLD);
+}
+
+TEST_F(ControllerNodeTest, AnEstimateOfASampleNeverSeenIsRejected) {
+  controller_.onEstimate(estimate(777000, home_));
+  collect();
+  EXPECT_EQ(node_.counters().value("rejected_msgs"), 1);
+  EXPECT_EQ(cmds_.size(), 1u);
+}
+
+}  // namespace
+}  // namespace lcdr::control
