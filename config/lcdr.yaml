@@ -75,7 +75,17 @@ rates:
   physics_rate_hz: 10000.0            # simulator sub-step rate
   heartbeat_rate_hz: 10.0
   estimate_stale_ms: 5.0              # controller goes to HOLD on an older estimate
-  command_watchdog_ms: 50.0           # actuator layer brakes without a valid CABLE_CMD
+
+# The actuator layer (libs/actuator), one contract for the simulator and the drive gateway.
+# The command answering sample k applies from step k+1 (as a synchronous RPDO). No valid
+# CABLE_CMD for watchdog_ms: the last safe tensions are held; valid commands resume. After
+# hold_grace_ms more: the latched safe stop, tension-controlled (every cable >= t_min): the
+# static-balance tensions at the measured position plus a critically damped return, at
+# stop_bandwidth_radps, to where the stop began; never a brake lock of moving drums.
+actuator:
+  watchdog_ms: 10.0
+  hold_grace_ms: 10.0
+  stop_bandwidth_radps: 25.0
 
 sim:
   cable_model: ideal                  # ideal (the paper's ADAMS set-up) or elastic (the physical robot)
@@ -127,8 +137,6 @@ drives:
   heartbeat_producer_ms: 20           # 0x1017 written to every drive
   heartbeat_timeout_ms: 100.0         # heartbeat consumer: a silent drive -> all drives quick stop
   tpdo_timeout_cycles: 5              # SYNC cycles without a drive's TPDOs -> all drives quick stop
-  command_timeout_ms: 20.0            # no valid CABLE_CMD this long: hold the last safe torques ...
-  hold_grace_ms: 30.0                 # ... this much longer, then quick stop (brakes)
   sync_timeout_ms: 100.0              # emulated drives: no SYNC this long -> the drive faults (EMCY 0x8100)
   # RPDO1 transmission type (0x1400:02, CiA 301): 1 = synchronous, the torque of the command
   # answering sample k acts from SYNC k+1 (one period more delay than the simulator's

@@ -147,12 +147,25 @@ int main(int argc, char** argv) {
                  config::toString(options.cable_model), options.start_pos.x(), options.start_pos.y(),
                  options.start_pos.z(), node.url().c_str());
     const simulator::SimStats stats = sim.run();
+    const auto& c = sim.contract();
+    const auto all = sim.latency().sinceStart(), win = sim.latency().window();
     std::fprintf(stderr,
                  "lcdr-sim: %lld steps (%.3f s sim) in %.3f s wall, real-time factor %.2f, "
                  "%lld missed deadlines, %lld rejected commands, %lld overruns\n",
                  static_cast<long long>(stats.steps), stats.steps * stats.control_period_s, stats.wall_s,
                  stats.realtimeFactor(), static_cast<long long>(stats.missed_deadlines),
-                 static_cast<long long>(sim.guard().rejected()), static_cast<long long>(stats.overruns));
+                 static_cast<long long>(c.rejected()), static_cast<long long>(stats.overruns));
+    std::fprintf(stderr,
+                 "lcdr-sim: actuator: %lld missed steps, %lld late commands, %lld out of order, %lld refused, "
+                 "%lld watchdog holds, %lld safe stops; latency CABLE_STATE->CABLE_CMD (monotonic clock, %lld pairs): "
+                 "latency_p50_us %lld latency_p99_us %lld latency_max_us %lld; last %lld: p50 %lld p99 %lld max %lld us\n",
+                 static_cast<long long>(c.missedSteps()), static_cast<long long>(c.lateCommands()),
+                 static_cast<long long>(c.outOfOrder()), static_cast<long long>(c.refused()),
+                 static_cast<long long>(c.watchdogHolds()), static_cast<long long>(c.safeStops()),
+                 static_cast<long long>(all.count), static_cast<long long>(all.p50_us),
+                 static_cast<long long>(all.p99_us), static_cast<long long>(all.max_us),
+                 static_cast<long long>(win.count), static_cast<long long>(win.p50_us),
+                 static_cast<long long>(win.p99_us), static_cast<long long>(win.max_us));
   } catch (const std::exception& e) {
     std::cerr << "lcdr-sim: " << e.what() << "\n";
     return cli::kExitRuntime;

@@ -30,7 +30,10 @@ using testing::ChildProcess;
 using testing::TempDir;
 
 // LCM port slots of this file (see tests/CMakeLists.txt).
-enum Slot { kLockstep = 1, kDeterminism = 2, kWatchdog = 3, kDisturbance = 4, kBadCommands = 5 };
+enum Slot {
+  kLockstep = 1, kDeterminism = 2, kWatchdog = 3, kDisturbance = 4, kBadCommands = 5, kSafeStopIdeal = 6,
+  kSafeStopElastic = 7,
+};
 
 struct Recorder {
   std::vector<cable_state_t> states;
@@ -173,7 +176,7 @@ TEST_F(SimProcessTest, LockstepRunsAreBitIdentical) {
   EXPECT_EQ(a, b);
 }
 
-TEST_F(SimProcessTest, RealtimeWatchdogBrakesAndNeedsDisabledToResume) {
+TEST_F(SimProcessTest, RealtimeWatchdogStopsAndResumesOnlyFromACurrentHold) {
   const std::string url = testing::privateLcmUrl(kWatchdog);
   Recorder rec;
   auto node = listen(url, rec);
@@ -202,28 +205,183 @@ TEST_F(SimProcessTest, RealtimeWatchdogBrakesAndNeedsDisabledToResume) {
   ASSERT_FALSE(rec.states.empty()) << sim.log();
   EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_HOLD);
   EXPECT_EQ(latest().fault[0] & cable_state_t::FAULT_WATCHDOG, 0);
-  // Silence: the watchdog (50 ms) brakes.
+  // Silence: hold, then the latched safe stop (tension-controlled: no brake bit).
   spin(0.2, nullptr);
   EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_BRAKED);
   EXPECT_NE(latest().fault[0] & cable_state_t::FAULT_WATCHDOG, 0);
-  EXPECT_NE(latest().fault[0] & cable_state_t::FAULT_BRAKED, 0);
-  // TRACK alone does not release the brakes.
+  EXPECT_EQ(latest().fault[0] & cable_state_t::FAULT_BRAKED, 0);
+  // TRACK or HOLD alone do not resume.
   seen = rec.states.size();
-  spin(0.1, answer(cable_cmd_t::MODE_TRACK));
+  spin(0.05, answer(cable_cmd_t::MODE_TRACK));
   EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_BRAKED);
-  // DISABLED acknowledges; then HOLD resumes control.
+  seen = rec.states.size();
+  spin(0.05, answer(cable_cmd_t::MODE_HOLD));
+  EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_BRAKED);
+  // DISABLED acknowledges (the stop goes on holding the cables taut); then HOLD resumes.
   seen = rec.states.size();
   spin(0.05, answer(cable_cmd_t::MODE_DISABLED));
-  EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_DISABLED);
+  EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_BRAKED);
+  EXPECT_EQ(latest().fault[0] & cable_state_t::FAULT_BRAKED, 0);
   seen = rec.states.size();
   spin(0.1, answer(cable_cmd_t::MODE_HOLD));
   EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_HOLD);
   EXPECT_EQ(latest().fault[0], 0);
   bool degraded = false;
   for (const auto& hb : rec.beats) degraded = degraded || hb.state == heartbeat_t::STATE_DEGRADED;
-  EXPECT_TRUE(degraded) << "the heartbeat should report DEGRADED while braked";
+  EXPECT_TRUE(degraded) << "the heartbeat should report DEGRADED during the safe stop";
+  const heartbeat_t& hb = rec.beats.back();
+  std::int64_t stops = -1, refused = -1;
+  for (int i = 0; i < hb.num_counters; ++i) {
+    if (hb.counter_names[i] == "safe_stops") stops = hb.counter_values[i];
+    if (hb.counter_names[i] == "refused_cmds") refused = hb.counter_values[i];
+  }
+  EXPECT_EQ(stops, 1);
+  EXPECT_GT(refused, 0);
   sim.stop();
 }
+
+// The platform moving at 0.15 m/s when the commands stop: the actuator layer holds, then
+// stops it tension-controlled. From SIM_TRUTH: it comes to rest within a few mm of where the
+// last command was applied, and no true cable tension drops below 10 N. Then the documented
+// restart: DISABLED (acknowledges, still taut), then HOLD at the current position for a
+// current sample resumes control without a jump. Lockstep (sim time), so that the figures do
+// not depend on the machine's load: a missing command costs --lockstep-timeout-ms of wall.
+class SafeStopTest : public SimProcessTest, public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(SafeStopTest, StopsMidMotionTautAndANewControllerResumesFromRest) {
+  const std::string model_name = GetParam();
+  const std::string url = testing::privateLcmUrl(model_name == "ideal" ? kSafeStopIdeal : kSafeStopElastic);
+  Recorder rec;
+  auto node = listen(url, rec);
+  const double stop_s = 0.3, end_s = 1.3;
+  ChildProcess sim({testing::binary("lcdr-sim"), "--mode", "lockstep", "--duration", std::to_string(end_s), "--lcm-url",
+                    url, "--cable-model", model_name, "--lockstep-timeout-ms", "5"},
+                   dir_.path() + "/sim.log");
+  tension::TensionSolver solver(9, config_.limits.t_min_n, config_.limits.t_max_n);
+  const Eigen::Vector3d p0(0.0, 0.0, -0.4);
+  const double accel = 1.0, t_accel = 0.15;   // then 0.15 m/s along +x
+  const auto desired = [&](double t, Eigen::Vector3d& p, Eigen::Vector3d& v, Eigen::Vector3d& a) {
+    const double ta = std::min(t, t_accel);
+    p = p0 + Eigen::Vector3d(0.5 * accel * ta * ta + accel * t_accel * std::max(0.0, t - t_accel), 0, 0);
+    v = Eigen::Vector3d(accel * ta, 0, 0);
+    a = Eigen::Vector3d(t < t_accel ? accel : 0.0, 0, 0);
+  };
+  // A truth-fed PD controller (the test's own; the stack's controller is not under test).
+  std::int8_t mode = cable_cmd_t::MODE_TRACK;
+  Eigen::Vector3d hold_p = p0;
+  const auto respond = [&](const sim_truth_t& truth) {
+    const double t = truth.utime * 1e-6;
+    const Eigen::Vector3d p(truth.position_m[0], truth.position_m[1], truth.position_m[2]);
+    const Eigen::Vector3d v(truth.velocity_mps[0], truth.velocity_mps[1], truth.velocity_mps[2]);
+    Eigen::Vector3d pd = hold_p, vd = Eigen::Vector3d::Zero(), ad = Eigen::Vector3d::Zero();
+    if (mode == cable_cmd_t::MODE_TRACK) desired(t, pd, vd, ad);
+    const Eigen::Vector3d a_cmd = ad + 40.0 * (vd - v) + 400.0 * (pd - p);
+    Eigen::VectorXd tk;
+    cable_cmd_t c{};
+    c.sensor_utime = truth.utime;
+    c.mode = mode;
+    if (mode == cable_cmd_t::MODE_DISABLED) {
+      tk.setZero(9);
+    } else if (!solver.solve(model_.wrenchMatrix(p), model_.requiredWrench(a_cmd), tk).ok()) {
+      ADD_FAILURE() << "no tensions at t = " << t;
+      return;
+    }
+    c.num_cables = 9;
+    c.cable_tension_n.assign(tk.data(), tk.data() + 9);
+    Eigen::VectorXd tw;
+    model_.winchTensions(tk, tw);
+    c.num_winches = 6;
+    c.winch_tension_n.assign(tw.data(), tw.data() + 6);
+    Eigen::MatrixX3d J;
+    model_.winchLengthJacobian(p, J);
+    const Eigen::VectorXd sff = J * vd, aff = J * ad;
+    c.winch_speed_ff_mps.assign(sff.data(), sff.data() + 6);
+    c.winch_accel_ff_mps2.assign(aff.data(), aff.data() + 6);
+    node->publish(channels::CABLE_CMD, c);
+  };
+  // Phases in sim time: track until stop_s, silence until 1.0 s, then one DISABLED, then HOLD.
+  const double disable_s = 1.0;
+  std::size_t answered = 0;
+  std::int64_t last_cmd_utime = -1;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(90);
+  while (sim.running() && std::chrono::steady_clock::now() < give_up) {
+    node->handle(5);
+    for (; answered < rec.truths.size(); ++answered) {
+      const sim_truth_t& truth = rec.truths[answered];
+      const double t = truth.utime * 1e-6;
+      if (t < stop_s) {
+        respond(truth);
+        last_cmd_utime = truth.utime;
+      } else if (t >= disable_s && t < disable_s + 0.0015) {
+        mode = cable_cmd_t::MODE_DISABLED;
+        respond(truth);
+      } else if (t >= disable_s + 0.0015) {
+        if (mode != cable_cmd_t::MODE_HOLD) {
+          mode = cable_cmd_t::MODE_HOLD;
+          hold_p = Eigen::Vector3d(truth.position_m[0], truth.position_m[1], truth.position_m[2]);
+        }
+        respond(truth);
+      }
+    }
+  }
+  ASSERT_TRUE(sim.wait(std::chrono::seconds(10))) << sim.log();
+  ASSERT_GT(rec.truths.size(), 1000u) << sim.log();
+  const auto at = [&](std::int64_t utime) -> const sim_truth_t& {
+    for (const auto& tr : rec.truths) {
+      if (tr.utime == utime) return tr;
+    }
+    ADD_FAILURE() << "no SIM_TRUTH at " << utime;
+    return rec.truths.front();
+  };
+  // The command answering the last sample applies over the next step: its end is the reference.
+  const sim_truth_t& last = at(last_cmd_utime + 2000);
+  const Eigen::Vector3d p_last(last.position_m[0], last.position_m[1], last.position_m[2]);
+  const double speed_last = std::hypot(last.velocity_mps[0], last.velocity_mps[1], last.velocity_mps[2]);
+  EXPECT_GT(speed_last, 0.1) << "the platform should be moving when the commands stop";
+  double min_t = 1e9, max_speed_late = 0.0;
+  Eigen::Vector3d p_rest = p_last;
+  for (const auto& tr : rec.truths) {
+    const double t = tr.utime * 1e-6;
+    if (tr.utime <= last_cmd_utime) continue;
+    for (int k = 0; k < tr.num_cables; ++k) min_t = std::min(min_t, tr.tension_n[static_cast<std::size_t>(k)]);
+    if (t >= disable_s - 0.2 && t < disable_s) {
+      max_speed_late = std::max(max_speed_late, std::hypot(tr.velocity_mps[0], tr.velocity_mps[1], tr.velocity_mps[2]));
+    }
+    if (t < disable_s) p_rest = Eigen::Vector3d(tr.position_m[0], tr.position_m[1], tr.position_m[2]);
+  }
+  const double rest_mm = (p_rest - p_last).norm() * 1e3;
+  std::printf("%s cables: commands stopped at %.3f m/s; at rest %.2f mm from there (max speed over the last 0.2 s "
+              "of the stop %.2f mm/s); min true tension after the last command %.2f N\n",
+              model_name.c_str(), speed_last, rest_mm, max_speed_late * 1e3, min_t);
+  EXPECT_LT(rest_mm, 6.0);
+  EXPECT_LT(max_speed_late, 2e-3);
+  EXPECT_GE(min_t, 10.0);
+  // The CABLE_STATE stream says what happened: a latched stop, no brake lock.
+  bool stopped = false;
+  for (const auto& st : rec.states) {
+    if (st.utime > last_cmd_utime + 30'000 && st.utime < static_cast<std::int64_t>(disable_s * 1e6)) {
+      stopped = true;
+      EXPECT_EQ(st.actuator_mode, cable_state_t::ACT_BRAKED) << st.utime;
+      EXPECT_NE(st.fault[0] & cable_state_t::FAULT_WATCHDOG, 0);
+      EXPECT_EQ(st.fault[0] & cable_state_t::FAULT_BRAKED, 0);
+    }
+  }
+  EXPECT_TRUE(stopped);
+  // The restart: HOLD resumed from rest without a jump, and holds.
+  const cable_state_t& final_state = rec.states.back();
+  EXPECT_EQ(final_state.actuator_mode, cable_state_t::ACT_HOLD) << sim.log();
+  double max_move_mm = 0.0;
+  for (const auto& tr : rec.truths) {
+    if (tr.utime * 1e-6 < disable_s) continue;
+    max_move_mm = std::max(max_move_mm, (Eigen::Vector3d(tr.position_m[0], tr.position_m[1], tr.position_m[2]) - p_rest).norm() * 1e3);
+    for (int k = 0; k < tr.num_cables; ++k) EXPECT_GE(tr.tension_n[static_cast<std::size_t>(k)], 10.0) << tr.utime;
+  }
+  std::printf("%s cables: after DISABLED + HOLD the platform moved at most %.3f mm from its rest point\n",
+              model_name.c_str(), max_move_mm);
+  EXPECT_LT(max_move_mm, 1.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(CableModels, SafeStopTest, ::testing::Values("ideal", "elastic"));
 
 TEST_F(SimProcessTest, BadCommandsAndDisturbancesAreRejectedAndCounted) {
   const std::string url = testing::privateLcmUrl(kBadCommands);

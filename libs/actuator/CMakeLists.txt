@@ -1,9 +1,12 @@
 lcdr_add_library(actuator
   SOURCES
-    src/actuator_guard.cpp
+    src/contract.cpp
   DEPS
     lcdr::config
     lcdr::model
+    lcdr::tension
     lcdr::lcmtypes)
 
-lcdr_add_test(actuator SOURCES test/actuator_guard_test.cpp DEPS lcdr::actuator)
+lcdr_add_test(actuator SOURCES test/contract_test.cpp DEPS lcdr::actuator)
+# Global operator new is replaced in this binary (counts allocations): a test of its own.
+lcdr_add_test(actuator_allocation SOURCES test/offer_allocation_test.cpp DEPS lcdr::actuator)

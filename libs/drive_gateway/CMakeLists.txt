@@ -15,3 +15,8 @@ lcdr_add_library(drive_gateway
 lcdr_add_test(drive_gateway
   SOURCES test/drive_gateway_test.cpp
   DEPS lcdr::drive_gateway lcdr::simulator lcdr::test_support)
+# The same command sequences through both front ends of the actuator contract (the
+# simulator's SimulatorNode on memq://, this gateway against emulated drives): identical decisions.
+lcdr_add_test(actuator_front_ends
+  SOURCES test/front_ends_test.cpp
+  DEPS lcdr::drive_gateway lcdr::simulator lcdr::test_support)

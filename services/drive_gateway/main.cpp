@@ -46,15 +46,26 @@ int main(int argc, char** argv) {
     gateway.run();
     const drive_gateway::LatencyFigures l = gateway.latency();
     const auto& c = gateway.gateway()->counters();
+    const auto& a = gateway.gateway()->contract();
     std::fprintf(stderr,
                  "lcdr-drive-gateway: %lld cycles, %lld incomplete, %lld commands accepted, %lld rejected, "
                  "%lld missed deadlines, %lld quick stops, %lld EMCY; latency over the last %zu cycles: "
-                 "CABLE_STATE->CABLE_CMD p50 %.0f us p99 %.0f us, CABLE_STATE->RPDO p50 %.0f us p99 %.0f us\n",
+                 "CABLE_STATE->CABLE_CMD p50 %lld us p99 %lld us, CABLE_STATE->RPDO p50 %.0f us p99 %.0f us\n",
                  static_cast<long long>(c.cycles), static_cast<long long>(c.incomplete_cycles),
                  static_cast<long long>(c.accepted_cmds), static_cast<long long>(c.rejected_cmds),
                  static_cast<long long>(c.missed_deadlines), static_cast<long long>(c.quick_stops),
-                 static_cast<long long>(c.emcy), std::min<std::size_t>(l.samples, 5000), l.state_to_cmd_p50_us,
-                 l.state_to_cmd_p99_us, l.state_to_rpdo_p50_us, l.state_to_rpdo_p99_us);
+                 static_cast<long long>(c.emcy), std::min<std::size_t>(l.samples, 5000),
+                 static_cast<long long>(l.state_to_cmd_window.p50_us), static_cast<long long>(l.state_to_cmd_window.p99_us),
+                 l.state_to_rpdo_p50_us, l.state_to_rpdo_p99_us);
+    std::fprintf(stderr,
+                 "lcdr-drive-gateway: actuator: %lld late commands, %lld out of order, %lld refused, %lld watchdog "
+                 "holds, %lld safe stops; CABLE_STATE->CABLE_CMD since start (%lld pairs): latency_p50_us %lld "
+                 "latency_p99_us %lld latency_max_us %lld\n",
+                 static_cast<long long>(a.lateCommands()), static_cast<long long>(a.outOfOrder()),
+                 static_cast<long long>(a.refused()), static_cast<long long>(a.watchdogHolds()),
+                 static_cast<long long>(a.safeStops()), static_cast<long long>(l.state_to_cmd.count),
+                 static_cast<long long>(l.state_to_cmd.p50_us), static_cast<long long>(l.state_to_cmd.p99_us),
+                 static_cast<long long>(l.state_to_cmd.max_us));
   } catch (const std::exception& e) {
     std::cerr << "lcdr-drive-gateway: " << e.what() << "\n";
     return cli::kExitRuntime;

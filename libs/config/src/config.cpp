@@ -142,6 +142,13 @@ class MapReader {
 
   bool has(const std::string& name) const { return node_[name].IsDefined(); }
 
+  // A key that moved to another section: refused with a message naming the new one.
+  void moved(const std::string& name, const std::string& now_at) {
+    if (!has(name)) return;
+    read_.insert(name);
+    fail(key(name), "is no longer read: set " + now_at + " instead (one set of keys for the actuator layer)");
+  }
+
   // Throws on any key of the map that no reader asked for.
   void rejectUnknownKeys() const {
     for (const auto& kv : node_) {
@@ -332,8 +339,24 @@ RatesConfig parseRates(MapReader& r) {
       "a whole multiple of rates.control_rate_hz (" + fmt(rates.control_rate_hz) + ")");
   rates.heartbeat_rate_hz = r.positive("heartbeat_rate_hz");
   rates.estimate_stale_ms = r.positive("estimate_stale_ms");
-  rates.command_watchdog_ms = r.positive("command_watchdog_ms");
+  r.moved("command_watchdog_ms", "actuator.watchdog_ms and actuator.hold_grace_ms");
   return rates;
+}
+
+ActuatorConfig parseActuator(MapReader& r, const RatesConfig& rates) {
+  ActuatorConfig a;
+  const double period_ms = 1000.0 / rates.control_rate_hz;
+  // At least two control periods: one late command must not trip it.
+  a.watchdog_ms = r.number(
+      "watchdog_ms", [&](double v) { return v >= 2.0 * period_ms && v <= 1000.0; },
+      "in [2 control periods (" + fmt(2.0 * period_ms) + "), 1000] ms");
+  a.hold_grace_ms = r.number(
+      "hold_grace_ms", [](double v) { return v >= 0.0 && v <= 1000.0; }, "in [0, 1000] ms");
+  // The stop loop runs at the control rate on measured speeds: keep it well below Nyquist.
+  a.stop_bandwidth_radps = r.number(
+      "stop_bandwidth_radps", [&](double v) { return v > 0.0 && v <= 0.1 * 2.0 * 3.14159265358979 * rates.control_rate_hz; },
+      "> 0 and <= a tenth of the control rate in rad/s (" + fmt(0.2 * 3.14159265358979 * rates.control_rate_hz) + ")");
+  return a;
 }
 
 SimConfig parseSim(MapReader& r) {
@@ -378,7 +401,7 @@ PlannerConfig parsePlanner(MapReader& r) {
   return p;
 }
 
-DrivesConfig parseDrives(MapReader& r, const RobotConfig& robot, const RatesConfig& rates) {
+DrivesConfig parseDrives(MapReader& r, const RobotConfig& robot) {
   DrivesConfig d;
   d.present = true;
   const std::size_t n = robot.winches.size();
@@ -409,10 +432,8 @@ DrivesConfig parseDrives(MapReader& r, const RobotConfig& robot, const RatesConf
       "heartbeat_timeout_ms", [&](double v) { return v > d.heartbeat_producer_ms; },
       "> drives.heartbeat_producer_ms (" + fmt(d.heartbeat_producer_ms) + ")");
   d.tpdo_timeout_cycles = r.integer("tpdo_timeout_cycles", 1);
-  d.command_timeout_ms = r.number(
-      "command_timeout_ms", [&](double v) { return v > 0.0 && v < rates.command_watchdog_ms; },
-      "> 0 and < rates.command_watchdog_ms (" + fmt(rates.command_watchdog_ms) + ")");
-  d.hold_grace_ms = r.positive("hold_grace_ms");
+  r.moved("command_timeout_ms", "actuator.watchdog_ms");
+  r.moved("hold_grace_ms", "actuator.hold_grace_ms");
   d.sync_timeout_ms = r.positive("sync_timeout_ms");
   d.rpdo_transmission_type = r.integer("rpdo_transmission_type", 0);
   if (d.rpdo_transmission_type != 1 && d.rpdo_transmission_type != 255) {
@@ -521,12 +542,13 @@ LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) 
     config.limits = section(top, "limits", parseLimits);
     config.control = section(top, "control", parseControl);
     config.rates = section(top, "rates", parseRates);
+    config.actuator = section(top, "actuator", [&](MapReader& r) { return parseActuator(r, config.rates); });
     config.sim = section(top, "sim", parseSim);
     config.estimator = section(top, "estimator", parseEstimator);
     config.planner = section(top, "planner", parsePlanner);
     if (top.has("drives")) {   // optional: only the drive gateway and the emulated drives need it
       MapReader r(top.child("drives"), "drives");
-      config.drives = parseDrives(r, config.robot, config.rates);
+      config.drives = parseDrives(r, config.robot);
       r.rejectUnknownKeys();
     } else {
       top.child("drives");

@@ -157,7 +157,7 @@ TEST(Config, DrivesSectionLoads) {
   EXPECT_EQ(c.drives.node_ids, (std::vector<int>{1, 2, 3, 4, 5, 6}));
   EXPECT_DOUBLE_EQ(c.drives.rated_torque_nm, 2.5);
   EXPECT_EQ(c.drives.zero_offset_counts.size(), 6u);
-  EXPECT_LT(c.drives.command_timeout_ms, c.rates.command_watchdog_ms);
+  EXPECT_GT(c.actuator.watchdog_ms, 0.0);
 }
 
 TEST(Config, DrivesSectionIsOptional) {
@@ -178,13 +178,28 @@ TEST(Config, DrivesErrorsNameKeyAndValue) {
   expectError("rated_torque_nm: 2.5", "rated_torque_nm: -1", {"drives.rated_torque_nm must be > 0, got -1"});
   expectError("heartbeat_producer_ms: 20", "heartbeat_producer_ms: 70000",
               {"drives.heartbeat_producer_ms must be a whole number of ms 1..65535", "got 70000"});
-  expectError("command_timeout_ms: 20.0", "command_timeout_ms: 60.0",
-              {"drives.command_timeout_ms must be > 0 and < rates.command_watchdog_ms (50)", "got 60"});
   expectError("gear_ratio: 1.0", "gear_ratio: 1.0\n  gear_ration: 2", {"drives.gear_ration is not a known key"});
   expectError("rpdo_transmission_type: 1", "rpdo_transmission_type: 254",
               {"drives.rpdo_transmission_type must be 1 (synchronous", "got 254"});
   expectError("zero_offset_counts: \\[0, 0, 0, 0, 0, 0\\]", "zero_offset_counts: [0, 0, 0.5, 0, 0, 0]",
               {"drives.zero_offset_counts[2] must be a whole number", "got 0.5"});
+}
+
+TEST(Config, ActuatorSectionAndItsOldKeys) {
+  const LcdrConfig c = loadConfig(LCDR_DEFAULT_CONFIG);
+  EXPECT_GE(c.actuator.watchdog_ms, 2.0);
+  expectError("watchdog_ms: 10.0", "watchdog_ms: 1.0", {"actuator.watchdog_ms must be in [2 control periods", "got 1"});
+  expectError("hold_grace_ms: 10.0", "hold_grace_ms: -1", {"actuator.hold_grace_ms must be in [0, 1000]", "got -1"});
+  expectError("stop_bandwidth_radps: 25.0", "stop_bandwidth_radps: 5000",
+              {"actuator.stop_bandwidth_radps must be > 0", "got 5000"});
+  expectError("\nactuator:(.|\n)*?stop_bandwidth_radps: 25.0\n", "\n", {"actuator is missing"});
+  // The keys the actuator section replaced are refused, naming the new ones.
+  expectError("estimate_stale_ms: 5.0", "estimate_stale_ms: 5.0\n  command_watchdog_ms: 50.0",
+              {"rates.command_watchdog_ms is no longer read", "actuator.watchdog_ms"});
+  expectError("tpdo_timeout_cycles: 5", "tpdo_timeout_cycles: 5\n  command_timeout_ms: 20.0",
+              {"drives.command_timeout_ms is no longer read", "actuator.watchdog_ms"});
+  expectError("tpdo_timeout_cycles: 5", "tpdo_timeout_cycles: 5\n  hold_grace_ms: 30.0",
+              {"drives.hold_grace_ms is no longer read", "actuator.hold_grace_ms"});
 }
 
 }  // namespace

@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "lcdr/actuator/actuator_guard.h"
 #include "lcdr/canopen/sdo.h"
 #include "lcdr/lcmio/node.h"
 
@@ -44,7 +43,6 @@ bool driveFaulted(const DriveStatus& d) {
 const char* toString(Latch l) {
   switch (l) {
     case Latch::kNone: return "none";
-    case Latch::kWatchdog: return "command watchdog";
     case Latch::kDriveFault: return "drive fault";
     case Latch::kHeartbeat: return "heartbeat lost";
     case Latch::kTpdoLost: return "TPDO lost";
@@ -76,7 +74,11 @@ int torqueLimitPermille(const config::LcdrConfig& config, int winch) {
 }
 
 DriveGateway::DriveGateway(const config::LcdrConfig& config, canopen::Bus& bus)
-    : config_(config), model_(config.robot), bus_(bus), scaling_(cia402::winchScalings(config)) {
+    : config_(config),
+      model_(config.robot),
+      bus_(bus),
+      scaling_(cia402::winchScalings(config)),
+      contract_(config, model_) {
   if (!config.drives.present) {
     throw std::invalid_argument(config.source + ": the drive gateway needs a drives: section");
   }
@@ -92,9 +94,8 @@ DriveGateway::DriveGateway(const config::LcdrConfig& config, canopen::Bus& bus)
     torque_limit_.push_back(torqueLimitPermille(config, w));
   }
   period_us_ = static_cast<std::int64_t>(std::llround(1e6 / config.rates.control_rate_hz));
-  winch_tension_n_.assign(static_cast<std::size_t>(n_w), 0.0);
-  speed_ff_.assign(static_cast<std::size_t>(n_w), 0.0);
-  accel_ff_.assign(static_cast<std::size_t>(n_w), 0.0);
+  measured_length_m_.setZero(n_w);
+  measured_speed_mps_.setZero(n_w);
 }
 
 int DriveGateway::driveIndex(int node) const {
@@ -187,45 +188,19 @@ void DriveGateway::configureDrive(DriveStatus& d, int winch, const std::function
 }
 
 bool DriveGateway::offerCommand(const cable_cmd_t& cmd, std::int64_t now_us) {
-  std::string why = actuator::validateCableCmd(cmd, model_, config_.limits.t_max_n);
-  if (why.empty() && cmd.mode != cable_cmd_t::MODE_DISABLED) {
-    for (int w = 0; w < model_.numWinches() && why.empty(); ++w) {
-      const double n_k = static_cast<double>(model_.winchCables()[static_cast<std::size_t>(w)].size());
-      const double v = cmd.winch_tension_n[static_cast<std::size_t>(w)];
-      const double lo = n_k * config_.limits.t_min_n, hi = n_k * config_.limits.t_max_n;
-      if (!(v >= lo - 1e-6 && v <= hi + 1e-6)) {
-        why = "winch_tension_n[" + std::to_string(w) + "] = " + std::to_string(v) + " outside [" + std::to_string(lo) +
-              ", " + std::to_string(hi) + "] (n_k [t_min, t_max])";
-      }
-    }
-  }
-  if (!why.empty()) {
+  last_decision_ = contract_.offer(cmd, now_us);
+  if (last_decision_ == actuator::ActuatorContract::Decision::kRejected) {
     ++counters_.rejected_cmds;
-    last_error_ = "CABLE_CMD rejected: " + why;
+    last_error_ = contract_.lastRejection();
     return false;
   }
   ++counters_.accepted_cmds;
-  last_valid_cmd_us_ = now_us;
-  holding_ = false;
-  if (cmd.mode == cable_cmd_t::MODE_DISABLED) {
-    mode_ = cable_cmd_t::MODE_DISABLED;
-    latch_ = Latch::kNone;   // DISABLED acknowledges a quick stop
-    return true;
-  }
-  if (latch_ != Latch::kNone) return true;   // latched: ignored until DISABLED
-  mode_ = cmd.mode;
-  for (std::size_t w = 0; w < winch_tension_n_.size(); ++w) {
-    winch_tension_n_[w] = cmd.winch_tension_n[w];
-    speed_ff_[w] = cmd.winch_speed_ff_mps[w];
-    accel_ff_[w] = cmd.winch_accel_ff_mps2[w];
-  }
-  have_setpoint_ = true;
-  cmd_sensor_utime_ = cmd.sensor_utime;
+  if (cmd.mode == cable_cmd_t::MODE_DISABLED) latch_ = Latch::kNone;   // DISABLED acknowledges a quick stop
   return true;
 }
 
 void DriveGateway::requestDisable(const std::string& reason) {
-  mode_ = cable_cmd_t::MODE_DISABLED;
+  contract_.operatorDisable();
   latch_ = Latch::kNone;
   last_error_ = "disabled: " + reason;
 }
@@ -239,18 +214,10 @@ void DriveGateway::latchStop(Latch why, const std::string& reason) {
 }
 
 void DriveGateway::checkSafety(std::int64_t now_us) {
-  const bool active = mode_ != cable_cmd_t::MODE_DISABLED && have_setpoint_;
+  const bool active = torqueControl();
   if (bus_.closed()) latchStop(Latch::kBusClosed, bus_.name() + " closed");
-  if (active && latch_ == Latch::kNone) {
-    const double age_ms = (now_us - last_valid_cmd_us_) * 1e-3;
-    holding_ = age_ms > config_.drives.command_timeout_ms;
-    if (age_ms > config_.drives.command_timeout_ms + config_.drives.hold_grace_ms) {
-      latchStop(Latch::kWatchdog, "no valid CABLE_CMD for " + std::to_string(static_cast<int>(age_ms)) +
-                                      " ms (held the last torques from " +
-                                      std::to_string(static_cast<int>(config_.drives.command_timeout_ms)) + " ms)");
-    }
-  } else {
-    holding_ = false;
+  if (contract_.stopping() && last_error_.rfind("actuator safe stop", 0) != 0) {
+    last_error_ = "actuator safe stop: no valid CABLE_CMD (latched until DISABLED, then HOLD)";
   }
   for (DriveStatus& d : drives_) {
     const bool hb_lost = (now_us - d.last_heartbeat_us) * 1e-3 > config_.drives.heartbeat_timeout_ms;
@@ -279,17 +246,26 @@ std::int64_t DriveGateway::sendCycle(std::int64_t now_us) {
       if (d.got_tpdo1 && d.got_tpdo2) d.missed_cycles = 0;
       else ++d.missed_cycles;
     }
-    const bool active = mode_ != cable_cmd_t::MODE_DISABLED && have_setpoint_ && latch_ == Latch::kNone;
-    if (active && (last_valid_cmd_us_ < 0 || cmd_sensor_utime_ != cycle_utime_)) {
-      // The command for this cycle's sample did not arrive before the next SYNC.
-      ++counters_.missed_deadlines;
-    }
   }
+  // Boundary k+1: the newest valid command (the answer to sample k) for the next period.
+  if (cycle_index_ >= 0) contract_.latch(now_us);
+  counters_.missed_deadlines = contract_.missedSteps();
   checkSafety(now_us);
   ++cycle_index_;
   cycle_utime_ = cycle_index_ * period_us_;
+  contract_.sampleTaken(cycle_utime_);   // the drives sample at this cycle's SYNC
   for (DriveStatus& d : drives_) d.got_tpdo1 = d.got_tpdo2 = false;
 
+  sending_ = nullptr;
+  if (contract_.following()) sending_ = &contract_.applied();
+  if (contract_.stopping()) {
+    for (std::size_t w = 0; w < drives_.size(); ++w) {
+      measured_length_m_[static_cast<Eigen::Index>(w)] = cia402::countsToLengthM(scaling_[w], drives_[w].position_counts);
+      measured_speed_mps_[static_cast<Eigen::Index>(w)] =
+          cia402::countsPerSecondToSpeedMps(scaling_[w], drives_[w].velocity_counts_s);
+    }
+    sending_ = &contract_.stopSetpoint(measured_length_m_, measured_speed_mps_);
+  }
   sendRpdos(true);
   bus_.write(canopen::syncFrame());
   ++counters_.cycles;
@@ -298,7 +274,10 @@ std::int64_t DriveGateway::sendCycle(std::int64_t now_us) {
 
 bool DriveGateway::sendSetpointsNow() {
   if (config_.drives.rpdo_transmission_type != 255 || cycle_index_ < 0) return false;
-  if (latch_ != Latch::kNone || mode_ == cable_cmd_t::MODE_DISABLED || !have_setpoint_) return false;
+  // Event-driven RPDOs act on reception: the accepted command goes out at once (the one
+  // documented exception to the contract's step timing, deploy/README.md "Timing").
+  if (latch_ != Latch::kNone || !contract_.following() || !contract_.newest()) return false;
+  sending_ = contract_.newest();
   sendRpdos(false);
   return true;
 }
@@ -306,7 +285,7 @@ bool DriveGateway::sendSetpointsNow() {
 void DriveGateway::sendRpdos(bool step_state_machine) {
   cia402::Target target = cia402::Target::kDisabled;
   if (latch_ != Latch::kNone) target = cia402::Target::kQuickStop;
-  else if (mode_ != cable_cmd_t::MODE_DISABLED && have_setpoint_) target = cia402::Target::kEnabled;
+  else if (torqueControl() && sending_) target = cia402::Target::kEnabled;
   const bool reset_allowed = target == cia402::Target::kDisabled;
 
   for (std::size_t w = 0; w < drives_.size(); ++w) {
@@ -316,7 +295,9 @@ void DriveGateway::sendRpdos(bool step_state_machine) {
     const std::uint16_t controlword = step_state_machine ? d.master.next(d.state, target, reset_allowed) : d.controlword;
     std::int16_t torque = 0;
     if (target == cia402::Target::kEnabled && !driveFaulted(d)) {
-      const double tau = cia402::motorTorqueNm(scaling_[w], winch_tension_n_[w], speed_ff_[w], accel_ff_[w]);
+      const auto i = static_cast<Eigen::Index>(w);
+      const double tau = cia402::motorTorqueNm(scaling_[w], sending_->winch_tension_n[i], sending_->winch_speed_ff_mps[i],
+                                               sending_->winch_accel_ff_mps2[i]);
       if (!cia402::torqueToPermille(scaling_[w], tau, torque_limit_[w], torque)) torque = 0;
     }
     if (latch_ != Latch::kNone && torque != 0) ++counters_.nonzero_torque_while_stopped;
@@ -325,7 +306,8 @@ void DriveGateway::sendRpdos(bool step_state_machine) {
     bus_.write(canopen::packPdo(canopen::cob::kRpdo1 + static_cast<std::uint32_t>(d.node), rpdo1Mapping(),
                                 {controlword, static_cast<std::uint16_t>(torque)}));
   }
-  sent_cmd_sensor_utime_ = target == cia402::Target::kEnabled ? cmd_sensor_utime_ : -1;
+  sent_cmd_sensor_utime_ =
+      target == cia402::Target::kEnabled && !contract_.stopping() && sending_ ? sending_->sensor_utime : -1;
 }
 
 void DriveGateway::onTpdo1(DriveStatus& d, const Frame& f) {
@@ -408,9 +390,9 @@ void DriveGateway::fillState(cable_state_t& s) const {
   s.source = cable_state_t::SOURCE_GATEWAY;
   bool all_enabled = true;
   for (const DriveStatus& d : drives_) all_enabled = all_enabled && d.state_valid && d.state == cia402::State::kOperationEnabled;
-  if (latch_ != Latch::kNone) s.actuator_mode = cable_state_t::ACT_BRAKED;
-  else if (mode_ == cable_cmd_t::MODE_DISABLED || !have_setpoint_ || !all_enabled) s.actuator_mode = cable_state_t::ACT_DISABLED;
-  else s.actuator_mode = mode_;
+  if (latch_ != Latch::kNone || contract_.stopping()) s.actuator_mode = cable_state_t::ACT_BRAKED;
+  else if (!contract_.following() || !all_enabled) s.actuator_mode = cable_state_t::ACT_DISABLED;
+  else s.actuator_mode = contract_.actuatorMode();
   s.num_winches = static_cast<std::int16_t>(n_w);
   s.length_m.resize(static_cast<std::size_t>(n_w));
   s.speed_mps.resize(static_cast<std::size_t>(n_w));
@@ -430,7 +412,7 @@ void DriveGateway::fillState(cable_state_t& s) const {
     if (d.missed_cycles > 0 || !d.ever_tpdo || latch_ == Latch::kHeartbeat || latch_ == Latch::kBusClosed) {
       bits |= cable_state_t::FAULT_COMMS;
     }
-    if (holding_ || latch_ == Latch::kWatchdog) bits |= cable_state_t::FAULT_WATCHDOG;
+    bits |= contract_.faultBits() & (cable_state_t::FAULT_WATCHDOG | cable_state_t::FAULT_COMMS);
     if (!(d.state_valid && d.state == cia402::State::kOperationEnabled)) bits |= cable_state_t::FAULT_BRAKED;
     const double cap = config_.limits.t_max_n * static_cast<double>(model_.winchCables()[i].size());
     if (s.tension_n[i] > cap) bits |= cable_state_t::FAULT_OVERLOAD;

@@ -32,11 +32,12 @@ GatewayNode::GatewayNode(const config::LcdrConfig& config, const GatewayOptions&
   node_.subscribe<control_mode_t>(channels::CONTROL_MODE, [this](const control_mode_t& m) { onControlMode(m); });
   for (const char* c : {"cycles", "states_published", "incomplete_cycles", "accepted_cmds", "rejected_cmds",
                         "missed_deadlines", "quick_stops", "emcy", "overruns", "nonzero_torque_while_stopped",
-                        "latency_state_to_cmd_us_p50", "latency_state_to_cmd_us_p99", "latency_state_to_rpdo_us_p50",
+                        "late_commands", "out_of_order_cmds", "refused_cmds", "watchdog_holds", "safe_stops",
+                        "latency_p50_us", "latency_p99_us", "latency_max_us", "latency_samples", "latency_window_p50_us",
+                        "latency_window_p99_us", "latency_window_max_us", "latency_state_to_rpdo_us_p50",
                         "latency_state_to_rpdo_us_p99"}) {
     node_.counters()[c];
   }
-  state_to_cmd_us_.reserve(1 << 20);
   state_to_rpdo_us_.reserve(1 << 20);
 }
 
@@ -47,12 +48,7 @@ void GatewayNode::onCommand(const cable_cmd_t& cmd) {
     node_.setError(gateway_->lastError());
     return;
   }
-  for (auto it = publish_times_.rbegin(); it != publish_times_.rend(); ++it) {
-    if (it->first == cmd.sensor_utime) {
-      state_to_cmd_us_.push_back(static_cast<double>(now - it->second));
-      break;
-    }
-  }
+  state_to_cmd_.answered(cmd.sensor_utime, now);
   if (gateway_->sendSetpointsNow()) recordRpdoLatency();
 }
 
@@ -82,6 +78,7 @@ void GatewayNode::publishState() {
   node_.publish(channels::CABLE_STATE, state_);
   published_utime_ = state_.utime;
   publish_times_.emplace_back(state_.utime, lcmio::monotonicUtime());
+  state_to_cmd_.published(state_.utime, publish_times_.back().second);
   while (publish_times_.size() > 64) publish_times_.pop_front();
 }
 
@@ -97,12 +94,23 @@ void GatewayNode::updateCounters() {
   n["emcy"] = c.emcy;
   n["overruns"] = overruns_;
   n["nonzero_torque_while_stopped"] = c.nonzero_torque_while_stopped;
+  const actuator::ActuatorContract& a = gateway_->contract();
+  n["late_commands"] = a.lateCommands();
+  n["out_of_order_cmds"] = a.outOfOrder();
+  n["refused_cmds"] = a.refused();
+  n["watchdog_holds"] = a.watchdogHolds();
+  n["safe_stops"] = a.safeStops();
   const LatencyFigures l = latency();
-  n["latency_state_to_cmd_us_p50"] = static_cast<std::int64_t>(l.state_to_cmd_p50_us);
-  n["latency_state_to_cmd_us_p99"] = static_cast<std::int64_t>(l.state_to_cmd_p99_us);
+  n["latency_p50_us"] = l.state_to_cmd.p50_us;
+  n["latency_p99_us"] = l.state_to_cmd.p99_us;
+  n["latency_max_us"] = l.state_to_cmd.max_us;
+  n["latency_samples"] = l.state_to_cmd.count;
+  n["latency_window_p50_us"] = l.state_to_cmd_window.p50_us;
+  n["latency_window_p99_us"] = l.state_to_cmd_window.p99_us;
+  n["latency_window_max_us"] = l.state_to_cmd_window.max_us;
   n["latency_state_to_rpdo_us_p50"] = static_cast<std::int64_t>(l.state_to_rpdo_p50_us);
   n["latency_state_to_rpdo_us_p99"] = static_cast<std::int64_t>(l.state_to_rpdo_p99_us);
-  if (gateway_->latch() != Latch::kNone || gateway_->holding()) {
+  if (gateway_->latch() != Latch::kNone || gateway_->holding() || gateway_->safeStop()) {
     node_.setState(heartbeat_t::STATE_DEGRADED);
     node_.setError(gateway_->lastError());
   } else {
@@ -112,8 +120,8 @@ void GatewayNode::updateCounters() {
 
 LatencyFigures GatewayNode::latency() const {
   LatencyFigures l;
-  l.state_to_cmd_p50_us = percentileOfTail(state_to_cmd_us_, 50, kLatencyWindow);
-  l.state_to_cmd_p99_us = percentileOfTail(state_to_cmd_us_, 99, kLatencyWindow);
+  l.state_to_cmd = state_to_cmd_.sinceStart();
+  l.state_to_cmd_window = state_to_cmd_.window();
   l.state_to_rpdo_p50_us = percentileOfTail(state_to_rpdo_us_, 50, kLatencyWindow);
   l.state_to_rpdo_p99_us = percentileOfTail(state_to_rpdo_us_, 99, kLatencyWindow);
   l.samples = state_to_rpdo_us_.size();
@@ -135,13 +143,13 @@ void GatewayNode::run() {
 
   const std::int64_t period = gateway_->controlPeriodUs();
   const double hb_rate = config_.rates.heartbeat_rate_hz;
-  std::int64_t next_tick = lcmio::monotonicUtime();
+  actuator::Pacer pacer(period, lcmio::monotonicUtime() - period);   // the first cycle at once
   std::int64_t last_counters = 0;
   pollfd fds[2] = {{bus_->fd(), POLLIN, 0}, {node_.lcm().getFileno(), POLLIN, 0}};
   std::int64_t& published = node_.counters()["states_published"];
   while (!lcmio::stopRequested()) {
     std::int64_t now = lcmio::monotonicUtime();
-    if (now >= next_tick) {
+    if (now >= pacer.next()) {
       if (gateway_->cycleUtime() != published_utime_ && gateway_->counters().cycles > 0) {
         publishState();   // the cycle's TPDOs did not all come: publish what is known (COMMS bits)
         ++published;
@@ -149,11 +157,7 @@ void GatewayNode::run() {
       gateway_->sendCycle(now);
       recordRpdoLatency();
       if (bus_->closed()) throw std::runtime_error(options_.bus + " closed (the drives are gone)");
-      next_tick += period;
-      if (now - next_tick > period) {   // more than a period late: do not burst
-        ++overruns_;
-        next_tick = now + period;
-      }
+      if (pacer.served(now)) ++overruns_;   // late: skipped to the present, never a burst
       if (now - last_counters > 100000) {
         updateCounters();
         last_counters = now;
@@ -162,7 +166,7 @@ void GatewayNode::run() {
       if (options_.duration_s > 0 && gateway_->cycleUtime() * 1e-6 >= options_.duration_s) break;
     }
     now = lcmio::monotonicUtime();
-    const std::int64_t wait_us = std::max<std::int64_t>(0, next_tick - now);
+    const std::int64_t wait_us = std::max<std::int64_t>(0, pacer.next() - now);
     timespec ts{static_cast<time_t>(wait_us / 1000000), static_cast<long>((wait_us % 1000000) * 1000)};
     fds[0].revents = fds[1].revents = 0;
     const int r = ::ppoll(fds, 2, &ts, nullptr);

@@ -1,7 +1,7 @@
 // The gateway (CANopen master) against six emulated CiA 402 drives (libs/simulator's
 // EmulatedDrive, the same drives lcdr-sim --drives canopen runs) over a unix SEQPACKET
 // socketpair, cycle by cycle: start-up by SDO, the enable sequence, torques and conversions,
-// and every safety path: drive fault, fault reset, command watchdog (hold then quick stop),
+// and every safety path: drive fault, fault reset, command watchdog (hold, then the tension-controlled safe stop),
 // rejected setpoints, heartbeat and TPDO loss, SDO aborts at start-up.
 #include <sys/socket.h>
 
@@ -15,106 +15,15 @@
 #include "lcdr/canopen/sdo.h"
 #include "lcdr/drive_gateway/drive_gateway.h"
 #include "lcdr/lcmio/node.h"
+#include "lcdr/model/robot_model.h"
 #include "lcdr/simulator/emulated_drive.h"
+#include "harness.h"
 
 namespace lcdr::drive_gateway {
 namespace {
 
 using canopen::Bus;
 using canopen::Frame;
-
-struct Harness {
-  explicit Harness(config::LcdrConfig c) : config(std::move(c)) {
-    int fds[2];
-    EXPECT_EQ(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, fds), 0);
-    master = std::make_unique<Bus>(fds[0], "master");
-    slave = std::make_unique<Bus>(fds[1], "slave");
-    const auto scaling = cia402::winchScalings(config);
-    for (std::size_t w = 0; w < 6; ++w) drives.emplace_back(config.drives.node_ids[w], scaling[w]);
-    for (auto& d : drives) d.boot(out);
-    flush();
-    gateway = std::make_unique<DriveGateway>(config, *master);
-    lengths.assign(6, 0.5);
-    speeds.assign(6, 0.0);
-  }
-
-  void flush() {
-    for (const Frame& f : out) slave->write(f);
-    out.clear();
-  }
-
-  // Drive side: handles every frame waiting on the bus.
-  void pumpDrives(std::int64_t wait_us) {
-    Frame f;
-    while (slave->read(f, wait_us) == Bus::kFrame) {
-      wait_us = 0;
-      if (canopen::isSync(f)) {
-        for (std::size_t w = 0; w < drives.size(); ++w) {
-          if (!silent[w]) drives[w].onSync(lengths[w], speeds[w], out);
-        }
-      } else {
-        for (std::size_t w = 0; w < drives.size(); ++w) {
-          if (!silent[w]) drives[w].handleFrame(f, out);
-        }
-      }
-      flush();
-    }
-  }
-
-  void startup() {
-    std::atomic<bool> stop{false};
-    std::thread t([&] {
-      while (!stop) pumpDrives(2000);
-    });
-    try {
-      gateway->startup([](const std::string&) {});
-    } catch (...) {
-      stop = true;
-      t.join();
-      throw;
-    }
-    stop = true;
-    t.join();
-  }
-
-  // One SYNC cycle at time now (us); returns whether all TPDOs of it came back.
-  bool cycle() {
-    now += 1000;
-    gateway->sendCycle(now);
-    pumpDrives(20000);
-    for (std::size_t w = 0; w < drives.size(); ++w) {
-      if (!silent[w]) drives[w].heartbeatIfDue(now, out);
-    }
-    flush();
-    bool complete = false;
-    Frame f;
-    while (master->read(f, 2000) == Bus::kFrame) complete = gateway->handleFrame(f, now) || complete;
-    return complete;
-  }
-
-  cable_cmd_t command(std::int8_t mode, double winch_n) {
-    cable_cmd_t c{};
-    c.mode = mode;
-    c.num_cables = 9;
-    c.cable_tension_n.assign(9, winch_n / 2.0);
-    for (int k = 6; k < 9; ++k) c.cable_tension_n[static_cast<std::size_t>(k)] = winch_n;
-    c.num_winches = 6;
-    c.winch_tension_n = {winch_n, winch_n, winch_n, winch_n, winch_n, winch_n};
-    c.winch_speed_ff_mps.assign(6, 0.0);
-    c.winch_accel_ff_mps2.assign(6, 0.0);
-    c.sensor_utime = gateway->cycleUtime();
-    return c;
-  }
-
-  config::LcdrConfig config;
-  std::unique_ptr<Bus> master, slave;
-  std::deque<simulator::EmulatedDrive> drives;
-  std::vector<Frame> out;
-  std::unique_ptr<DriveGateway> gateway;
-  std::vector<double> lengths, speeds;
-  bool silent[6] = {false, false, false, false, false, false};
-  std::int64_t now = lcmio::monotonicUtime();
-};
 
 config::LcdrConfig loadDefault() { return config::loadConfig(LCDR_DEFAULT_CONFIG); }
 
@@ -190,6 +99,7 @@ INSTANTIATE_TEST_SUITE_P(TransmissionType, DriveGatewayRpdo, ::testing::Values(1
 // Runs a harness to operation enabled with HOLD at 40 N.
 void enable(Harness& h) {
   h.startup();
+  h.cycle();   // sample 0: a command can only answer a sample taken
   for (int i = 0; i < 8; ++i) {
     ASSERT_TRUE(h.gateway->offerCommand(h.command(cable_cmd_t::MODE_HOLD, 40.0), h.now));
     h.cycle();
@@ -249,6 +159,7 @@ TEST(DriveGateway, DriveFaultQuickStopsAllDrivesUntilDisabledThenFaultReset) {
 TEST(DriveGateway, PersistentFaultIsNeverEnabled) {
   Harness h(loadDefault());
   h.startup();
+  h.cycle();
   h.drives[4].fault(0x5530, h.out);
   h.flush();
   for (int i = 0; i < 20; ++i) {
@@ -260,31 +171,47 @@ TEST(DriveGateway, PersistentFaultIsNeverEnabled) {
   EXPECT_EQ(h.gateway->latch(), Latch::kDriveFault);
 }
 
-TEST(DriveGateway, WatchdogHoldsTheLastTorquesThenQuickStops) {
+TEST(DriveGateway, WatchdogHoldsTheLastTorquesThenStopsTensionControlled) {
   Harness h(loadDefault());
   enable(h);
+  // Lengths and speeds of the platform at rest at (0, 0, -0.4): the stop's FK needs real ones.
+  const model::RobotModel model(h.config.robot);
+  const model::InverseKinematics ik = model.inverseKinematics(Eigen::Vector3d(0, 0, -0.4));
+  for (std::size_t w = 0; w < 6; ++w) h.lengths[w] = ik.winch_lengths_m[static_cast<Eigen::Index>(w)];
   ASSERT_TRUE(h.gateway->offerCommand(h.command(cable_cmd_t::MODE_HOLD, 50.0), h.now));
   const std::int64_t last = h.now;
-  bool saw_hold = false;
+  const double watchdog_ms = h.config.actuator.watchdog_ms, stop_ms = watchdog_ms + h.config.actuator.hold_grace_ms;
+  bool saw_hold = false, saw_stop = false;
   for (int i = 0; i < 80; ++i) {
     h.cycle();
     const double age_ms = (h.now - last) * 1e-3;
     cable_state_t s{};
     h.gateway->fillState(s);
-    if (age_ms <= 20.0) {
-      EXPECT_EQ(h.gateway->latch(), Latch::kNone);
-    } else if (age_ms < 49.0) {
+    EXPECT_EQ(h.gateway->latch(), Latch::kNone) << age_ms;   // never a quick stop
+    if (age_ms <= watchdog_ms) {
+      EXPECT_FALSE(h.gateway->holding());
+    } else if (age_ms > watchdog_ms + 2.0 && age_ms < stop_ms) {
       EXPECT_TRUE(h.gateway->holding()) << age_ms;
       EXPECT_TRUE(s.fault[0] & cable_state_t::FAULT_WATCHDOG);
       EXPECT_EQ(h.drives[0].torqueActualPermille(), 400);   // 50 N held
       saw_hold = true;
-    } else if (age_ms > 53.0) {
-      EXPECT_EQ(h.gateway->latch(), Latch::kWatchdog) << age_ms;
-      EXPECT_EQ(h.drives[0].state(), cia402::State::kQuickStopActive);
-      EXPECT_EQ(h.drives[0].torqueActualPermille(), 0);
+    } else if (age_ms > stop_ms + 3.0) {
+      EXPECT_TRUE(h.gateway->safeStop()) << age_ms;
+      EXPECT_EQ(s.actuator_mode, cable_state_t::ACT_BRAKED);
+      EXPECT_TRUE(s.fault[0] & cable_state_t::FAULT_WATCHDOG);
+      for (std::size_t w = 0; w < 6; ++w) {
+        // Enabled and taut: at least n_k t_min of tension (20 N * 0.02 m / 2.5 N m = 160 per mille per cable).
+        EXPECT_EQ(h.drives[w].state(), cia402::State::kOperationEnabled) << w;
+        const int n_k = w < 3 ? 2 : 1;
+        EXPECT_GE(h.drives[w].torqueActualPermille(), n_k * 160 - 1) << w;
+      }
+      saw_stop = true;
     }
   }
   EXPECT_TRUE(saw_hold);
+  EXPECT_TRUE(saw_stop);
+  EXPECT_EQ(h.gateway->contract().safeStops(), 1);
+  EXPECT_EQ(h.gateway->counters().quick_stops, 0);
 }
 
 TEST(DriveGateway, RejectedSetpointsNeverReachADrive) {

@@ -28,7 +28,7 @@ SimulatorNode::SimulatorNode(const config::LcdrConfig& config, const SimOptions&
       options_(options),
       node_(node),
       sim_(config, options.cable_model),
-      guard_(config, sim_.model()),
+      contract_(config, sim_.model()),
       disturbance_(options.disturbance),
       rejected_disturbances_(node.counters()["rejected_disturbances"]),
       republished_(node.counters()["republished_states"]),
@@ -41,8 +41,11 @@ SimulatorNode::SimulatorNode(const config::LcdrConfig& config, const SimOptions&
   command_ = startup_command_;
   control_period_us_ = static_cast<std::int64_t>(std::llround(1e6 / config.rates.control_rate_hz));
   stats_.control_period_s = control_period_us_ * 1e-6;
-  guard_.setWatchdogEnabled(options.mode == TimeMode::kRealtime);
-  node_.counters()["rejected_cmds"];
+  for (const char* c : {"rejected_cmds", "late_commands", "out_of_order_cmds", "refused_cmds", "missed_steps",
+                        "watchdog_holds", "safe_stops", "latency_p50_us", "latency_p99_us", "latency_max_us",
+                        "latency_window_p50_us", "latency_window_p99_us", "latency_window_max_us", "latency_samples"}) {
+    node_.counters()[c];
+  }
   node_.subscribe<cable_cmd_t>(channels::CABLE_CMD, [this](const cable_cmd_t& m) { onCommand(m); });
   node_.subscribe<sim_disturbance_t>(channels::SIM_DISTURBANCE,
                                      [this](const sim_disturbance_t& m) { onDisturbance(m); });
@@ -55,12 +58,14 @@ bool SimulatorNode::finished() const {
 }
 
 void SimulatorNode::onCommand(const cable_cmd_t& cmd) {
-  if (!guard_.offer(cmd, utime())) {
-    node_.counters()["rejected_cmds"] = guard_.rejected();
-    node_.setError(guard_.lastRejection());
+  const std::int64_t mono = lcmio::monotonicUtime();
+  const actuator::ActuatorContract::Decision d = last_decision_ = contract_.offer(cmd, utime());
+  if (d == actuator::ActuatorContract::Decision::kRejected) {
+    node_.setError(contract_.lastRejection());
     return;
   }
-  if (cmd.sensor_utime == step_utime_us_) have_fresh_command_ = true;
+  latency_.answered(cmd.sensor_utime, mono);
+  if (cmd.sensor_utime == step_utime_us_) have_fresh_command_ = true;   // lockstep: the step is answered
 }
 
 std::string SimulatorNode::validateDisturbance(const sim_disturbance_t& msg) {
@@ -128,60 +133,104 @@ void fillTruth(const physics::PlatformSim& sim, std::int64_t utime, sim_truth_t&
 }
 
 void SimulatorNode::applyInputs() {
-  guard_.tick(utime());
-  watchdog_trips_counter_ = guard_.watchdogTrips();
-  sim_.setBraked(guard_.brakesOn());
-  if (guard_.state() == actuator::ActuatorGuard::State::kActive) {
-    const actuator::Setpoint& sp = guard_.setpoint();
-    command_.cable_tension_n = sp.cable_tension_n;
-    command_.winch_tension_n = sp.winch_tension_n;
-    command_.winch_speed_ff_mps = sp.winch_speed_ff_mps;
-    command_.winch_accel_ff_mps2 = sp.winch_accel_ff_mps2;
+  sim_.setBraked(contract_.brakesOn());
+  const actuator::Setpoint* sp = nullptr;
+  if (contract_.following()) sp = &contract_.applied();
+  if (contract_.stopping()) sp = &contract_.stopSetpoint(sensed_length_m_, sensed_speed_mps_);
+  if (sp) {
+    command_.cable_tension_n = sp->cable_tension_n;
+    command_.winch_tension_n = sp->winch_tension_n;
+    command_.winch_speed_ff_mps = sp->winch_speed_ff_mps;
+    command_.winch_accel_ff_mps2 = sp->winch_accel_ff_mps2;
     sim_.setCommand(command_);
-  } else if (guard_.state() == actuator::ActuatorGuard::State::kStartup) {
+  } else if (contract_.state() == actuator::ActuatorContract::State::kStartup) {
     sim_.setCommand(startup_command_);
   }
   applyDisturbance(disturbance_, sim_);
-  node_.setState(guard_.state() == actuator::ActuatorGuard::State::kBraked ? heartbeat_t::STATE_DEGRADED
-                                                                           : heartbeat_t::STATE_RUNNING);
+  using S = actuator::ActuatorContract::State;
+  const bool degraded = contract_.state() == S::kHolding || contract_.state() == S::kStopping;
+  node_.setState(degraded ? heartbeat_t::STATE_DEGRADED : heartbeat_t::STATE_RUNNING);
+  if (contract_.stopping()) node_.setError("actuator safe stop: no valid CABLE_CMD (latched until DISABLED, then HOLD)");
+}
+
+void SimulatorNode::updateCounters() {
+  auto& n = node_.counters();
+  n["rejected_cmds"] = contract_.rejected();
+  n["late_commands"] = contract_.lateCommands();
+  n["out_of_order_cmds"] = contract_.outOfOrder();
+  n["refused_cmds"] = contract_.refused();
+  n["missed_steps"] = contract_.missedSteps();
+  n["watchdog_holds"] = contract_.watchdogHolds();
+  n["safe_stops"] = contract_.safeStops();
+  const actuator::LatencyMeter::Figures all = latency_.sinceStart(), win = latency_.window();
+  n["latency_p50_us"] = all.p50_us;
+  n["latency_p99_us"] = all.p99_us;
+  n["latency_max_us"] = all.max_us;
+  n["latency_samples"] = all.count;
+  n["latency_window_p50_us"] = win.p50_us;
+  n["latency_window_p99_us"] = win.p99_us;
+  n["latency_window_max_us"] = win.max_us;
 }
 
 void SimulatorNode::publishStep() {
   const physics::SensorReading& r = sim_.sense();
   const int n_w = sim_.model().numWinches();
+  sensed_length_m_ = r.length_m;   // same sizes after the first step: no allocation
+  sensed_speed_mps_ = r.speed_mps;
+  contract_.sampleTaken(step_utime_us_);
 
   // The messages are members: after the first step their arrays have capacity and the
   // 1 kHz loop allocates nothing here.
   cable_state_t& state = last_state_;
   state.utime = step_utime_us_;
   state.source = cable_state_t::SOURCE_SIMULATOR;
-  state.actuator_mode = guard_.actuatorMode();
+  state.actuator_mode = contract_.actuatorMode();
   state.num_winches = static_cast<std::int16_t>(n_w);
   state.length_m.assign(r.length_m.data(), r.length_m.data() + n_w);
   state.speed_mps.assign(r.speed_mps.data(), r.speed_mps.data() + n_w);
   state.tension_n.assign(r.tension_n.data(), r.tension_n.data() + n_w);
-  state.fault.assign(static_cast<std::size_t>(n_w), guard_.faultBits());
+  state.fault.assign(static_cast<std::size_t>(n_w), contract_.faultBits());
   for (int w = 0; w < n_w; ++w) {
     const double cap = config_.limits.t_max_n * sim_.model().winchCables()[static_cast<std::size_t>(w)].size();
     if (r.tension_n[w] > cap) state.fault[static_cast<std::size_t>(w)] |= cable_state_t::FAULT_OVERLOAD;
   }
   state.drive_state.assign(static_cast<std::size_t>(n_w), cable_state_t::DRIVE_NONE);
-  state.rejected_cmds = static_cast<std::int32_t>(guard_.rejected());
-  state.missed_deadlines = static_cast<std::int32_t>(stats_.missed_deadlines);
+  state.rejected_cmds = static_cast<std::int32_t>(contract_.rejected());
+  state.missed_deadlines = static_cast<std::int32_t>(contract_.missedSteps());
   node_.publish(channels::CABLE_STATE, state);
+  latency_.published(step_utime_us_, lcmio::monotonicUtime());
 
   fillTruth(sim_, step_utime_us_, truth_msg_);
   node_.publish(channels::SIM_TRUTH, truth_msg_);
 }
 
-SimStats SimulatorNode::run() {
-  const double hb_rate = config_.rates.heartbeat_rate_hz;
-  const std::int64_t start_mono = lcmio::monotonicUtime();
+void SimulatorNode::start() {
   node_.setState(heartbeat_t::STATE_RUNNING);
   node_.publishHeartbeat(step_utime_us_);
   have_fresh_command_ = false;
   publishStep();
-  std::int64_t next_tick = lcmio::monotonicUtime() + control_period_us_;
+}
+
+void SimulatorNode::stepOnce() {
+  have_fresh_command_ = false;
+  applyInputs();
+  sim_.step();
+  step_utime_us_ += control_period_us_;
+  contract_.latch(step_utime_us_);   // boundary k+1: the answer to sample k applies from here
+  ++stats_.steps;
+  steps_counter_ = stats_.steps;
+  missed_counter_ = stats_.missed_deadlines;
+  overruns_counter_ = stats_.overruns;
+  watchdog_trips_counter_ = contract_.safeStops();
+  publishStep();
+  if (stats_.steps % 100 == 0) updateCounters();
+}
+
+SimStats SimulatorNode::run() {
+  const double hb_rate = config_.rates.heartbeat_rate_hz;
+  const std::int64_t start_mono = lcmio::monotonicUtime();
+  start();
+  actuator::Pacer pacer(control_period_us_, lcmio::monotonicUtime());
   const std::int64_t timeout_us = static_cast<std::int64_t>(options_.lockstep_timeout_ms * 1000.0);
 
   while (!lcmio::stopRequested() && !finished()) {
@@ -206,31 +255,19 @@ SimStats SimulatorNode::run() {
       }
     } else {
       for (;;) {
-        const std::int64_t remaining = next_tick - lcmio::monotonicUtime();
+        const std::int64_t remaining = pacer.next() - lcmio::monotonicUtime();
         if (remaining <= 0) break;
         node_.handleFor(remaining);
       }
-      const std::int64_t now = lcmio::monotonicUtime();
-      if (now - next_tick > control_period_us_) {   // more than a period late: do not burst
-        ++stats_.overruns;
-        next_tick = now;
-      }
-      next_tick += control_period_us_;
+      if (pacer.served(lcmio::monotonicUtime())) ++stats_.overruns;
     }
-    have_fresh_command_ = false;
-    applyInputs();
-    sim_.step();
-    step_utime_us_ += control_period_us_;
-    ++stats_.steps;
-    steps_counter_ = stats_.steps;
-    missed_counter_ = stats_.missed_deadlines;
-    overruns_counter_ = stats_.overruns;
-    publishStep();
+    stepOnce();
     node_.heartbeatIfDue(step_utime_us_, hb_rate);
   }
   // Take what is still queued (e.g. the answer to the last step) so counters are final.
   while (node_.handleFor(0) > 0) {
   }
+  updateCounters();
   stats_.wall_s = (lcmio::monotonicUtime() - start_mono) * 1e-6;
   node_.setState(heartbeat_t::STATE_STOPPING);
   node_.publishHeartbeat(step_utime_us_);

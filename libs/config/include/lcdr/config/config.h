@@ -73,7 +73,14 @@ struct RatesConfig {
   double physics_rate_hz = 0.0;
   double heartbeat_rate_hz = 0.0;
   double estimate_stale_ms = 0.0;
-  double command_watchdog_ms = 0.0;
+};
+
+/// The actuator layer's contract (libs/actuator), the same for the simulator and the drive
+/// gateway: section `actuator:`, required.
+struct ActuatorConfig {
+  double watchdog_ms = 0.0;            ///< no valid CABLE_CMD this long: hold the last safe tensions ...
+  double hold_grace_ms = 0.0;          ///< ... this much longer, then the latched safe stop
+  double stop_bandwidth_radps = 0.0;   ///< safe stop: critically damped return to the stop point
 };
 
 enum class CableModel { kIdeal, kElastic };
@@ -125,8 +132,6 @@ struct DrivesConfig {
   double heartbeat_producer_ms = 0.0;      ///< written to each drive's 0x1017
   double heartbeat_timeout_ms = 0.0;       ///< heartbeat consumer: no heartbeat this long -> fault
   int tpdo_timeout_cycles = 0;             ///< SYNC cycles without a drive's TPDOs -> fault
-  double command_timeout_ms = 0.0;         ///< no valid CABLE_CMD this long -> hold the last torques
-  double hold_grace_ms = 0.0;              ///< ... for this long, then quick stop
   double sync_timeout_ms = 0.0;            ///< emulated drives: no SYNC this long -> drive fault
   int rpdo_transmission_type = 1;          ///< RPDO1 0x1400:02: 1 synchronous, 255 event-driven (CiA 301)
 };
@@ -168,6 +173,7 @@ struct LcdrConfig {
   LimitsConfig limits;
   ControlConfig control;
   RatesConfig rates;
+  ActuatorConfig actuator;
   SimConfig sim;
   EstimatorConfig estimator;
   PlannerConfig planner;

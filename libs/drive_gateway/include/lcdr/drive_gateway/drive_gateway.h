@@ -30,14 +30,17 @@
 // velocity samples).
 //
 // Safety, independent of the controller:
-//   - a CABLE_CMD is validated (lcdr::actuator::validateCableCmd) and, in HOLD/TRACK, every
-//     winch setpoint must lie in [n_k t_min, n_k t_max]; rejected commands are counted and
+//   - every CABLE_CMD goes through the actuator contract (lcdr::actuator::ActuatorContract,
+//     the same one the simulator uses): validation, command timing (the newest valid command
+//     at sendCycle() k+1 is the one answering sample k, actuated from SYNC k+1), watchdog
+//     (actuator.watchdog_ms: the last safe torques held, FAULT_WATCHDOG), and after
+//     actuator.hold_grace_ms more the tension-controlled safe stop: the drives stay enabled
+//     with the contract's stop tensions from the measured lengths and speeds (no quick stop:
+//     locked drums would let the cables ring down to slack). Rejected commands are counted and
 //     never reach a drive; the torque sent is finite and clipped to the drive's 0x6072 limit;
-//   - no valid CABLE_CMD for drives.command_timeout_ms: the last safe torques are held
-//     (FAULT_WATCHDOG reported), after drives.hold_grace_ms more: all drives quick stop;
 //   - a drive in fault (statusword or EMCY), a heartbeat missing for
 //     drives.heartbeat_timeout_ms, or TPDOs missing for drives.tpdo_timeout_cycles SYNCs:
-//     all drives quick stop;
+//     all drives quick stop (a drive that cannot hold torque cannot take part in a stop);
 //   - a quick stop is latched: only a DISABLED command (CABLE_CMD or CONTROL_MODE) clears it;
 //     DISABLED also sends a fault reset to faulted drives; a drive still in fault is never
 //     enabled (HOLD/TRACK with a faulted drive latches the quick stop again).
@@ -48,6 +51,7 @@
 #include <string>
 #include <vector>
 
+#include "lcdr/actuator/contract.h"
 #include "lcdr/cable_cmd_t.hpp"
 #include "lcdr/cable_state_t.hpp"
 #include "lcdr/canopen/bus.h"
@@ -60,7 +64,7 @@
 namespace lcdr::drive_gateway {
 
 /// Why the drives are quick-stopped.
-enum class Latch { kNone, kWatchdog, kDriveFault, kHeartbeat, kTpdoLost, kBusClosed };
+enum class Latch { kNone, kDriveFault, kHeartbeat, kTpdoLost, kBusClosed };
 const char* toString(Latch l);
 
 /// The PDO mappings the gateway writes (and the emulated drives default to).
@@ -110,8 +114,11 @@ class DriveGateway {
   /// std::runtime_error (canopen::SdoError for SDO failures) naming the drive and object.
   void startup(const std::function<void(const std::string&)>& log);
 
-  /// Offers a received CABLE_CMD at cycle time now_us; false if rejected (see lastError()).
+  /// Offers a received CABLE_CMD at time now_us (the clock of sendCycle); false if rejected
+  /// (see lastError()); lastDecision() says what the contract did with it.
   bool offerCommand(const cable_cmd_t& cmd, std::int64_t now_us);
+  actuator::ActuatorContract::Decision lastDecision() const { return last_decision_; }
+  const actuator::ActuatorContract& contract() const { return contract_; }
   /// An operator's DISABLED (CONTROL_MODE): drives disabled, quick-stop latch cleared.
   void requestDisable(const std::string& reason);
 
@@ -137,8 +144,9 @@ class DriveGateway {
   std::int64_t controlPeriodUs() const { return period_us_; }
   /// sensor_utime of the command whose torques the last sendCycle() put on the bus (-1: none).
   std::int64_t lastSentCommandSensorUtime() const { return sent_cmd_sensor_utime_; }
-  bool holding() const { return holding_; }
-  std::int8_t commandedMode() const { return mode_; }
+  bool holding() const { return contract_.state() == actuator::ActuatorContract::State::kHolding; }
+  bool safeStop() const { return contract_.stopping(); }
+  std::int8_t commandedMode() const { return contract_.applied().mode; }
 
  private:
   void sendRpdos(bool step_state_machine);
@@ -159,14 +167,13 @@ class DriveGateway {
   std::int64_t cycle_index_ = -1, cycle_utime_ = 0;
   std::int64_t cycle_start_mono_ = 0;   // not used for logic; the caller's clock is now_us
 
-  // Command path.
-  std::int8_t mode_ = cable_cmd_t::MODE_DISABLED;   // of the last valid command
-  std::vector<double> winch_tension_n_, speed_ff_, accel_ff_;
-  bool have_setpoint_ = false;
-  std::int64_t last_valid_cmd_us_ = -1;
-  std::int64_t cmd_sensor_utime_ = -1, sent_cmd_sensor_utime_ = -1;
-  bool holding_ = false;
-  bool disable_requested_ = false;
+  // Command path: the actuator contract.
+  bool torqueControl() const { return contract_.following() || contract_.stopping(); }
+  actuator::ActuatorContract contract_;
+  actuator::ActuatorContract::Decision last_decision_ = actuator::ActuatorContract::Decision::kAccepted;
+  const actuator::Setpoint* sending_ = nullptr;   // what the RPDOs of this cycle carry
+  Eigen::VectorXd measured_length_m_, measured_speed_mps_;
+  std::int64_t sent_cmd_sensor_utime_ = -1;
 
   Latch latch_ = Latch::kNone;
   std::string latch_reason_, last_error_;

@@ -7,9 +7,13 @@
 // valid CABLE_CMD goes into the RPDOs sent just before SYNC k+1 (synchronous RPDO: the drives
 // apply it at that SYNC), and with event-driven RPDOs also at once when it arrives.
 //
-// Latency (printed at exit, and in the HEARTBEAT counters latency_*_us_p50/p99 over the last
-// 5000 cycles): CABLE_STATE published -> matching CABLE_CMD received (state_to_cmd), and
-// CABLE_STATE published -> the RPDOs carrying that command written to the bus (state_to_rpdo).
+// Latency, on the gateway's monotonic clock (printed at exit and in HEARTBEAT): CABLE_STATE k
+// published -> the first valid CABLE_CMD with sensor_utime k received, as the simulator
+// measures it (actuator::LatencyMeter: counters latency_p50_us, latency_p99_us,
+// latency_max_us since start, latency_window_*_us over the last 1000, late_commands), and
+// CABLE_STATE published -> the RPDOs carrying that command written to the bus
+// (latency_state_to_rpdo_us_p50/p99 over the last 5000 cycles). The cycle is paced by
+// actuator::Pacer: an overrun skips to the present, never a burst of SYNCs.
 #pragma once
 
 #include <cstdint>
@@ -34,7 +38,7 @@ struct GatewayOptions {
 };
 
 struct LatencyFigures {
-  double state_to_cmd_p50_us = 0, state_to_cmd_p99_us = 0;
+  actuator::LatencyMeter::Figures state_to_cmd, state_to_cmd_window;
   double state_to_rpdo_p50_us = 0, state_to_rpdo_p99_us = 0;
   std::size_t samples = 0;
 };
@@ -65,7 +69,8 @@ class GatewayNode {
   std::int64_t published_utime_ = -1;
   std::deque<std::pair<std::int64_t, std::int64_t>> publish_times_;   // (utime, monotonic us)
   std::int64_t recorded_rpdo_utime_ = -1;
-  std::vector<double> state_to_cmd_us_, state_to_rpdo_us_;
+  actuator::LatencyMeter state_to_cmd_;
+  std::vector<double> state_to_rpdo_us_;
   std::int64_t overruns_ = 0;
 };
 

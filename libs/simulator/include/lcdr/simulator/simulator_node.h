@@ -2,16 +2,26 @@
 // libs/physics behind the actuator-layer contract of architecture.md. It consumes
 // CABLE_CMD and SIM_DISTURBANCE and publishes CABLE_STATE, SIM_TRUTH and HEARTBEAT.
 //
+// Every CABLE_CMD goes through the actuator contract (libs/actuator, the same one the drive
+// gateway uses): validation, the command timing (the command answering sample k applies over
+// step k+1 -> k+2, as a synchronous RPDO), watchdog, hold and the tension-controlled safe stop.
+//
 // Time (architecture.md, "Time and determinism"):
-//   realtime  paced to the wall clock; zero-order hold on the latest valid CABLE_CMD;
-//             the actuator watchdog brakes the drums when commands stop.
+//   realtime  paced to the wall clock (actuator::Pacer: an overrun skips to the present, the
+//             missed periods are never replayed as a burst); the contract's clock is sim time.
 //   lockstep  publish step k's CABLE_STATE, wait for the CABLE_CMD whose sensor_utime
-//             is step k's utime (or sim.lockstep_timeout_ms: then the previous command
-//             applies and a missed deadline is counted), advance. An unanswered
-//             CABLE_STATE is repeated every 50 ms meanwhile (a chain that is still
-//             starting up, or a lost datagram, does not cost a deadline). The same inputs and
-//             seed give bit-identical SIM_TRUTH.
+//             is step k's utime (or sim.lockstep_timeout_ms: then a missed deadline is
+//             counted), advance. An unanswered CABLE_STATE is repeated every 50 ms meanwhile
+//             (a chain that is still starting up, or a lost datagram, does not cost a
+//             deadline). The same inputs and seed give bit-identical SIM_TRUTH.
+//   Both: step k -> k+1 applies the command latched at boundary k (the answer to sample
+//   k-1), so lockstep and realtime have the same constant one-period delay as the drives.
 // Sim time starts at 0: step k has utime k * 1e6 / rates.control_rate_hz.
+//
+// Latency, measured here on the monotonic clock: CABLE_STATE k published -> the first valid
+// CABLE_CMD with sensor_utime k received. HEARTBEAT counters latency_p50_us, latency_p99_us,
+// latency_max_us (since start), latency_window_{p50,p99,max}_us (the last 1000 pairs) and
+// late_commands (valid commands that came after their step), updated every 100 steps.
 #pragma once
 
 #include <cstdint>
@@ -20,7 +30,7 @@
 
 #include <Eigen/Core>
 
-#include "lcdr/actuator/actuator_guard.h"
+#include "lcdr/actuator/contract.h"
 #include "lcdr/cable_cmd_t.hpp"
 #include "lcdr/cable_state_t.hpp"
 #include "lcdr/config/config.h"
@@ -68,7 +78,7 @@ struct SimOptions {
 struct SimStats {
   std::int64_t steps = 0;
   std::int64_t missed_deadlines = 0;
-  std::int64_t overruns = 0;   ///< realtime: steps that started late
+  std::int64_t overruns = 0;   ///< realtime: ticks served over half a period late (skipped, not replayed)
   double wall_s = 0.0;
   double control_period_s = 1e-3;
   double realtimeFactor() const;
@@ -83,8 +93,18 @@ class SimulatorNode {
   SimStats run();
 
   const physics::PlatformSim& physics() const { return sim_; }
-  const actuator::ActuatorGuard& guard() const { return guard_; }
+  const actuator::ActuatorContract& contract() const { return contract_; }
+  const actuator::LatencyMeter& latency() const { return latency_; }
+  /// What the contract did with the last CABLE_CMD received.
+  actuator::ActuatorContract::Decision lastDecision() const { return last_decision_; }
   const SimStats& stats() const { return stats_; }
+
+  /// One step without waiting (what run() does after each wait): the physics over the
+  /// current step with the command latched at its start, the boundary (latch), then the
+  /// new sample published. For in-process tests of the contract's decisions.
+  void stepOnce();
+  /// Publishes the first sample (run() does it; with stepOnce() call it once first).
+  void start();
 
   /// Validates a SIM_DISTURBANCE; empty string if usable.
   static std::string validateDisturbance(const sim_disturbance_t& msg);
@@ -94,6 +114,7 @@ class SimulatorNode {
   void onDisturbance(const sim_disturbance_t& msg);
   void applyInputs();
   void publishStep();
+  void updateCounters();
   std::int64_t utime() const;
   bool finished() const;
 
@@ -101,7 +122,9 @@ class SimulatorNode {
   SimOptions options_;
   lcmio::Node& node_;
   physics::PlatformSim sim_;
-  actuator::ActuatorGuard guard_;
+  actuator::ActuatorContract contract_;
+  actuator::LatencyMeter latency_;
+  actuator::ActuatorContract::Decision last_decision_ = actuator::ActuatorContract::Decision::kAccepted;
   physics::ActuatorCommand startup_command_;
   physics::ActuatorCommand command_;   // scratch, reused
   std::optional<Disturbance> disturbance_;
@@ -116,6 +139,7 @@ class SimulatorNode {
   std::int64_t& missed_counter_;
   std::int64_t& overruns_counter_;
   std::int64_t& watchdog_trips_counter_;
+  Eigen::VectorXd sensed_length_m_, sensed_speed_mps_;   // the last sample, for the safe stop
   cable_state_t last_state_{};   // the step's CABLE_STATE (also what is repeated)
   sim_truth_t truth_msg_{};
 };
