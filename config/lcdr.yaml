@@ -81,7 +81,9 @@ rates:
 # CABLE_CMD for watchdog_ms: the last safe tensions are held; valid commands resume. After
 # hold_grace_ms more: the latched safe stop, tension-controlled (every cable >= t_min): the
 # static-balance tensions at the measured position plus a critically damped return, at
-# stop_bandwidth_radps, to where the stop began; never a brake lock of moving drums.
+# stop_bandwidth_radps, to where the stop began; never a brake lock of moving drums. Only a
+# HOLD answering the current sample on time resumes (deploy/README.md, "What lcdr-launch does
+# with the processes").
 actuator:
   watchdog_ms: 10.0
   hold_grace_ms: 10.0

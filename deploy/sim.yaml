@@ -36,7 +36,7 @@ processes:
   - name: controller
     command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
     required: true
-    restart: never           # a controller restart is the operator's decision (the sim brakes meanwhile)
+    restart: never           # a controller restart is the operator's decision (the actuator layer stops the platform taut meanwhile)
   - name: planner
     command: [lcdr-planner, --config, "${LCDR_CONFIG}"]
     required: true

@@ -119,7 +119,7 @@ lcdr_add_test(hil
   CASES
     Hil.PaperCircleElasticOnTheHilChainAndLatencyAgainstThePlainSimulator
     Hil.DriveFaultMidRunQuickStopsAllDrivesReportedNoFurtherTorque
-    Hil.GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies
+    Hil.GatewayWatchdogHoldsThenStopsTautWhenTheControllerDiesAndARestartResumes
     Hil.BadArgumentsAreUsageErrors
     Hil.ManifestsResolveWithTheRunnersVariables)
 # The HIL chain runs under SCHED_FIFO where allowed (its wall-clock safety trips when a
@@ -127,7 +127,7 @@ lcdr_add_test(hil
 set_tests_properties(
   hil.Hil.PaperCircleElasticOnTheHilChainAndLatencyAgainstThePlainSimulator
   hil.Hil.DriveFaultMidRunQuickStopsAllDrivesReportedNoFurtherTorque
-  hil.Hil.GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies
+  hil.Hil.GatewayWatchdogHoldsThenStopsTautWhenTheControllerDiesAndARestartResumes
   PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(lcdr-test-hil lcdr-run lcdr-launch lcdr-sim lcdr-drive-gateway lcdr-estimator lcdr-controller lcdr-planner)
 

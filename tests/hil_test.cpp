@@ -6,7 +6,11 @@
 //     the latency comparison (printed, not asserted);
 //   - a drive fault injected in an emulated drive mid-run: quick stop of all drives, reported
 //     in CABLE_STATE, no further torque;
-//   - the gateway's watchdog: the controller is killed, the gateway holds, then quick-stops.
+//   - the gateway's watchdog: the controller is killed (SIGKILL), the gateway holds, then stops
+//     tension-controlled (drives enabled, every cable taut, from SIM_TRUTH); a restarted
+//     controller resumes with its first HOLD for the current sample.
+#include <signal.h>
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -21,6 +25,7 @@
 #include "lcdr/channels.h"
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/lcmio/node.h"
+#include "lcdr/sim_truth_t.hpp"
 #include "lcdr/testing/process.h"
 
 namespace lcdr {
@@ -95,7 +100,7 @@ TEST(Hil, PaperCircleElasticOnTheHilChainAndLatencyAgainstThePlainSimulator) {
 }
 
 // `argv` under chrt -f 10 where that is allowed: the HIL chain runs on the wall clock and
-// its safety (the gateway's 20 ms command watchdog, latched quick stop) trips when a loaded
+// its safety (the actuator watchdog and safe stop, latched quick stops) trips when a loaded
 // machine starves a process for that long (see realtimeAvailable).
 std::vector<std::string> realtime(std::vector<std::string> argv) {
   std::string why;
@@ -125,6 +130,7 @@ struct Chain {
         realtime(std::vector<std::string>{testing::binary("lcdr-controller"), "--config", cfg, "--lcm-url", url}),
         dir.path() + "/controller.log");
     node.subscribe<cable_state_t>(channels::CABLE_STATE, [this](const cable_state_t& s) { states.push_back(s); });
+    node.subscribe<sim_truth_t>(channels::SIM_TRUTH, [this](const sim_truth_t& t) { truths.push_back(t); });
     node.subscribe<heartbeat_t>(channels::HEARTBEAT, [this](const heartbeat_t& h) {
       if (h.name == "drive_gateway") gateway_beat = h;
     });
@@ -160,6 +166,7 @@ struct Chain {
   lcmio::Node node;
   std::unique_ptr<testing::ChildProcess> sim, gateway, estimator, controller;
   std::vector<cable_state_t> states;
+  std::vector<sim_truth_t> truths;
   heartbeat_t gateway_beat{};
 };
 
@@ -204,17 +211,19 @@ TEST(Hil, DriveFaultMidRunQuickStopsAllDrivesReportedNoFurtherTorque) {
   EXPECT_GE(c.counter("emcy"), 1);
 }
 
-TEST(Hil, GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies) {
+TEST(Hil, GatewayWatchdogHoldsThenStopsTautWhenTheControllerDiesAndARestartResumes) {
   Chain c(83, "none");
   ASSERT_TRUE(c.until([&] { return !c.states.empty() && allEnabled(c.states.back()) && c.states.back().utime > 500'000; },
                       20.0))
       << c.logs();
-  c.controller->stop();   // SIGTERM: the controller process is gone
+  ASSERT_EQ(::kill(c.controller->pid(), SIGKILL), 0);   // the controller is gone, without a word
+  c.controller->wait(std::chrono::seconds(5));
   const std::size_t from = c.states.size();
+  const std::int64_t killed_utime = c.states.back().utime;
   ASSERT_TRUE(c.until([&] { return c.states.back().actuator_mode == cable_state_t::ACT_BRAKED; }, 5.0)) << c.logs();
-  c.until([&] { return false; }, 0.2);   // and a little more
-  // Sequence after the last command: holding (WATCHDOG bit, still enabled, torque on), then
-  // braked (quick stop active, no torque).
+  c.until([&] { return false; }, 1.0);   // a second of the stop: the robot side keeps running
+  // Sequence after the last command: holding (WATCHDOG bit, still enabled, torque on), then the
+  // safe stop: ACT_BRAKED (latched), the drives still enabled and every winch taut.
   std::int64_t hold_start = -1, stop_at = -1;
   for (std::size_t i = from; i < c.states.size(); ++i) {
     const cable_state_t& s = c.states[i];
@@ -228,15 +237,52 @@ TEST(Hil, GatewayWatchdogHoldsThenQuickStopsWhenTheControllerDies) {
   ASSERT_GE(hold_start, 0) << "no hold phase seen";
   ASSERT_GT(stop_at, hold_start);
   const cable_state_t& last = c.states.back();
+  EXPECT_EQ(last.actuator_mode, cable_state_t::ACT_BRAKED);
   for (std::size_t w = 0; w < 6; ++w) {
-    EXPECT_EQ(last.drive_state[w], cable_state_t::DRIVE_QUICK_STOP_ACTIVE) << w;
-    EXPECT_EQ(last.tension_n[w], 0.0) << w;
+    EXPECT_EQ(last.drive_state[w], cable_state_t::DRIVE_OPERATION_ENABLED) << w;
+    EXPECT_GT(last.tension_n[w], 10.0) << w;
     EXPECT_TRUE(last.fault[w] & cable_state_t::FAULT_WATCHDOG);
+    EXPECT_FALSE(last.fault[w] & cable_state_t::FAULT_BRAKED);
   }
-  std::printf("gateway watchdog: hold from %.3f s, quick stop at %.3f s (%.0f ms of hold)\n", hold_start * 1e-6,
-              stop_at * 1e-6, (stop_at - hold_start) * 1e-3);
+  // From SIM_TRUTH: no true cable tension below 10 N, and the platform at rest near where it was.
+  double min_t = 1e9, max_dev_mm = 0.0, last_speed = 0.0;
+  const sim_truth_t* at_kill = nullptr;
+  for (const sim_truth_t& t : c.truths) {
+    if (t.utime < killed_utime) continue;
+    if (!at_kill) at_kill = &t;
+    for (int k = 0; k < t.num_cables; ++k) min_t = std::min(min_t, t.tension_n[static_cast<std::size_t>(k)]);
+    max_dev_mm = std::max(max_dev_mm, std::hypot(t.position_m[0] - at_kill->position_m[0], t.position_m[1] - at_kill->position_m[1],
+                                                 t.position_m[2] - at_kill->position_m[2]) * 1e3);
+    last_speed = std::hypot(t.velocity_mps[0], t.velocity_mps[1], t.velocity_mps[2]);
+  }
+  ASSERT_NE(at_kill, nullptr) << "no SIM_TRUTH after the kill";
+  EXPECT_GE(min_t, 10.0);
+  EXPECT_LT(max_dev_mm, 5.0);
+  EXPECT_LT(last_speed, 5e-3);
+  ASSERT_TRUE(c.until([&] { return c.counter("safe_stops") == 1; }, 2.0)) << c.logs();
+  EXPECT_EQ(c.counter("quick_stops"), 0);
+  std::printf("gateway watchdog: hold from %.3f s, safe stop at %.3f s (%.0f ms of hold); since the kill: min true "
+              "tension %.2f N, largest deviation %.3f mm, final speed %.2f mm/s\n",
+              hold_start * 1e-6, stop_at * 1e-6, (stop_at - hold_start) * 1e-3, min_t, max_dev_mm, last_speed * 1e3);
+  // The documented restart: a new controller; its first HOLD for the current sample resumes.
+  c.controller = std::make_unique<testing::ChildProcess>(
+      realtime(std::vector<std::string>{testing::binary("lcdr-controller"), "--config", LCDR_DEFAULT_CONFIG, "--lcm-url",
+                                        c.url}),
+      c.dir.path() + "/controller2.log");
+  ASSERT_TRUE(c.until([&] { return allEnabled(c.states.back()); }, 10.0)) << c.logs();
+  const std::size_t resumed = c.truths.size();
+  c.until([&] { return false; }, 0.5);
+  double jump_mm = 0.0;
+  for (std::size_t i = resumed; i < c.truths.size(); ++i) {
+    const sim_truth_t& t = c.truths[i];
+    jump_mm = std::max(jump_mm, std::hypot(t.position_m[0] - c.truths[resumed].position_m[0],
+                                           t.position_m[1] - c.truths[resumed].position_m[1],
+                                           t.position_m[2] - c.truths[resumed].position_m[2]) * 1e3);
+  }
+  std::printf("restarted controller: resumed HOLD, largest move over 0.5 s %.3f mm\n", jump_mm);
+  EXPECT_LT(jump_mm, 1.0);
+  EXPECT_EQ(c.states.back().fault[0] & cable_state_t::FAULT_WATCHDOG, 0);
 }
-
 
 TEST(Hil, BadArgumentsAreUsageErrors) {
   const std::string cfg = LCDR_DEFAULT_CONFIG;

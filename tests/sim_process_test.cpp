@@ -176,7 +176,7 @@ TEST_F(SimProcessTest, LockstepRunsAreBitIdentical) {
   EXPECT_EQ(a, b);
 }
 
-TEST_F(SimProcessTest, RealtimeWatchdogStopsAndResumesOnlyFromACurrentHold) {
+TEST_F(SimProcessTest, RealtimeWatchdogStopsAndOnlyAHoldForTheCurrentSampleResumes) {
   const std::string url = testing::privateLcmUrl(kWatchdog);
   Recorder rec;
   auto node = listen(url, rec);
@@ -210,14 +210,11 @@ TEST_F(SimProcessTest, RealtimeWatchdogStopsAndResumesOnlyFromACurrentHold) {
   EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_BRAKED);
   EXPECT_NE(latest().fault[0] & cable_state_t::FAULT_WATCHDOG, 0);
   EXPECT_EQ(latest().fault[0] & cable_state_t::FAULT_BRAKED, 0);
-  // TRACK or HOLD alone do not resume.
+  // TRACK does not resume; DISABLED changes nothing (no brake lock); a HOLD for the current
+  // samples resumes.
   seen = rec.states.size();
   spin(0.05, answer(cable_cmd_t::MODE_TRACK));
   EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_BRAKED);
-  seen = rec.states.size();
-  spin(0.05, answer(cable_cmd_t::MODE_HOLD));
-  EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_BRAKED);
-  // DISABLED acknowledges (the stop goes on holding the cables taut); then HOLD resumes.
   seen = rec.states.size();
   spin(0.05, answer(cable_cmd_t::MODE_DISABLED));
   EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_BRAKED);
@@ -243,8 +240,8 @@ TEST_F(SimProcessTest, RealtimeWatchdogStopsAndResumesOnlyFromACurrentHold) {
 // The platform moving at 0.15 m/s when the commands stop: the actuator layer holds, then
 // stops it tension-controlled. From SIM_TRUTH: it comes to rest within a few mm of where the
 // last command was applied, and no true cable tension drops below 10 N. Then the documented
-// restart: DISABLED (acknowledges, still taut), then HOLD at the current position for a
-// current sample resumes control without a jump. Lockstep (sim time), so that the figures do
+// restart: DISABLED (taken, still taut: no brake lock), then HOLD at the current position for
+// the current sample resumes control without a jump. Lockstep (sim time), so that the figures do
 // not depend on the machine's load: a missing command costs --lockstep-timeout-ms of wall.
 class SafeStopTest : public SimProcessTest, public ::testing::WithParamInterface<const char*> {};
 

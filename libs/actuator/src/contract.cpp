@@ -55,7 +55,6 @@ const char* toString(ActuatorContract::Decision d) {
     case ActuatorContract::Decision::kLate: return "late";
     case ActuatorContract::Decision::kOutOfOrder: return "out of order";
     case ActuatorContract::Decision::kRejected: return "rejected";
-    case ActuatorContract::Decision::kLatched: return "latched";
     case ActuatorContract::Decision::kResumeRefused: return "resume refused";
   }
   return "unknown";
@@ -206,23 +205,14 @@ ActuatorContract::Decision ActuatorContract::offer(const cable_cmd_t& cmd, std::
     ++out_of_order_;
     return Decision::kOutOfOrder;
   }
-  if (state_ == State::kStopping) {
-    if (cmd.mode == cable_cmd_t::MODE_DISABLED) {
-      if (!acknowledged_) {
-        acknowledged_ = true;
-        ack_sample_utime_ = newest_sample_utime_;
-      }
-      ++accepted_;
-      return Decision::kAccepted;   // acknowledged; the stop keeps the cables taut
-    }
-    if (!acknowledged_) {
-      ++refused_;
-      return Decision::kLatched;
-    }
-    if (cmd.mode != cable_cmd_t::MODE_HOLD || cmd.sensor_utime <= ack_sample_utime_) {
-      ++refused_;
-      return Decision::kResumeRefused;
-    }
+  if (state_ == State::kStopping && cmd.mode != cable_cmd_t::MODE_DISABLED &&
+      (cmd.mode != cable_cmd_t::MODE_HOLD || cmd.sensor_utime != newest_sample_utime_)) {
+    ++refused_;
+    return Decision::kResumeRefused;
+  }
+  if (state_ == State::kStopping && cmd.mode == cable_cmd_t::MODE_DISABLED) {
+    ++accepted_;
+    return Decision::kAccepted;   // no brake lock while the stop may still be moving it
   }
   const bool late = cmd.sensor_utime < newest_sample_utime_;
   take(cmd);
@@ -247,7 +237,6 @@ void ActuatorContract::latch(std::int64_t now_us) {
     } else {
       applied_ = pending_;   // same sizes: no allocation
       state_ = State::kActive;
-      acknowledged_ = false;
       stop_started_ = false;
     }
   }
@@ -263,7 +252,6 @@ void ActuatorContract::latch(std::int64_t now_us) {
     state_ = State::kStopping;
     ++stops_;
     stop_started_ = false;
-    acknowledged_ = false;
     stop_ = applied_;
   }
 }
@@ -271,7 +259,6 @@ void ActuatorContract::latch(std::int64_t now_us) {
 void ActuatorContract::operatorDisable() {
   state_ = State::kDisabled;
   have_pending_ = false;
-  acknowledged_ = false;
   applied_.mode = cable_cmd_t::MODE_DISABLED;
 }
 

@@ -133,7 +133,7 @@ TEST_F(ContractTest, InvalidCommandsAreRejectedAndThePreviousStays) {
   EXPECT_TRUE(contract_.brakesOn());
 }
 
-TEST_F(ContractTest, WatchdogHoldsThenStopsAndANewControllerResumesOnlyFromACurrentHold) {
+TEST_F(ContractTest, WatchdogHoldsThenStopsAndOnlyAHoldForTheCurrentSampleResumes) {
   boundary();   // not armed before the first command
   for (int i = 0; i < 100; ++i) boundary();
   EXPECT_EQ(contract_.state(), State::kStartup);
@@ -154,20 +154,19 @@ TEST_F(ContractTest, WatchdogHoldsThenStopsAndANewControllerResumesOnlyFromACurr
   EXPECT_EQ(contract_.actuatorMode(), cable_state_t::ACT_BRAKED);
   EXPECT_FALSE(contract_.brakesOn());   // tension-controlled, never a brake lock
   EXPECT_EQ(contract_.safeStops(), 1);
-  // Latched: HOLD or TRACK alone do not resume.
-  EXPECT_EQ(contract_.offer(command(cable_cmd_t::MODE_HOLD, now_), now_ + 1), Decision::kLatched);
-  boundary();
-  EXPECT_EQ(contract_.state(), State::kStopping);
-  // DISABLED acknowledges (the stop goes on), then TRACK and a HOLD for an old sample are refused ...
-  EXPECT_EQ(contract_.offer(command(cable_cmd_t::MODE_DISABLED, now_, 0.0), now_ + 1), Decision::kAccepted);
-  boundary();
-  EXPECT_EQ(contract_.state(), State::kStopping);
-  EXPECT_FALSE(contract_.brakesOn());
+  // Latched: TRACK does not resume, nor does a HOLD for an older sample; DISABLED changes nothing.
   EXPECT_EQ(contract_.offer(command(cable_cmd_t::MODE_TRACK, now_), now_ + 1), Decision::kResumeRefused);
   EXPECT_EQ(contract_.offer(command(cable_cmd_t::MODE_HOLD, now_ - 1000), now_ + 1), Decision::kResumeRefused);
   boundary();
   EXPECT_EQ(contract_.state(), State::kStopping);
-  // ... a HOLD answering a sample taken after the acknowledgement resumes.
+  EXPECT_EQ(contract_.offer(command(cable_cmd_t::MODE_DISABLED, now_, 0.0), now_ + 1), Decision::kAccepted);
+  boundary();
+  EXPECT_EQ(contract_.state(), State::kStopping);
+  EXPECT_FALSE(contract_.brakesOn());
+  EXPECT_EQ(contract_.offer(command(cable_cmd_t::MODE_HOLD, now_ - 1000), now_ + 1), Decision::kResumeRefused);
+  boundary();
+  EXPECT_EQ(contract_.state(), State::kStopping);
+  // A HOLD answering the current sample on time resumes.
   EXPECT_EQ(contract_.offer(command(cable_cmd_t::MODE_HOLD, now_, 33.0), now_ + 1), Decision::kAccepted);
   boundary();
   EXPECT_EQ(contract_.state(), State::kActive);

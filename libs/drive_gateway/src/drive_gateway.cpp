@@ -217,7 +217,7 @@ void DriveGateway::checkSafety(std::int64_t now_us) {
   const bool active = torqueControl();
   if (bus_.closed()) latchStop(Latch::kBusClosed, bus_.name() + " closed");
   if (contract_.stopping() && last_error_.rfind("actuator safe stop", 0) != 0) {
-    last_error_ = "actuator safe stop: no valid CABLE_CMD (latched until DISABLED, then HOLD)";
+    last_error_ = "actuator safe stop: no valid CABLE_CMD (latched: a HOLD for the current sample resumes)";
   }
   for (DriveStatus& d : drives_) {
     const bool hb_lost = (now_us - d.last_heartbeat_us) * 1e-3 > config_.drives.heartbeat_timeout_ms;

@@ -70,10 +70,10 @@ std::vector<std::vector<Offer>> script() {
   s[24] = {{T, 0}, {T, -4}};                      // a stale one after the newest: dropped
   for (int k = 25; k < 30; ++k) s[static_cast<std::size_t>(k)] = {{T, 0}};
   // 30..59: silence (hold, then the safe stop).
-  s[60] = {{T, 0}};                               // latched
-  s[61] = {{D, 0}};                               // acknowledges
-  s[62] = {{T, 0}, {H, -1}};                      // TRACK, and a HOLD for a sample before the acknowledgement
-  s[63] = {{H, 0}};                               // resumes
+  s[60] = {{T, 0}};                               // refused: the stop is latched
+  s[61] = {{D, 0}};                               // taken, changes nothing
+  s[62] = {{T, 0}, {H, -1}};                      // TRACK, and a late HOLD: refused
+  s[63] = {{H, 0}};                               // a HOLD for the current sample resumes
   for (int k = 64; k < 70; ++k) s[static_cast<std::size_t>(k)] = {{T, 0}};
   // 70..75: a gap shorter than the watchdog.
   for (int k = 76; k < 90; ++k) s[static_cast<std::size_t>(k)] = {{T, 0}};
@@ -172,7 +172,8 @@ TEST_F(FrontEnds, IdenticalDecisionsForTheSameCommandSequences) {
   EXPECT_EQ(sim[24].decisions, (std::vector<Decision>{Decision::kAccepted, Decision::kOutOfOrder}));
   EXPECT_EQ(sim[45].state, S::kHolding);
   EXPECT_EQ(sim[59].state, S::kStopping);
-  EXPECT_EQ(sim[60].decisions, std::vector<Decision>{Decision::kLatched});
+  EXPECT_EQ(sim[60].decisions, std::vector<Decision>{Decision::kResumeRefused});
+  EXPECT_EQ(sim[61].state, S::kStopping);
   EXPECT_EQ(sim[62].decisions, (std::vector<Decision>{Decision::kResumeRefused, Decision::kResumeRefused}));
   EXPECT_EQ(sim[63].state, S::kActive);
   EXPECT_EQ(sim[75].state, S::kActive);   // a short gap: missed steps, no hold

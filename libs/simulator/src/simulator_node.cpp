@@ -150,7 +150,7 @@ void SimulatorNode::applyInputs() {
   using S = actuator::ActuatorContract::State;
   const bool degraded = contract_.state() == S::kHolding || contract_.state() == S::kStopping;
   node_.setState(degraded ? heartbeat_t::STATE_DEGRADED : heartbeat_t::STATE_RUNNING);
-  if (contract_.stopping()) node_.setError("actuator safe stop: no valid CABLE_CMD (latched until DISABLED, then HOLD)");
+  if (contract_.stopping()) node_.setError("actuator safe stop: no valid CABLE_CMD (latched: a HOLD for the current sample resumes)");
 }
 
 void SimulatorNode::updateCounters() {

@@ -34,11 +34,12 @@
 //     Jacobian), then the tensions (Eq. 22, in [t_min, t_max]) for a critically damped
 //     return at actuator.stop_bandwidth_radps to the position where the stop began. Never a
 //     brake lock of moving drums (the cables would ring down to slack).
-//   - A new controller on the stopped robot: DISABLED acknowledges the stop (the stop keeps
-//     holding the platform taut; a controller that just started sends DISABLED until it has
-//     an estimate), then the first HOLD whose sensor_utime is a sample taken at or after the
-//     acknowledgement resumes control: the controller's hold point then comes from a position
-//     measured on the stopped robot. TRACK, or an older HOLD, is refused (counted) until then.
+//   - A new (or recovered) controller on the stopped robot: only a HOLD answering the current
+//     sample, on time (sensor_utime = the newest sample taken), resumes control: its hold
+//     point then comes from a position measured on the stopped robot, never from a frozen
+//     estimate or an expired trajectory. TRACK and late HOLDs are refused (counted) during
+//     the stop; DISABLED is taken but changes nothing (no brake lock of drums that may still
+//     be moving). So a restarted controller resumes by itself with its first HOLD.
 //   - DISABLED otherwise: drives off, brakes on. Before the first valid command the owner's
 //     start-up set is applied and the watchdog is not armed.
 //   - operatorDisable() (CONTROL_MODE DISABLED at the gateway): brakes on, whatever the state.
@@ -101,8 +102,7 @@ class ActuatorContract {
     kLate,            ///< valid, answers an older sample than the one due (still used if newest)
     kOutOfOrder,      ///< valid but older than a command already taken: dropped (no replay)
     kRejected,        ///< invalid (validateCableCmd)
-    kLatched,         ///< HOLD/TRACK during the safe stop before DISABLED acknowledged it
-    kResumeRefused,   ///< after the acknowledgement: TRACK, or HOLD for a sample before it
+    kResumeRefused,   ///< during the safe stop: TRACK, or a HOLD not for the current sample
   };
 
   ActuatorContract(const config::LcdrConfig& config, const model::RobotModel& model);
@@ -166,8 +166,6 @@ class ActuatorContract {
   std::int64_t newest_sample_utime_ = -1;
   std::int64_t due_utime_ = -1;          // sample whose answer the next latch expects
   std::int64_t last_valid_us_ = 0;
-  bool acknowledged_ = false;            // DISABLED received during the safe stop
-  std::int64_t ack_sample_utime_ = -1;
   bool last_was_rejected_ = false;
   std::int64_t accepted_ = 0, rejected_ = 0, late_ = 0, out_of_order_ = 0, refused_ = 0, missed_steps_ = 0,
                holds_ = 0, stops_ = 0;

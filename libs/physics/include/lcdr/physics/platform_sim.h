@@ -12,7 +12,7 @@
 //            length l0 = c_k + r theta_w (paid out by the drum), stiffness EA / l0 and
 //            damping 2 zeta sqrt(k m), its tension is max(0, k (L - l0) + c (Ld - l0d))
 //            while L > l0, else 0 (slack, never pushing).
-// Brakes (watchdog, disabled drives): each drum is locked; in the ideal model the cables
+// Brakes (DISABLED commanded, drives not enabled): each drum is locked; in the ideal model the cables
 // then become elastic springs with their free lengths locked at the braking instant.
 //
 // Integration: one step() advances one control period (1 / rates.control_rate_hz) in
