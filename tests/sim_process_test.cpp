@@ -144,6 +144,25 @@ TEST_F(SimProcessTest, LockstepAnswersEveryStepAndHolds) {
   ASSERT_FALSE(rec.beats.empty());
   EXPECT_EQ(rec.beats.front().name, "sim");
   EXPECT_EQ(rec.beats.back().state, heartbeat_t::STATE_STOPPING);
+  // The sample -> command latency it measured itself, in the final HEARTBEAT and the exit summary.
+  const heartbeat_t& hb = rec.beats.back();
+  const auto counter = [&](const std::string& name) -> std::int64_t {
+    for (int i = 0; i < hb.num_counters; ++i) {
+      if (hb.counter_names[static_cast<std::size_t>(i)] == name) return hb.counter_values[static_cast<std::size_t>(i)];
+    }
+    ADD_FAILURE() << "no HEARTBEAT counter " << name;
+    return -1;
+  };
+  EXPECT_GE(counter("latency_samples"), 200);   // every step answered once (the last may be in flight)
+  EXPECT_LE(counter("latency_p50_us"), counter("latency_p99_us"));
+  EXPECT_LE(counter("latency_p99_us"), counter("latency_max_us"));
+  EXPECT_GT(counter("latency_max_us"), 0);
+  EXPECT_EQ(counter("late_commands"), 0);   // lockstep: each answer came before its step
+  EXPECT_EQ(counter("missed_steps"), 0);
+  std::printf("lockstep sample -> command latency (the test answering): p50 %lld us, p99 %lld us, max %lld us\n",
+              static_cast<long long>(counter("latency_p50_us")), static_cast<long long>(counter("latency_p99_us")),
+              static_cast<long long>(counter("latency_max_us")));
+  EXPECT_NE(sim.log().find("latency_p50_us"), std::string::npos) << sim.log();
 }
 
 TEST_F(SimProcessTest, LockstepRunsAreBitIdentical) {
