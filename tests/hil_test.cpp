@@ -216,6 +216,14 @@ TEST(Hil, GatewayWatchdogHoldsThenStopsTautWhenTheControllerDiesAndARestartResum
   ASSERT_TRUE(c.until([&] { return !c.states.empty() && allEnabled(c.states.back()) && c.states.back().utime > 500'000; },
                       20.0))
       << c.logs();
+  // The gateway times each sample -> command pair itself and reports it in HEARTBEAT.
+  ASSERT_TRUE(c.until([&] { return c.counter("latency_samples") > 100; }, 5.0)) << c.logs();
+  EXPECT_LE(c.counter("latency_p50_us"), c.counter("latency_p99_us"));
+  EXPECT_LE(c.counter("latency_p99_us"), c.counter("latency_max_us"));
+  EXPECT_GE(c.counter("late_commands"), 0);
+  std::printf("gateway-measured CABLE_STATE -> CABLE_CMD: p50 %lld us, p99 %lld us, max %lld us, %lld late commands\n",
+              static_cast<long long>(c.counter("latency_p50_us")), static_cast<long long>(c.counter("latency_p99_us")),
+              static_cast<long long>(c.counter("latency_max_us")), static_cast<long long>(c.counter("late_commands")));
   ASSERT_EQ(::kill(c.controller->pid(), SIGKILL), 0);   // the controller is gone, without a word
   c.controller->wait(std::chrono::seconds(5));
   const std::size_t from = c.states.size();
