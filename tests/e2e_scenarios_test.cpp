@@ -1,9 +1,13 @@
 // End to end: the real processes (simulator in lockstep, estimator, controller,
 // planner) started by lcdr-launch from deploy/sim.yaml, driven by lcdr-run through the
-// paper's scenarios. Each scenario has its own LCM port (slots 40..49).
+// paper's scenarios. Each scenario has its own LCM port (slots 40..49). Every run must
+// complete its mission by lcdr-run's verdict (exit 0, mission_completed true: the truth
+// within 0.5 mm of the mission's path, no HOLD, no slack cable); one run whose controller is
+// put into HOLD mid-circle must be reported as not completed (exit 1).
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <regex>
 #include <sstream>
@@ -13,6 +17,9 @@
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
 
+#include "lcdr/channels.h"
+#include "lcdr/control_mode_t.hpp"
+#include "lcdr/controller_status_t.hpp"
 #include "lcdr/testing/process.h"
 
 namespace lcdr {
@@ -23,23 +30,41 @@ const std::string kSourceDir = std::string(LCDR_DEFAULT_CONFIG).substr(0, std::s
 // One number (NaN for null) of metrics.json.
 double metric(const std::string& json, const std::string& key) { return testing::jsonNumber(json, key); }
 
-std::string runScenario(const std::string& name, int slot) {
+bool completed(const std::string& json) { return json.find("\"mission_completed\": true") != std::string::npos; }
+
+// Runs lcdr-run on a scenario file; `during` is called with the run's LCM URL while it runs
+// (it returns when it is done with the bus). Checks the exit code against the verdict.
+std::string runScenarioFile(const std::string& name, const std::string& file, int slot, int expected_code,
+                            const std::function<void(const std::string&)>& during = nullptr) {
   testing::TempDir dir;
   const std::string out = dir.path() + "/" + name;
-  testing::ChildProcess run({testing::binary("lcdr-run"), kSourceDir + "/config/scenarios/" + name + ".yaml", "--out",
-                             out, "--lcm-url", testing::privateLcmUrl(slot), "--timeout", "240"},
+  const std::string url = testing::privateLcmUrl(slot);
+  const auto t0 = std::chrono::steady_clock::now();
+  testing::ChildProcess run({testing::binary("lcdr-run"), file, "--out", out, "--lcm-url", url, "--timeout", "240"},
                             dir.path() + "/run.log");
+  if (during) during(url);
   int code = -1;
   const bool finished = run.wait(std::chrono::seconds(300), &code);
+  std::printf("%s: lcdr-run took %.1f s of wall time, exit %d\n", name.c_str(),
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), code);
   std::ifstream launch(out + "/launch.log");
   std::stringstream launch_log;
   launch_log << launch.rdbuf();
   EXPECT_TRUE(finished) << run.log();
-  EXPECT_EQ(code, 0) << run.log() << "\n--- launch.log ---\n" << launch_log.str();
+  EXPECT_EQ(code, expected_code) << run.log() << "\n--- launch.log ---\n" << launch_log.str();
   std::ifstream in(out + "/metrics.json");
   std::stringstream ss;
   ss << in.rdbuf();
   std::printf("%s metrics:\n%s", name.c_str(), ss.str().c_str());
+  // The verdict is the exit code's, on stderr and at the top of report.md.
+  const std::string md_text = testing::readFile(out + "/report.md");
+  EXPECT_EQ(completed(ss.str()), expected_code == 0) << ss.str();
+  if (expected_code == 0) {
+    EXPECT_NE(md_text.find("**PASSED: the mission was completed**"), std::string::npos) << md_text.substr(0, 400);
+  } else {
+    EXPECT_NE(md_text.find("**FAILED: the mission was not completed"), std::string::npos) << md_text.substr(0, 400);
+    EXPECT_NE(run.log().find("lcdr-run: not completed: "), std::string::npos) << run.log();
+  }
   // Every run is recorded with lcm-logger, all channels, and the report is made from the
   // recording. The recorder runs under SCHED_FIFO where allowed (launch/recorder.h) and
   // then keeps up with the lockstep chain (0 lost in our runs); on a machine loaded far
@@ -79,6 +104,10 @@ std::string runScenario(const std::string& name, int slot) {
   return ss.str();
 }
 
+std::string runScenario(const std::string& name, int slot) {
+  return runScenarioFile(name, kSourceDir + "/config/scenarios/" + name + ".yaml", slot, 0);
+}
+
 TEST(EndToEnd, PaperCircleIdealCables) {
   const std::string m = runScenario("paper_circle", 40);
   EXPECT_LE(metric(m, "rms_error_m"), 0.05e-3);
@@ -107,6 +136,60 @@ TEST(EndToEnd, ElasticDisturbanceSettlesWithinPoint3Seconds) {
   EXPECT_LE(metric(m, "settling_time_s"), 0.3);
   EXPECT_GT(metric(m, "disturbance_peak_error_m"), 0.5e-3);   // the step did push
   EXPECT_GT(metric(m, "min_tension_n"), 0.0);                 // no slack cable
+}
+
+// An operator HOLD 0.8 s into a 2 s circle: the controller holds its setpoint (its own error
+// stays small), the platform stops, the mission is not completed. lcdr-run must say so.
+TEST(EndToEnd, HoldMidCircleIsReportedAsNotCompleted) {
+  testing::TempDir dir;
+  const std::string scenario = dir.path() + "/hold_circle.yaml";
+  std::ofstream(scenario) << "name: hold_circle\n"
+                             "description: the paper's circle in 2 s, held by the operator mid-circle\n"
+                             "cable_model: ideal\n"
+                             "start_pos_m: [0, 0, -0.4]\n"
+                             "settle_s: 0.2\n"
+                             "after_s: 0.2\n"
+                             "mission:\n"
+                             "  kind: circle\n"
+                             "  center_m: [-0.1, 0, -0.4]\n"
+                             "  radius_m: 0.1\n"
+                             "  duration_s: 2.0\n";
+  std::int64_t hold_sent_at = -1;
+  const std::string m = runScenarioFile("hold_circle", scenario, 44, 1, [&](const std::string& url) {
+    lcm::LCM lcm(url);
+    ASSERT_TRUE(lcm.good());
+    std::int64_t first_track = -1, latest = -1;
+    struct Handler {
+      std::int64_t* first_track;
+      std::int64_t* latest;
+      void on(const lcm::ReceiveBuffer*, const std::string&, const controller_status_t* s) {
+        *latest = s->sensor_utime;
+        if (s->mode == controller_status_t::MODE_TRACK && s->trajectory_id > 0 && *first_track < 0)
+          *first_track = s->sensor_utime;
+      }
+    } handler{&first_track, &latest};
+    lcm.subscribe(channels::CONTROLLER_STATUS, &Handler::on, &handler);
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    int sent = 0;
+    while (sent < 3 && std::chrono::steady_clock::now() < give_up) {
+      lcm.handleTimeout(10);
+      if (first_track >= 0 && latest >= first_track + 800'000) {
+        control_mode_t mode{};
+        mode.utime = latest;
+        mode.seq = sent;
+        mode.mode = control_mode_t::MODE_HOLD;
+        mode.reason = "e2e test: operator hold mid-circle";
+        lcm.publish(channels::CONTROL_MODE, &mode);
+        if (sent++ == 0) hold_sent_at = latest;
+      }
+    }
+  });
+  ASSERT_GE(hold_sent_at, 0) << "the circle was never tracked";
+  std::printf("HOLD sent at sim t = %.3f s\n", hold_sent_at * 1e-6);
+  EXPECT_NE(m.find("CONTROL_MODE HOLD: e2e test: operator hold mid-circle"), std::string::npos) << m;   // in faults
+  EXPECT_NE(m.find("the controller was in HOLD at t = "), std::string::npos) << m;              // in failures
+  // The platform stopped while the path went on: the true error is tens of mm.
+  EXPECT_GT(metric(m, "max_error_m"), 5e-3) << m;
 }
 
 }  // namespace

@@ -3,7 +3,9 @@
 lcdr_add_library(experiment
   SOURCES
     src/runner.cpp
+    src/sim_clock.cpp
   DEPS
+    lcdr::lcmtypes
     lcdr::scenario
     lcdr::runlog
     lcdr::report
@@ -14,3 +16,5 @@ lcdr_add_library(experiment
 target_compile_definitions(lcdr_experiment PRIVATE
   LCDR_DEFAULT_CONFIG="${LCDR_DEFAULT_CONFIG}"
   LCDR_LCM_LOGGER="${LCM_LOGGER_EXECUTABLE}")
+
+lcdr_add_test(experiment SOURCES test/sim_clock_test.cpp DEPS lcdr::experiment)

@@ -5,3 +5,5 @@ lcdr_add_library(report
   DEPS
     lcdr::runlog)
 target_compile_definitions(lcdr_report PRIVATE LCDR_GNUPLOT="${GNUPLOT_EXECUTABLE}")
+
+lcdr_add_test(report SOURCES test/report_test.cpp DEPS lcdr::report)

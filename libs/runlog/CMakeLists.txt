@@ -8,6 +8,9 @@ lcdr_add_library(runlog
     lcdr::lcmtypes
     lcdr::scenario
     PkgConfig::LCM
-    Eigen3::Eigen)
+    Eigen3::Eigen
+  PRIVATE_DEPS
+    lcdr::planning
+    lcdr::trajectory)
 
 lcdr_add_test(runlog SOURCES test/runlog_test.cpp DEPS lcdr::runlog lcdr::test_support)

@@ -1,6 +1,9 @@
-// lcdr-run SCENARIO.yaml --out DIR [--deploy MANIFEST]: runs one experiment on a
-// deployment (the simulator in lockstep by default), records it (DIR/run.lcmlog) and
-// writes its report (DIR/report.md, metrics.json, PNGs; the same as lcdr-report on the log).
+// lcdr-run SCENARIO.yaml --out DIR [--deploy MANIFEST] [--mode lockstep|realtime]
+//         [--floor-us N] [--path-bound-mm X]: runs one experiment on a deployment (the
+// simulator in lockstep by default), records it (DIR/run.lcmlog) and writes its report
+// (DIR/report.md, metrics.json, PNGs; the same as lcdr-report on the log). Exit 0 only when
+// the mission was completed (libs/runlog/include/lcdr/runlog/analysis.h); 1 when it was not,
+// with the reasons on stderr and a FAILED line at the top of report.md; 2 set-up errors.
 #include <unistd.h>
 
 #include <climits>
@@ -28,7 +31,19 @@ int main(int argc, char** argv) {
                  "DDS domain of the deployment's bridge (default: derived from the LCM port, 100..159)")
       ->check(CLI::Range(0, 232));
   app.add_option("--timeout", options.timeout_s, "wall-clock limit [s]")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--mode", options.sim_mode, "SIM_MODE of the manifest (deploy/hil.yaml: not used, the SYNC is the clock)")
+      ->check(CLI::IsMember({"lockstep", "realtime"}))
+      ->capture_default_str();
+  double floor_us = 0.0;
+  app.add_option("--floor-us", floor_us, "latency floor (one LCM round trip here) [us]: report.md shows the ratios")
+      ->check(CLI::PositiveNumber);
+  double bound_mm = options.path_bound_m * 1e3;
+  app.add_option("--path-bound-mm", bound_mm, "the verdict's bound on |truth - mission path| [mm]")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  if (floor_us > 0.0) options.latency_floor_us = floor_us;
+  options.path_bound_m = bound_mm * 1e-3;
 
   char self[PATH_MAX] = {};
   const ssize_t n = ::readlink("/proc/self/exe", self, sizeof self - 1);
@@ -36,11 +51,12 @@ int main(int argc, char** argv) {
                           : std::string(".");
   try {
     const experiment::RunResult r = experiment::runScenario(options);
+    if (!r.report_md.empty()) std::cout << scenario::toJson(r.metrics, options.scenario_path);
     if (r.exit_code != 0) {
+      for (const auto& why : r.failures) std::cerr << "lcdr-run: not completed: " << why << "\n";
       std::cerr << "lcdr-run: " << r.message << "\n";
       return r.exit_code;
     }
-    std::cout << scenario::toJson(r.metrics, options.scenario_path);
     std::cerr << "lcdr-run: report: " << r.report_md << "\n";
     std::cerr << "lcdr-run: " << r.message << "\n";
   } catch (const config::ConfigError& e) {

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cctype>
+#include <cmath>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -19,6 +20,7 @@
 #include "lcdr/cable_state_t.hpp"
 #include "lcdr/channels.h"
 #include "lcdr/config/config.h"
+#include "lcdr/experiment/sim_clock.h"
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/launch/recorder.h"
 #include "lcdr/lcmio/node.h"
@@ -28,6 +30,7 @@
 #include "lcdr/run_marker_t.hpp"
 #include "lcdr/runlog/analysis.h"
 #include "lcdr/sim_disturbance_t.hpp"
+#include "lcdr/sim_truth_t.hpp"
 #include "lcdr/trajectory_t.hpp"
 
 extern char** environ;
@@ -124,6 +127,10 @@ mission_request_t missionMessage(const Mission& m, std::int64_t request_id) {
 
 RunResult runScenario(const RunOptions& options) {
   RunResult result;
+  if (options.sim_mode != "lockstep" && options.sim_mode != "realtime")
+    throw config::ConfigError("--mode must be one of: lockstep, realtime, got '" + options.sim_mode + "'");
+  if (!(options.path_bound_m > 0.0) || !std::isfinite(options.path_bound_m))
+    throw config::ConfigError("--path-bound-mm must be a finite number > 0, got " + std::to_string(options.path_bound_m * 1e3));
   const Scenario scenario = loadScenario(options.scenario_path);
   std::filesystem::create_directories(options.out_dir);
   const std::string url = !options.lcm_url.empty() ? options.lcm_url : defaultUrl();
@@ -134,13 +141,20 @@ RunResult runScenario(const RunOptions& options) {
   };
 
   lcmio::Node node("run", url);
+  // The sim time: SIM_TRUTH only, checked (sim_clock.h); never any CABLE_STATE's utime.
+  SimClock clock;
   std::int64_t latest_utime = -1;
+  const auto clock_origin = std::chrono::steady_clock::now();
   std::optional<planner_status_t> answer;
   std::optional<trajectory_t> traj;
-  node.subscribe<cable_state_t>(channels::CABLE_STATE,
-                                [&](const cable_state_t& s) { latest_utime = std::max(latest_utime, s.utime); });
-  std::set<std::string> alive;   // processes heard on HEARTBEAT
-  node.subscribe<heartbeat_t>(channels::HEARTBEAT, [&](const heartbeat_t& h) { alive.insert(h.name); });
+  node.subscribe<sim_truth_t>(channels::SIM_TRUTH, [&](const sim_truth_t& t) {
+    clock.offer(t, std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_origin).count());
+    latest_utime = clock.now();
+  });
+  std::set<std::string> alive;   // processes heard on HEARTBEAT (a valid one: pid > 0, known state)
+  node.subscribe<heartbeat_t>(channels::HEARTBEAT, [&](const heartbeat_t& h) {
+    if (h.pid > 0 && h.state >= heartbeat_t::STATE_STARTING && h.state <= heartbeat_t::STATE_STOPPING) alive.insert(h.name);
+  });
   double sent_wall = 0.0;
   run_marker_t marker{};
   marker.scenario = scenario.name;
@@ -161,7 +175,7 @@ RunResult runScenario(const RunOptions& options) {
   const std::string bin = options.bin_dir;
   std::vector<std::string> argv = {bin + "/lcdr-launch", options.manifest, "--lcm-url", url, "--config", config_path,
                                    "--set", std::string("CABLE_MODEL=") + config::toString(scenario.cable_model),
-                                   "--set", "START_POS=" + vec(scenario.start_pos_m), "--set", "SIM_MODE=lockstep",
+                                   "--set", "START_POS=" + vec(scenario.start_pos_m), "--set", "SIM_MODE=" + options.sim_mode,
                                    "--set", "DURATION=0", "--set",
                                    "DDS_DOMAIN=" + std::to_string(options.dds_domain >= 0 ? options.dds_domain
                                                                                           : ddsDomainFor(url))};
@@ -186,8 +200,8 @@ RunResult runScenario(const RunOptions& options) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }
-  log("lcdr-run: %s: launching %s on %s (log: %s/launch.log, recording %s)\n", scenario.name.c_str(),
-      options.manifest.c_str(), url.c_str(), options.out_dir.c_str(), log_path.c_str());
+  log("lcdr-run: %s: launching %s (SIM_MODE=%s) on %s (log: %s/launch.log, recording %s)\n", scenario.name.c_str(),
+      options.manifest.c_str(), options.sim_mode.c_str(), url.c_str(), options.out_dir.c_str(), log_path.c_str());
   Deployment deployment(argv, options.out_dir + "/launch.log");
 
   const auto wall_start = std::chrono::steady_clock::now();
@@ -196,6 +210,9 @@ RunResult runScenario(const RunOptions& options) {
   };
   enum class Phase { kWaitChain, kWaitAnswer, kRunning, kDone } phase = Phase::kWaitChain;
   std::optional<std::int64_t> disturbance_utime;
+  std::optional<sim_disturbance_t> disturbance_msg;
+  int disturbance_sends = 0;
+  double disturbance_sent_wall = 0.0;
   std::int64_t traj_start = 0, traj_end = 0, run_end = 0;
   double next_progress = 0.0;
 
@@ -269,10 +286,17 @@ RunResult runScenario(const RunOptions& options) {
             dist.duration_s = d.duration_s;
             for (int i = 0; i < 3; ++i) dist.force_n[i] = d.force_n[i];
             node.publish(channels::SIM_DISTURBANCE, dist);
+            disturbance_msg = dist;
+            disturbance_sends = 1;
+            disturbance_sent_wall = elapsed();
             marker.has_disturbance = true;
             marker.disturbance_utime = *disturbance_utime;
-            log("lcdr-run: disturbance (%g, %g, %g) N scheduled at sim t = %.4f s\n", d.force_n.x(), d.force_n.y(),
-                d.force_n.z(), *disturbance_utime * 1e-6);
+            const double lead = (*disturbance_utime - latest_utime) * 1e-6;
+            log("lcdr-run: disturbance (%g, %g, %g) N scheduled at sim t = %.4f s, sent at %.4f s (%.3f s ahead)\n",
+                d.force_n.x(), d.force_n.y(), d.force_n.z(), *disturbance_utime * 1e-6, t_sim, lead);
+            if (lead < 0.2)
+              log("lcdr-run: warning: the disturbance was sent only %.3f s before it is due; the settling time is "
+                  "measured from its onset in SIM_TRUTH\n", lead);
           }
           marker.request_id = 1;
           marker.window_start_utime = traj_start;
@@ -282,6 +306,15 @@ RunResult runScenario(const RunOptions& options) {
         }
         break;
       case Phase::kRunning:
+        // The disturbance again, twice, while its start is still ahead (a lost datagram
+        // would lose the experiment; a repeat of a future start changes nothing).
+        if (disturbance_msg && disturbance_sends < 3 && elapsed() - disturbance_sent_wall > 0.05 &&
+            latest_utime + 50'000 < disturbance_msg->start_utime) {
+          disturbance_msg->utime = latest_utime;
+          node.publish(channels::SIM_DISTURBANCE, *disturbance_msg);
+          ++disturbance_sends;
+          disturbance_sent_wall = elapsed();
+        }
         if (latest_utime >= run_end) phase = Phase::kDone;
         break;
       case Phase::kDone:
@@ -298,7 +331,13 @@ RunResult runScenario(const RunOptions& options) {
   // The metrics and the report come from the recording, through the same code as
   // lcdr-report: what the log holds is what the run measured.
   log("lcdr-run: analysing %s\n", log_path.c_str());
-  const runlog::Analysis analysis = runlog::analyzeLog(log_path);
+  runlog::AnalysisOptions analysis_options;
+  analysis_options.path_bound_m = options.path_bound_m;
+  analysis_options.latency_floor_us = options.latency_floor_us;
+  runlog::Analysis analysis = runlog::analyzeLog(log_path, analysis_options);
+  if (clock.rejected() > 0)
+    analysis.notes.push_back("lcdr-run rejected " + std::to_string(clock.rejected()) +
+                             " SIM_TRUTH as its sim clock (implausible, going back, or a far jump)");
   const config::LcdrConfig config = config::loadConfig(config_path);
   report::ReportOptions report_options;
   report_options.out_dir = options.out_dir;
@@ -307,9 +346,16 @@ RunResult runScenario(const RunOptions& options) {
   const report::ReportResult written = report::writeReport(analysis, report_options);
   result.metrics = analysis.metrics;
   result.report_md = written.report_md;
+  result.mission_completed = analysis.metrics.mission_completed;
+  result.failures = analysis.metrics.failures;
   if (analysis.metrics.lost_messages > 0)
     log("lcdr-run: warning: the recorder lost %lld messages (see the report's channel table)\n",
         static_cast<long long>(analysis.metrics.lost_messages));
+  if (!result.mission_completed) {
+    result.exit_code = 1;
+    result.message = report::verdictLine(analysis.metrics) + "; report: " + written.report_md;
+    return result;
+  }
   result.message = "report written to " + written.report_md + " (metrics: " + written.metrics_json + ")";
   return result;
 }

@@ -7,8 +7,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -83,36 +83,125 @@ void runGnuplot(const std::string& gnuplot, const std::string& script, const std
 
 }  // namespace
 
+std::string markdownText(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7F) {
+      out += ' ';   // a newline would end the table row or the list item
+    } else if (c == '<') {
+      out += "&lt;";
+    } else if (c == '>') {
+      out += "&gt;";
+    } else if (c == '&') {
+      out += "&amp;";
+    } else if (std::strchr("\\`*_{}[]()#+-.!|~", c) != nullptr) {
+      out += '\\';
+      out += c;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string gnuplotText(const std::string& text) {
+  std::string safe;
+  for (char c : text) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    std::strchr(" _.,:+-=/()", c) != nullptr;
+    safe += ok ? c : '?';
+    if (safe.size() >= 80) break;
+  }
+  return literal(safe);
+}
+
+std::string verdictLine(const scenario::Metrics& m) {
+  if (m.mission_completed) return "PASSED: the mission was completed";
+  std::string line = "FAILED: the mission was not completed";
+  if (!m.failures.empty()) line += ": " + m.failures.front();
+  if (m.failures.size() > 1) line += " (and " + std::to_string(m.failures.size() - 1) + " more)";
+  return line;
+}
+
 std::string markdown(const runlog::Analysis& a, const std::vector<std::string>& png_names) {
   const scenario::Metrics& m = a.metrics;
   std::ostringstream o;
-  o << "# Run report: " << a.scenario << "\n\n";
-  o << "Log: `" << a.log_path << "` (" << a.events << " events)";
+  o << "# Run report: " << markdownText(a.scenario) << "\n\n";
+  o << "**" << markdownText(verdictLine(m)) << "**\n\n";
+  if (!m.failures.empty()) {
+    o << "Why:\n\n";
+    for (const auto& f : m.failures) o << "- " << markdownText(f) << "\n";
+    o << "\n";
+  }
+  o << "Log: `" << markdownText(a.log_path) << "` (" << a.events << " events)";
   if (a.window_start_utime)
     o << "; metrics window " << fmt("%.3f", *a.window_start_utime * 1e-6) << " s to "
       << fmt("%.3f", *a.window_end_utime * 1e-6) << " s of sim time";
   o << ".\n\n";
-  for (const auto& n : a.notes) o << "- " << n << "\n";
+  o << "Tracking error: SIM\\_TRUTH against the mission's path (TRAJECTORY " << m.mission_trajectory_id
+    << " as the planner accepted it), bound " << fmt("%.3f", m.path_bound_m * 1e3) << " mm; slack below "
+    << fmt("%g", m.slack_threshold_n) << " N.\n\n";
+  for (const auto& n : a.notes) o << "- " << markdownText(n) << "\n";
   o << "\n## Metrics\n\n| metric | value |\n|---|---|\n";
+  o << "| mission completed | " << (m.mission_completed ? "yes" : "**no**") << " |\n";
   o << "| steps in the window | " << m.steps << " (incomplete: " << m.incomplete_steps << ") |\n";
-  o << "| RMS tracking error | " << fmt("%.3f", m.rms_error_m * 1e6) << " µm |\n";
-  o << "| max tracking error | " << fmt("%.3f", m.max_error_m * 1e6) << " µm |\n";
+  o << "| RMS tracking error (truth vs path) | " << fmt("%.3f", m.rms_error_m * 1e6) << " µm |\n";
+  o << "| max tracking error (truth vs path) | " << fmt("%.3f", m.max_error_m * 1e6) << " µm |\n";
   o << "| RMS estimation error | " << fmt("%.3f", m.rms_estimation_error_m * 1e6) << " µm |\n";
-  o << "| true tension min / max | " << fmt("%.2f", m.min_tension_n) << " / " << fmt("%.2f", m.max_tension_n)
-    << " N |\n";
+  o << "| true tension min / max, whole run | " << fmt("%.2f", m.min_tension_n) << " / "
+    << fmt("%.2f", m.max_tension_n) << " N |\n";
+  o << "| true tension min / max, window | " << fmt("%.2f", m.window_min_tension_n) << " / "
+    << fmt("%.2f", m.window_max_tension_n) << " N |\n";
+  if (m.disturbance_planned_utime || m.disturbance_onset_utime)
+    o << "| disturbance planned / onset (SIM\\_TRUTH) | "
+      << (m.disturbance_planned_utime ? fmt("%.3f s", *m.disturbance_planned_utime * 1e-6) : std::string("none"))
+      << " / " << (m.disturbance_onset_utime ? fmt("%.3f s", *m.disturbance_onset_utime * 1e-6) : std::string("never"))
+      << " |\n";
   if (m.settling_time_s)
-    o << "| settling time (2 %) | " << fmt("%.3f", *m.settling_time_s) << " s (peak error "
+    o << "| settling time (2 %) from the onset | " << fmt("%.3f", *m.settling_time_s) << " s (peak error "
       << fmt("%.3f", *m.disturbance_peak_error_m * 1e3) << " mm) |\n";
-  o << "| loop latency p50 / p99 | " << fmt("%.0f", m.loop_latency_us_p50) << " / "
-    << fmt("%.0f", m.loop_latency_us_p99) << " µs (" << m.latency_samples << " samples) |\n";
+  o << "| loop latency p50 / p99, " << scenario::kRecorderLatencyLabel << " | " << fmt("%.0f", m.loop_latency_us_p50)
+    << " / " << fmt("%.0f", m.loop_latency_us_p99) << " µs (" << m.latency_samples << " samples) |\n";
+  const auto ratio = [&](const std::optional<double>& v) {
+    return v && m.latency_floor_us && *m.latency_floor_us > 0 ? fmt(" (%.2f x the floor)", *v / *m.latency_floor_us)
+                                                              : std::string();
+  };
+  if (m.actuator_latency) {
+    const scenario::ActuatorLatency& l = *m.actuator_latency;
+    const auto us = [](const std::optional<double>& v) { return v ? fmt("%.0f µs", *v) : std::string("n/a"); };
+    o << "| actuator-side latency p50 / p99 / max (" << markdownText(l.process) << "'s clock) | " << us(l.p50_us)
+      << ratio(l.p50_us) << " / " << us(l.p99_us) << ratio(l.p99_us) << " / " << us(l.max_us) << " |\n";
+    o << "| commands that missed their step | "
+      << (l.late_commands ? std::to_string(*l.late_commands) : std::string("n/a")) << " |\n";
+  } else {
+    o << "| actuator-side latency | not measured (no HEARTBEAT of the simulator or the drive gateway carried "
+         "latency\\_p50\\_us) |\n";
+  }
+  if (m.latency_floor_us) {
+    o << "| latency floor (one LCM round trip) | " << fmt("%.0f", *m.latency_floor_us) << " µs; recorder p50 / p99"
+      << ratio(m.loop_latency_us_p50) << " /" << ratio(m.loop_latency_us_p99) << " |\n";
+  }
   o << "| missed deadlines | " << m.missed_deadlines << " |\n";
   o << "| sim real-time factor | " << fmt("%.2f", m.sim_realtime_factor) << " |\n";
   o << "| messages lost by the recorder | " << m.lost_messages << " |\n";
+  o << "| messages rejected by the analysis | " << a.rejected_messages << " |\n";
+  o << "\n## Faults\n\n";
+  if (m.faults.empty()) {
+    o << "None seen (no HOLD, stale or LOST estimate, DEGRADED or FAULT heartbeat).\n";
+  } else {
+    o << "| sim time | process | what |\n|---|---|---|\n";
+    for (const auto& f : m.faults)
+      o << "| " << fmt("%.3f s", f.utime * 1e-6) << " | " << markdownText(f.process) << " | " << markdownText(f.reason)
+        << " |\n";
+    if (m.faults_total > static_cast<std::int64_t>(m.faults.size()))
+      o << "\n(" << m.faults_total - static_cast<std::int64_t>(m.faults.size()) << " more not listed.)\n";
+  }
   o << "\n## Plots\n\n";
   for (const auto& p : png_names) o << "![" << p << "](" << p << ")\n\n";
   o << "## Channels\n\n| channel | messages | lost | undecodable | restarts |\n|---|---|---|---|---|\n";
   for (const auto& c : a.channels)
-    o << "| " << c.channel << " | " << c.messages << " | " << c.lost << " | " << c.decode_errors << " | "
+    o << "| " << markdownText(c.channel) << " | " << c.messages << " | " << c.lost << " | " << c.decode_errors << " | "
       << c.restarts << " |\n";
   o << "\nData behind the plots: `data/`; redraw with `gnuplot plots.gp`.\n";
   return o.str();
@@ -132,18 +221,18 @@ ReportResult writeReport(const runlog::Analysis& a, const ReportOptions& options
   int rows = 0;
   {
     std::ofstream out = openOut((dir / "data" / "steps.dat").string());
-    out << "# t_s x_true y_true z_true x_d y_d z_d x_est y_est z_est ex ey ez |e| [m]; T1..T6 t1..t3 commanded [N];"
-           " T1..T6 t1..t3 true [N]; est-true x y z [m]\n";
+    out << "# t_s x_true y_true z_true x_path y_path z_path x_est y_est z_est ex ey ez |e| [m]; T1..T6 t1..t3 commanded [N];"
+           " T1..T6 t1..t3 true [N]; est-true x y z [m]; controller setpoint x y z [m]\n";
     char line[1024];
     for (const runlog::Step& s : a.steps) {
-      if (s.utime < t0 || s.utime > t1 || !s.has_truth || !s.has_status) continue;
-      const Eigen::Vector3d e = s.p_desired - s.p_true;
+      if (s.utime < t0 || s.utime > t1 || !s.has_truth || !s.has_path) continue;
+      const Eigen::Vector3d e = s.p_path - s.p_true;
       max_err = std::max(max_err, e.cwiseAbs().maxCoeff());
       const Eigen::Vector3d ee = s.p_estimate - s.p_true;
       if (s.has_estimate) max_est_err = std::max(max_est_err, ee.cwiseAbs().maxCoeff());
       int n = std::snprintf(line, sizeof line, "%.6f %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.6e %.6e %.6e %.6e",
-                            (s.utime - t0) * 1e-6, s.p_true.x(), s.p_true.y(), s.p_true.z(), s.p_desired.x(),
-                            s.p_desired.y(), s.p_desired.z(), s.p_estimate.x(), s.p_estimate.y(), s.p_estimate.z(),
+                            (s.utime - t0) * 1e-6, s.p_true.x(), s.p_true.y(), s.p_true.z(), s.p_path.x(),
+                            s.p_path.y(), s.p_path.z(), s.p_estimate.x(), s.p_estimate.y(), s.p_estimate.z(),
                             e.x(), e.y(), e.z(), e.norm());
       for (double t : s.tension_cmd_n) n += std::snprintf(line + n, sizeof line - n, s.has_cmd ? " %.6g" : " NaN", t);
       for (double t : s.tension_true_n) n += std::snprintf(line + n, sizeof line - n, " %.6g", t);
@@ -152,11 +241,17 @@ ReportResult writeReport(const runlog::Analysis& a, const ReportOptions& options
       } else {
         n += std::snprintf(line + n, sizeof line - n, " NaN NaN NaN");
       }
+      if (s.has_status) {
+        n += std::snprintf(line + n, sizeof line - n, " %.9g %.9g %.9g", s.p_desired.x(), s.p_desired.y(),
+                           s.p_desired.z());
+      } else {
+        n += std::snprintf(line + n, sizeof line - n, " NaN NaN NaN");
+      }
       out << line << "\n";
       ++rows;
     }
   }
-  if (rows == 0) throw ReportError("the log " + a.log_path + " has no step with both SIM_TRUTH and CONTROLLER_STATUS "
+  if (rows == 0) throw ReportError("the log " + a.log_path + " has no step with both SIM_TRUTH and a path "
                                    "in the metrics window: nothing to plot");
 
   // Latency histogram, binned here (50 bins up to the 99.9th percentile).
@@ -190,14 +285,15 @@ ReportResult writeReport(const runlog::Analysis& a, const ReportOptions& options
      << "set grid\nset key outside right top\n";
   // Fig. 7
   gp << "set output 'fig7_path_xy.png'\n"
-     << "set title 'Fig. 7: desired and actual path in the x-y plane (" << literal(a.scenario) << ")'\n"
+     << "set title 'Fig. 7: mission path and actual path in the x-y plane (" << gnuplotText(a.scenario) << ")'\n"
      << "set xlabel 'x [m]'\nset ylabel 'y [m]'\nset size ratio -1\nset key inside bottom right box opaque\n"
-     << "plot 'data/steps.dat' using 5:6 with lines lw 3 lc rgb '#1f77b4' title 'desired X_d', \\\n"
-     << "     '' using 2:3 with lines lw 1.5 dt 2 lc rgb '#d62728' title 'actual X (truth)'\n"
+     << "plot 'data/steps.dat' using 5:6 with lines lw 3 lc rgb '#1f77b4' title 'mission path X_d', \\\n"
+     << "     '' using 2:3 with lines lw 1.5 dt 2 lc rgb '#d62728' title 'actual X (truth)', \\\n"
+     << "     '' using 36:37 with lines lw 1 dt 3 lc rgb '#2ca02c' title 'controller setpoint'\n"
      << "set size noratio\nset key outside right top nobox\n";
   // Fig. 8
   gp << "set output 'fig8_error.png'\n"
-     << "set title 'Fig. 8: tracking error E = X_d - X'\n"
+     << "set title 'Fig. 8: tracking error E = X_d - X (mission path - truth)'\n"
      << "set xlabel '" << span << "'\nset ylabel 'error [" << eu.name << "]'\n"
      << "plot 'data/steps.dat' using 1:($11*" << eu.factor << ") with lines lw 1.5 title 'e_x', \\\n"
      << "     '' using 1:($12*" << eu.factor << ") with lines lw 1.5 title 'e_y', \\\n"
@@ -221,7 +317,7 @@ ReportResult writeReport(const runlog::Analysis& a, const ReportOptions& options
     const double peak = a.metrics.disturbance_peak_error_m.value_or(0.0);
     const Unit du = errorUnit(peak);
     gp << "set output 'fig10_disturbance.png'\n"
-       << "set title 'Fig. 10: error after the disturbance step (settling time "
+       << "set title 'Fig. 10: error after the disturbance onset (SIM\\_TRUTH; settling time "
        << (a.metrics.settling_time_s ? fmt("%.3f s", *a.metrics.settling_time_s) : std::string("n/a"))
        << ", 2 % of the peak)'\n"
        << "set xlabel 'time since the disturbance step [s]'\nset ylabel 'error [" << du.name << "]'\n"
@@ -250,7 +346,7 @@ ReportResult writeReport(const runlog::Analysis& a, const ReportOptions& options
      << "     '' using 1:($35*" << su.factor << ") with lines lw 1.5 title 'z'\n";
   // Latency
   gp << "set output 'latency_histogram.png'\n"
-     << "set title 'loop latency CABLE\\_STATE -> CABLE\\_CMD (p50 " << fmt("%.0f", a.metrics.loop_latency_us_p50)
+     << "set title 'loop latency CABLE\\_STATE -> CABLE\\_CMD, recorder-measured (p50 " << fmt("%.0f", a.metrics.loop_latency_us_p50)
      << " {/Symbol m}s, p99 " << fmt("%.0f", a.metrics.loop_latency_us_p99) << " {/Symbol m}s, "
      << a.metrics.latency_samples << " samples)'\n"
      << "set xlabel 'latency [{/Symbol m}s]'\nset ylabel 'control steps'\n"

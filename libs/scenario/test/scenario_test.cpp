@@ -72,18 +72,18 @@ TEST(Metrics, TrackingErrorTensionsAndSettling) {
     s.p_estimated = s.p_true;
     s.min_tension_n = 20.0 + t;
     s.max_tension_n = 100.0 - t;
-    s.has_truth = s.has_status = true;
+    s.has_truth = s.has_path = s.has_estimated = true;
     steps.push_back(s);
   }
-  // A step whose CONTROLLER_STATUS was lost (all zero) must not count as an error.
+  // A step without a path sample (all zero) must not count as an error.
   steps[2000].p_desired.setZero();
-  steps[2000].has_status = false;
+  steps[2000].has_path = false;
   const Metrics m = computeMetrics(steps, 500'000, 3'000'000, 1'000'000);
   EXPECT_EQ(m.steps, 2500);
   EXPECT_EQ(m.incomplete_steps, 1);
   EXPECT_DOUBLE_EQ(m.max_error_m, 1e-3);
-  EXPECT_DOUBLE_EQ(m.min_tension_n, 20.5);
-  EXPECT_DOUBLE_EQ(m.max_tension_n, 99.5);
+  EXPECT_DOUBLE_EQ(m.window_min_tension_n, 20.5);
+  EXPECT_DOUBLE_EQ(m.window_max_tension_n, 99.5);
   // exp(-20 t) < 0.02  <=>  t > ln(50) / 20 = 0.1956 s; the last step above is at 0.195 s.
   ASSERT_TRUE(m.settling_time_s.has_value());
   EXPECT_NEAR(*m.settling_time_s, std::log(50.0) / 20.0, 1e-3);
@@ -107,9 +107,30 @@ TEST(Metrics, JsonHasTheIssueFields) {
   m.settling_time_s = 0.25;
   const std::string j = toJson(m, "x");
   for (const char* key : {"rms_error_m", "max_error_m", "min_tension_n", "max_tension_n", "settling_time_s",
-                          "loop_latency_us_p50", "loop_latency_us_p99", "missed_deadlines", "sim_realtime_factor"}) {
+                          "loop_latency_us_p50", "loop_latency_us_p99", "missed_deadlines", "sim_realtime_factor",
+                          "mission_completed", "failures", "faults", "actuator_latency", "loop_latency_source"}) {
     EXPECT_NE(j.find(std::string("\"") + key + "\""), std::string::npos) << key;
   }
+  EXPECT_NE(j.find("\"actuator_latency\": {\"measured\": false"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"mission_completed\": false"), std::string::npos) << j;
+}
+
+TEST(Metrics, JsonEscapesEveryStringFromTheBus) {
+  EXPECT_EQ(jsonEscape("plain_name-1.2"), "plain_name-1.2");
+  EXPECT_EQ(jsonEscape("a\"b\\c"), "a\\\"b\\\\c");
+  EXPECT_EQ(jsonEscape(std::string("x\n\ty\x01\x7f", 6)), "x\\n\\ty\\u0001\\u007f");
+  EXPECT_EQ(jsonEscape("\xc3\xa9"), "\xc3\xa9");                 // valid UTF-8 kept (e acute)
+  EXPECT_EQ(jsonEscape("\xff\xc3"), "\\ufffd\\ufffd");           // invalid bytes replaced
+  EXPECT_EQ(jsonEscape("\xed\xa0\x80"), "\\ufffd\\ufffd\\ufffd"); // a UTF-16 surrogate is not UTF-8
+  Metrics m;
+  m.failures.push_back("reason with \"quotes\"\n");
+  m.faults.push_back({1'500'000, "con\"troller", "mode HOLD: \"}, \"x\": 1"});
+  const std::string j = toJson(m, "evil\", \"scenario\": \"ok");
+  EXPECT_NE(j.find("\"scenario\": \"evil\\\", \\\"scenario\\\": \\\"ok\","), std::string::npos) << j;
+  EXPECT_NE(j.find("\"process\": \"con\\\"troller\""), std::string::npos) << j;
+  EXPECT_NE(j.find("\"reason with \\\"quotes\\\"\\n\""), std::string::npos) << j;
+  // Exactly one "scenario" key: the injected one stayed inside the string.
+  EXPECT_EQ(j.find("\"scenario\":", j.find("\"scenario\":") + 1), std::string::npos) << j;
 }
 
 }  // namespace

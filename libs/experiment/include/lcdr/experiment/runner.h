@@ -5,11 +5,20 @@
 // write the report (DIR/metrics.json, report.md, the PNGs). Progress on stderr.
 //
 // The runner tells the recording what it did on RUN_MARKER (the scenario, the mission's
-// request id, the metrics window and the disturbance time), so that the log alone is
-// enough to compute the same metrics again.
+// request id, the metrics window and the planned disturbance time), so that the log alone is
+// enough to compute the same metrics and verdict again. Its own sim time comes from
+// SIM_TRUTH only, through SimClock (sim_clock.h). The disturbance goes out as soon as the
+// mission is accepted, with its start in the future (the simulator schedules it), and is
+// repeated while its start is still ahead; the analysis takes the onset from SIM_TRUTH.
+//
+// Exit codes: 0 the mission was completed; 1 it was not (the verdict of runlog::analyzeLog,
+// with the reasons on stderr and at the top of report.md), or it was rejected, or the chain
+// failed; 2 a set-up error or a timeout.
 #pragma once
 
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "lcdr/scenario/metrics.h"
 #include "lcdr/scenario/scenario.h"
@@ -24,15 +33,21 @@ struct RunOptions {
   std::string bin_dir;        ///< where lcdr-launch is
   int dds_domain = -1;        ///< DDS domain of the deployment's bridge (DDS_DOMAIN); -1: ddsDomainFor(URL)
   double timeout_s = 300.0;   ///< wall-clock limit for the whole run
+  std::string sim_mode = "lockstep";   ///< SIM_MODE of the manifest: lockstep | realtime
+  double path_bound_m = scenario::kDefaultPathBoundM;   ///< the verdict's bound (runlog/analysis.h)
+  std::optional<double> latency_floor_us;   ///< one LCM round trip on this machine, for the report
 };
 
 struct RunResult {
-  int exit_code = 0;          ///< 0 ok, 1 mission rejected or chain failure, 2 set-up error or timeout
+  int exit_code = 0;          ///< 0 completed, 1 not completed, rejected or chain failure, 2 set-up error or timeout
   std::string message;
+  bool mission_completed = false;
+  std::vector<std::string> failures;   ///< why not
   scenario::Metrics metrics;
   std::string report_md;      ///< DIR/report.md, once written
 };
 
+/// Throws config::ConfigError for a bad scenario or sim_mode.
 RunResult runScenario(const RunOptions& options);
 
 /// The DDS domain a run's bridge gets when none is given: 100 + (port - 7700) mod 60 for a

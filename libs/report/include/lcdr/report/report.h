@@ -3,8 +3,9 @@
 // run's metrics.json (the very file lcdr-run writes, from the same analysis) and a
 // report.md that shows the plots and a metrics table.
 //
-//   fig7_path_xy.png        Fig. 7: desired and actual (true) path in the x-y plane
-//   fig8_error.png          Fig. 8: tracking error X_d - X in x, y, z vs time
+//   fig7_path_xy.png        Fig. 7: the mission's path and the actual (true) path in the x-y
+//                           plane, with the controller's setpoint (which freezes in HOLD)
+//   fig8_error.png          Fig. 8: tracking error X_d - X (mission path - truth) in x, y, z vs time
 //   fig9_tensions.png       Fig. 9: commanded tensions of the upper pairs T_i and lower t_j, with t_min
 //   fig10_disturbance.png   Fig. 10 (disturbance runs only): error after the step, the step and
 //                           the settling time marked
@@ -45,7 +46,20 @@ struct ReportResult {
 /// ReportError.
 ReportResult writeReport(const runlog::Analysis& analysis, const ReportOptions& options);
 
-/// report.md's text (public for tests).
+/// A string from the bus (or any string) as plain markdown text: control characters become
+/// spaces, markdown punctuation is backslash-escaped and <, >, & are HTML entities, so it can
+/// neither end a table row nor inject a link, an image or HTML.
+std::string markdownText(const std::string& text);
+
+/// A string for a gnuplot title inside '...': only [A-Za-z0-9 _.,:+-=/()] are kept (the rest
+/// becomes '?'), at most 80 characters, then made literal for the enhanced mode. A quote, a
+/// newline or a backquote (gnuplot's command substitution) therefore never reaches the script.
+std::string gnuplotText(const std::string& text);
+
+/// The report's first line: "PASSED: ..." or "FAILED: the mission was not completed: <first reason>".
+std::string verdictLine(const scenario::Metrics& metrics);
+
+/// report.md's text (public for tests). Starts with the verdict line.
 std::string markdown(const runlog::Analysis& analysis, const std::vector<std::string>& png_names);
 
 }  // namespace lcdr::report
