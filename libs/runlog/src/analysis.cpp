@@ -172,6 +172,10 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
   int last_health = -2;
   std::map<std::string, int> last_state;   // HEARTBEAT name/pid -> state
   std::optional<scenario::ActuatorLatency> actuator;
+  // The sim time when an event was recorded: the newest sample recorded before it. A
+  // HEARTBEAT's utime is its publisher's clock, which is not the sim time for every process
+  // (the DDS bridge's is the wall clock).
+  std::int64_t sim_now = 0;
 
   cable_state_t state;
   cable_cmd_t cmd;
@@ -200,6 +204,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
         }
         last_state_utime = std::max(last_state_utime, m.utime);
         last_state_ts = e.timestamp;
+        sim_now = std::max(sim_now, m.utime);
         missed = m.missed_deadlines;
       });
     } else if (ch == channels::CABLE_CMD) {
@@ -224,6 +229,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
         Step& s = steps[m.utime];
         s.utime = m.utime;
         s.has_truth = true;
+        sim_now = std::max(sim_now, m.utime);
         s.p_true = vec3(m.position_m);
         for (int i = 0; i < 9 && i < m.num_cables; ++i) s.tension_true_n[i] = m.tension_n[i];
         s.external_force_n = vec3(m.external_force_n);
@@ -323,7 +329,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
       const int before = it == last_state.end() ? -1 : it->second;
       if (heartbeat.state != before && (heartbeat.state == heartbeat_t::STATE_DEGRADED ||
                                         heartbeat.state == heartbeat_t::STATE_FAULT)) {
-        faults.add(heartbeat.utime, cut(heartbeat.name),
+        faults.add(sim_now, cut(heartbeat.name),
                    std::string("HEARTBEAT ") + stateName(heartbeat.state) +
                        (before >= 0 ? std::string(" (was ") + stateName(before) + ")" : std::string()) +
                        (heartbeat.last_error.empty() ? "" : ": " + cut(heartbeat.last_error)));

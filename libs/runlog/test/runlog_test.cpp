@@ -464,7 +464,7 @@ TEST(Verdict, TheFaultsListHasEveryHealthStateAndModeChange) {
   run.extra = [](lcm::LogFile& log, std::int64_t ts, std::int64_t u) {
     if (u % 100'000 != 0 && u != 230'000) return;
     heartbeat_t hb{};
-    hb.utime = u;
+    hb.utime = 1'797'454'206'719'684;   // a wall clock: the event's time is the sim time of its recording
     hb.seq = u / 1000;
     hb.name = "estimator";
     hb.pid = 42;
