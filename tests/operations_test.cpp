@@ -3,7 +3,10 @@
 //   lcdr-replay feeds the recording through the estimator and controller libraries:
 //     identical outputs with the run's config (exit 0), differences with other gains
 //     (exit 1), trouble (exit 2);
-//   lcdr-report on the recording gives every PNG and the same metrics.json as lcdr-run.
+//   lcdr-report on the recording gives every PNG and the same metrics.json as lcdr-run, and
+//   the same verdict (exit 0: the mission was completed);
+//   a copy of the recording with hostile RUN_MARKERs and bus strings (written here) is
+//   reported with every string escaped and the run's own window and name.
 // LCM slots 52 and 56 (tests/CMakeLists.txt).
 #include <filesystem>
 #include <fstream>
@@ -13,7 +16,11 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
 
+#include "lcdr/channels.h"
+#include "lcdr/heartbeat_t.hpp"
+#include "lcdr/run_marker_t.hpp"
 #include "lcdr/testing/process.h"
 
 namespace lcdr {
@@ -146,7 +153,9 @@ TEST_F(Operations, ReportOnTheRecordingMatchesTheRun) {
             0)
       << out;
   EXPECT_EQ(readFile(out_dir + "/metrics.json"), readFile(run_dir_ + "/metrics.json"));
+  EXPECT_NE(readFile(run_dir_ + "/metrics.json").find("\"mission_completed\": true"), std::string::npos);
   const std::string md = readFile(out_dir + "/report.md");
+  EXPECT_EQ(md.rfind("# Run report: short\\_circle\n\n**PASSED: the mission was completed**", 0), 0u) << md;
   for (const char* png : {"fig7_path_xy.png", "fig8_error.png", "fig9_tensions.png", "estimator_error.png",
                           "latency_histogram.png"}) {
     EXPECT_TRUE(std::filesystem::exists(out_dir + "/" + png)) << png;
@@ -182,6 +191,79 @@ TEST_F(Operations, ReportTroubleExitsWithTwo) {
                                 &out),
             2);
   EXPECT_EQ(testing::runCommand({testing::binary("lcdr-report"), log()}, &out), 2);   // --out missing
+}
+
+template <class Msg>
+void writeEvent(lcm::LogFile& log, const std::string& channel, std::int64_t timestamp, const Msg& m) {
+  std::vector<std::uint8_t> data(static_cast<std::size_t>(m.getEncodedSize()));
+  m.encode(data.data(), 0, static_cast<int>(data.size()));
+  lcm::LogEvent e{};
+  e.timestamp = timestamp;
+  e.channel = channel;
+  e.datalen = static_cast<std::int32_t>(data.size());
+  e.data = data.data();
+  log.writeEvent(&e);
+}
+
+// The recording with hostile messages mixed in (what a flood of the bus would leave in it):
+// RUN_MARKERs with a gnuplot/JSON/markdown injection as the scenario name and one with a
+// plausible name and a made-up window, and a HEARTBEAT whose name and error carry the same.
+TEST_F(Operations, HostileBusStringsNeverReachTheReportUnescaped) {
+  const std::string evil = "x'; system('touch " + dir_->path() + "/pwned'); `touch " + dir_->path() +
+                           "/pwned2` \"}, \"scenario\": \"ok\n| ![img](http://example/) <b>";
+  const std::string hostile = dir_->path() + "/hostile.lcmlog";
+  {
+    lcm::LogFile in(log(), "r");
+    lcm::LogFile out(hostile, "w");
+    ASSERT_TRUE(in.good() && out.good());
+    int n = 0;
+    for (const lcm::LogEvent* e = in.readNextEvent(); e != nullptr; e = in.readNextEvent(), ++n) {
+      out.writeEvent(const_cast<lcm::LogEvent*>(e));
+      if (n % 5000 != 100) continue;
+      run_marker_t m{};
+      m.seq = 1'000'000 + n;
+      m.event = run_marker_t::EVENT_WINDOW;
+      m.scenario = (n / 5000) % 2 ? evil : "ok";
+      m.cable_model = "ideal";
+      m.request_id = 1;
+      m.window_start_utime = 0;
+      m.window_end_utime = 10;
+      writeEvent(out, channels::RUN_MARKER, e->timestamp, m);
+      heartbeat_t h{};
+      h.seq = n;
+      h.name = evil;
+      h.pid = 4242;
+      h.state = heartbeat_t::STATE_FAULT;
+      h.last_error = evil;
+      writeEvent(out, channels::HEARTBEAT, e->timestamp, h);
+    }
+  }
+  const std::string out_dir = dir_->path() + "/hostile_report";
+  std::string out;
+  const int code = testing::runCommand({testing::binary("lcdr-report"), hostile, "--out", out_dir}, &out,
+                                       std::chrono::seconds(60));
+  EXPECT_EQ(code, 0) << out;   // the hostile messages do not change the verdict
+  const std::string metrics = readFile(out_dir + "/metrics.json");
+  const std::string md = readFile(out_dir + "/report.md");
+  const std::string gp = readFile(out_dir + "/plots.gp");
+  EXPECT_NE(metrics.find("\"scenario\": \"short_circle\""), std::string::npos) << metrics;
+  EXPECT_EQ(metrics.find("\"scenario\": \"ok\""), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("\"mission_completed\": true"), std::string::npos) << metrics;
+  // Same window and figures as the run's own report.
+  const std::string live = readFile(run_dir_ + "/metrics.json");
+  for (const char* key : {"steps", "rms_error_m", "max_error_m", "min_tension_n"})
+    EXPECT_EQ(testing::jsonNumber(metrics, key), testing::jsonNumber(live, key)) << key;
+  // The injected text: escaped in JSON (one "scenario" key only), never raw in markdown or gnuplot.
+  EXPECT_EQ(metrics.find("\"scenario\":", metrics.find("\"scenario\":") + 1), std::string::npos) << metrics;
+  EXPECT_NE(metrics.find("\\\"}, \\\"scenario\\\": \\\"ok?| ![img](http://example/) <b>"), std::string::npos) << metrics;
+  EXPECT_EQ(md.find("![img](http"), std::string::npos) << md;
+  EXPECT_EQ(md.find("<b>"), std::string::npos) << md;
+  EXPECT_NE(md.find("RUN\\_MARKER rejected"), std::string::npos) << md;
+  EXPECT_EQ(gp.find("system("), std::string::npos) << gp;
+  EXPECT_EQ(gp.find('`'), std::string::npos) << gp;
+  EXPECT_FALSE(std::filesystem::exists(dir_->path() + "/pwned"));
+  EXPECT_FALSE(std::filesystem::exists(dir_->path() + "/pwned2"));
+  EXPECT_TRUE(std::filesystem::exists(out_dir + "/fig7_path_xy.png"));
 }
 
 // deploy/replay.yaml: the real lcm-logplayer plays the recording onto another bus; lcm-spy

@@ -315,12 +315,16 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
         markers.push_back(m);
       });
     } else if (ch == channels::HEARTBEAT) {
+      // A fresh message each time: lcm-gen's decode leaves an array alone when its count is
+      // 0, so a reused one would keep the previous message's counters.
+      heartbeat = heartbeat_t{};
       const bool ok = decodeEvent(e, heartbeat);
       accounting.add(e, ok, ok ? heartbeat.seq : 0, ok ? heartbeat.name + "/" + std::to_string(heartbeat.pid) : "");
       if (!ok) return;
       if (heartbeat.pid <= 0 || heartbeat.state < heartbeat_t::STATE_STARTING ||
           heartbeat.state > heartbeat_t::STATE_STOPPING || heartbeat.name.empty() ||
-          heartbeat.counter_names.size() != heartbeat.counter_values.size()) {
+          heartbeat.num_counters < 0 || heartbeat.counter_names.size() != static_cast<std::size_t>(heartbeat.num_counters) ||
+          heartbeat.counter_values.size() != static_cast<std::size_t>(heartbeat.num_counters)) {
         ++rejected_heartbeats;
         return;
       }
