@@ -187,7 +187,8 @@ TEST(EndToEnd, HoldMidCircleIsReportedAsNotCompleted) {
   ASSERT_GE(hold_sent_at, 0) << "the circle was never tracked";
   std::printf("HOLD sent at sim t = %.3f s\n", hold_sent_at * 1e-6);
   EXPECT_NE(m.find("CONTROL_MODE HOLD: e2e test: operator hold mid-circle"), std::string::npos) << m;   // in faults
-  EXPECT_NE(m.find("the controller was in HOLD at t = "), std::string::npos) << m;              // in failures
+  EXPECT_NE(m.find("the controller was in HOLD at t = "), std::string::npos) << m;   // in failures, with its reason
+  EXPECT_NE(m.find("(HOLD: CONTROL_MODE HOLD: e2e test"), std::string::npos) << m;
   // The platform stopped while the path went on: the true error is tens of mm.
   EXPECT_GT(metric(m, "max_error_m"), 5e-3) << m;
 }

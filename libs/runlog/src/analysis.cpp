@@ -166,6 +166,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
   // Fault tracking state.
   int last_mode = -2;
   std::string last_reason;
+  std::vector<std::pair<std::int64_t, std::string>> mode_changes;   // sensor time, "MODE: reason"
   bool seen_track = false;
   std::int64_t last_stale = -1;
   bool stale_rising = false;
@@ -276,6 +277,8 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
           }
           last_mode = m.mode;
           last_reason = m.mode_reason;
+          if (mode_changes.size() < 10 * scenario::kMaxFaults)
+            mode_changes.emplace_back(m.sensor_utime, std::string(modeName(m.mode)) + ": " + cut(m.mode_reason));
         }
         // Stale estimates the controller counted: one event per run of them.
         if (last_stale >= 0 && m.stale_estimates > last_stale) {
@@ -560,9 +563,9 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
       if (s.utime < w0 || s.utime > w1) continue;
       if (s.has_status && !mode_failed && s.mode != controller_status_t::MODE_TRACK) {
         mode_failed = true;
-        std::string reason;
-        for (const auto& f : faults.list())
-          if (f.process == "controller" && f.utime <= s.utime) reason = f.reason;
+        std::string reason;   // the controller's own, from its last mode change
+        for (const auto& c : mode_changes)
+          if (c.first <= s.utime) reason = c.second;
         failures.push_back("the controller was in " + std::string(modeName(s.mode)) + " at t = " + secs(s.utime) +
                            (reason.empty() ? "" : " (" + reason + ")"));
       }

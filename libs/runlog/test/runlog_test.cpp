@@ -405,7 +405,7 @@ TEST(Verdict, ErrorIsAgainstTheMissionsPathWhenTheControllerHeld) {
   EXPECT_NEAR(a.metrics.max_error_m, max_err, 1e-12);
   EXPECT_NEAR(a.metrics.rms_error_m, std::sqrt(sum_sq / n), 1e-12);
   EXPECT_FALSE(a.metrics.mission_completed);
-  EXPECT_TRUE(mentions(a.metrics.failures, "the controller was in HOLD at t = 0.200 s (mode HOLD: POSE_ESTIMATE stale"))
+  EXPECT_TRUE(mentions(a.metrics.failures, "the controller was in HOLD at t = 0.200 s (HOLD: POSE_ESTIMATE stale: none for 6 ms)"))
       << ::testing::PrintToString(a.metrics.failures);
   EXPECT_TRUE(mentions(a.metrics.failures, "mm from the path at t = 0.20"))
       << ::testing::PrintToString(a.metrics.failures);
@@ -413,6 +413,21 @@ TEST(Verdict, ErrorIsAgainstTheMissionsPathWhenTheControllerHeld) {
   EXPECT_EQ(a.metrics.faults[0].utime, t_hold);
   EXPECT_EQ(a.metrics.faults[0].process, "controller");
   EXPECT_EQ(a.metrics.faults[0].reason, "mode HOLD: POSE_ESTIMATE stale: none for 6 ms");
+}
+
+TEST(Verdict, ALatchedHoldThatIgnoresTheMissionFails) {
+  // The controller latched HOLD before the mission (a stale estimate at start-up) and never
+  // tracked it; the planner still accepted it. The platform stayed at the start.
+  testing::TempDir dir;
+  MissionRun run;
+  run.mode = [](std::int64_t) { return static_cast<int>(controller_status_t::MODE_HOLD); };
+  run.reason = [](std::int64_t) { return std::string("POSE_ESTIMATE stale: none for 6 ms"); };
+  run.truth = [](std::int64_t, const Eigen::Vector3d&) -> Eigen::Vector3d { return MissionRun::path(0); };
+  const Analysis a = analyzeLog(run.write(dir.path() + "/latched.lcmlog"));
+  EXPECT_FALSE(a.metrics.mission_completed);
+  EXPECT_TRUE(mentions(a.metrics.failures, "the controller was in HOLD at t = 0.100 s (HOLD: POSE_ESTIMATE stale"))
+      << ::testing::PrintToString(a.metrics.failures);
+  EXPECT_NEAR(a.metrics.max_error_m, 0.02, 1e-9);   // the whole 20 mm move missed
 }
 
 TEST(Verdict, ASlackCableAnywhereInTheRunFailsAndMinTensionCoversTheWholeRun) {
