@@ -6,7 +6,7 @@
 #   10..19  estimator process tests (libs/estimation/test/)
 #   20..29  planner process tests (libs/planning/test/: 20, 21; tools/mission/test/: 25, 26)
 #   30..39  controller process tests (libs/control/test/)
-#   40..59  end-to-end tests (tests/; e2e_scenarios_test.cpp: 40..44)
+#   40..59  end-to-end tests (tests/; e2e_scenarios_test.cpp: 40..45)
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   52, 56  record, replay, report (tests/operations_test.cpp)
 #   53..55  lcdr-launch supervision of a real deployment (tests/supervision_test.cpp)
@@ -33,7 +33,8 @@ lcdr_add_test(e2e
     EndToEnd.PaperCircleElasticCables
     EndToEnd.PaperDisturbanceSettlesWithinPoint3Seconds
     EndToEnd.ElasticDisturbanceSettlesWithinPoint3Seconds
-    EndToEnd.HoldMidCircleIsReportedAsNotCompleted)
+    EndToEnd.HoldMidCircleIsReportedAsNotCompleted
+    EndToEnd.HostileSimTruthDoesNotBecomeTheRunnersClock)
 add_dependencies(lcdr-test-e2e lcdr-run lcdr-report lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner lcdr-dds-bridge)
 
 # lcdr-launch --record (lcm-logger) and lcm-logplayer replay (slots 50, 51).

@@ -12,6 +12,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -20,6 +21,7 @@
 #include "lcdr/channels.h"
 #include "lcdr/control_mode_t.hpp"
 #include "lcdr/controller_status_t.hpp"
+#include "lcdr/sim_truth_t.hpp"
 #include "lcdr/testing/process.h"
 
 namespace lcdr {
@@ -34,8 +36,11 @@ bool completed(const std::string& json) { return json.find("\"mission_completed\
 
 // Runs lcdr-run on a scenario file; `during` is called with the run's LCM URL while it runs
 // (it returns when it is done with the bus). Checks the exit code against the verdict.
+// `foreign_publisher`: the test itself publishes on a channel of the run, whose seq numbers
+// then read as losses (the accounting cannot tell publishers of one channel apart).
 std::string runScenarioFile(const std::string& name, const std::string& file, int slot, int expected_code,
-                            const std::function<void(const std::string&)>& during = nullptr) {
+                            const std::function<void(const std::string&)>& during = nullptr,
+                            bool foreign_publisher = false) {
   testing::TempDir dir;
   const std::string out = dir.path() + "/" + name;
   const std::string url = testing::privateLcmUrl(slot);
@@ -85,7 +90,7 @@ std::string runScenarioFile(const std::string& name, const std::string& file, in
   }
   const bool realtime_recorder = run.log().find("recorder under SCHED_FIFO") != std::string::npos;
   EXPECT_LT(metric(ss.str(), "incomplete_steps"), 0.01 * metric(ss.str(), "steps")) << ss.str();
-  EXPECT_LT(metric(ss.str(), "lost_messages"), 0.01 * events["SIM_TRUTH"] * 5) << ss.str();
+  if (!foreign_publisher) EXPECT_LT(metric(ss.str(), "lost_messages"), 0.01 * events["SIM_TRUTH"] * 5) << ss.str();
   std::printf("%s: the log holds %d SIM_TRUTH of %g steps (real-time recorder: %s)\n", name.c_str(),
               events["SIM_TRUTH"], metric(ss.str(), "steps"), realtime_recorder ? "yes" : "no");
   // The report: every plot, and report.md showing them.
@@ -136,6 +141,50 @@ TEST(EndToEnd, ElasticDisturbanceSettlesWithinPoint3Seconds) {
   EXPECT_LE(metric(m, "settling_time_s"), 0.3);
   EXPECT_GT(metric(m, "disturbance_peak_error_m"), 0.5e-3);   // the step did push
   EXPECT_GT(metric(m, "min_tension_n"), 0.0);                 // no slack cable
+}
+
+// SIM_TRUTH from someone else on the bus with absurd times (the 9223372036854 s, an
+// hour ahead): lcdr-run keeps the simulator's clock (it sends the mission at the settle
+// time, not never), the analysis keeps the simulator's truth, and the mission completes.
+TEST(EndToEnd, HostileSimTruthDoesNotBecomeTheRunnersClock) {
+  testing::TempDir dir;
+  const std::string scenario = dir.path() + "/short_circle.yaml";
+  std::ofstream(scenario) << "name: short_circle\n"
+                             "description: the paper's circle in 2 s, with a hostile SIM_TRUTH sender\n"
+                             "cable_model: ideal\n"
+                             "start_pos_m: [0, 0, -0.4]\n"
+                             "settle_s: 0.2\n"
+                             "after_s: 0.2\n"
+                             "mission:\n"
+                             "  kind: circle\n"
+                             "  center_m: [-0.1, 0, -0.4]\n"
+                             "  radius_m: 0.1\n"
+                             "  duration_s: 2.0\n";
+  int sent = 0;
+  testing::TempDir run_dir;
+  const std::string m = runScenarioFile("short_circle", scenario, 45, 0, [&](const std::string& url) {
+    lcm::LCM lcm(url);
+    ASSERT_TRUE(lcm.good());
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(4);
+    while (std::chrono::steady_clock::now() < until) {
+      for (std::int64_t utime : {std::int64_t{9'223'372'036'854'775'000}, std::int64_t{3'600'000'000}}) {
+        sim_truth_t t{};
+        t.utime = utime;
+        t.seq = sent;
+        t.position_m[2] = -0.4;
+        t.orientation_wxyz[0] = 1.0;
+        t.num_cables = 9;
+        t.tension_n.assign(9, 20.0);
+        lcm.publish(channels::SIM_TRUTH, &t);
+        ++sent;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }, true);
+  std::printf("hostile SIM_TRUTH sent: %d\n", sent);
+  EXPECT_GT(sent, 100);
+  EXPECT_GT(metric(m, "steps"), 1900) << m;
+  EXPECT_LE(metric(m, "rms_error_m"), 0.05e-3) << m;
 }
 
 // An operator HOLD 0.8 s into a 2 s circle: the controller holds its setpoint (its own error

@@ -153,7 +153,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
   std::vector<run_marker_t> markers;          // the plausible ones, in log order
   std::optional<run_marker_t> marker;         // the run's last WINDOW or END marker
   std::optional<std::int64_t> end_marker_utime;
-  std::int64_t rejected_markers = 0, rejected_status = 0, rejected_heartbeats = 0;
+  std::int64_t rejected_markers = 0, rejected_status = 0, rejected_heartbeats = 0, rejected_truth = 0;
   std::map<std::int64_t, std::int64_t> accepted_for_request;   // request id -> trajectory id (first ACCEPTED)
   std::optional<std::int64_t> first_accepted_request;
   std::map<std::int64_t, trajectory_t> trajectories;
@@ -227,6 +227,11 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
       });
     } else if (ch == channels::SIM_TRUTH) {
       take(e, accounting, truth, [&](const sim_truth_t& m) {
+        // One truth per step: a second one for the same time is not the simulator's.
+        if (m.num_cables != 9 || static_cast<int>(m.tension_n.size()) != 9 || steps[m.utime].has_truth) {
+          ++rejected_truth;
+          return;
+        }
         Step& s = steps[m.utime];
         s.utime = m.utime;
         s.has_truth = true;
@@ -616,7 +621,10 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
   if (rejected_heartbeats > 0)
     a.notes.push_back(std::to_string(rejected_heartbeats) +
                       " HEARTBEAT rejected (pid <= 0, unknown state, no name or mismatched counters)");
-  a.rejected_messages = rejected_markers + rejected_status + rejected_heartbeats;
+  if (rejected_truth > 0)
+    a.notes.push_back(std::to_string(rejected_truth) +
+                      " SIM_TRUTH rejected (not 9 cables, or a second one for a step already seen)");
+  a.rejected_messages = rejected_markers + rejected_status + rejected_heartbeats + rejected_truth;
   if (faults.total() > static_cast<std::int64_t>(scenario::kMaxFaults))
     a.notes.push_back(std::to_string(faults.total()) + " fault events; the first " +
                       std::to_string(scenario::kMaxFaults) + " are listed");
