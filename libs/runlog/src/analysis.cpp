@@ -563,10 +563,32 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
     if (planned_disturbance && !onset)
       failures.push_back("the disturbance planned for " + secs(*planned_disturbance) +
                          " never acted (no SIM_TRUTH step with an external force)");
+    // The controller takes the trajectory up when it arrives, which may be a few steps after
+    // its start (the planner dates it "now"); from then on it must track it.
+    std::optional<std::int64_t> track_start;
+    for (const Step& s : a.steps) {
+      if (s.utime < w0 || s.utime > w1 || !s.has_status) continue;
+      if (s.mode == controller_status_t::MODE_TRACK && s.trajectory_id == a.metrics.mission_trajectory_id) {
+        track_start = s.utime;
+        break;
+      }
+    }
+    const std::int64_t grace_us = static_cast<std::int64_t>(kTrackStartGraceS * 1e6);
     bool mode_failed = false, id_failed = false, bound_failed = false;
+    if (!track_start) {
+      mode_failed = true;
+      std::string reason;
+      for (const auto& c : mode_changes)
+        if (c.first <= w1) reason = c.second;
+      failures.push_back("the controller never tracked the mission's trajectory" +
+                         (reason.empty() ? std::string() : " (" + reason + ")"));
+    } else if (*track_start > w0 + grace_us) {
+      failures.push_back("the controller took the mission's trajectory up only at t = " + secs(*track_start) +
+                         ", " + fmt("%.3f s", (*track_start - w0) * 1e-6) + " after its start");
+    }
     for (const Step& s : a.steps) {
       if (s.utime < w0 || s.utime > w1) continue;
-      if (s.has_status && !mode_failed && s.mode != controller_status_t::MODE_TRACK) {
+      if (s.has_status && !mode_failed && s.utime >= *track_start && s.mode != controller_status_t::MODE_TRACK) {
         mode_failed = true;
         std::string reason;   // the controller's own, from its last mode change
         for (const auto& c : mode_changes)
@@ -574,7 +596,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
         failures.push_back("the controller was in " + std::string(modeName(s.mode)) + " at t = " + secs(s.utime) +
                            (reason.empty() ? "" : " (" + reason + ")"));
       }
-      if (s.has_status && !id_failed && s.mode == controller_status_t::MODE_TRACK &&
+      if (s.has_status && !id_failed && track_start && s.utime >= *track_start && s.mode == controller_status_t::MODE_TRACK &&
           s.trajectory_id != a.metrics.mission_trajectory_id) {
         id_failed = true;
         failures.push_back("the controller tracked trajectory " + std::to_string(s.trajectory_id) +

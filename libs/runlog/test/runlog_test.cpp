@@ -425,9 +425,26 @@ TEST(Verdict, ALatchedHoldThatIgnoresTheMissionFails) {
   run.truth = [](std::int64_t, const Eigen::Vector3d&) -> Eigen::Vector3d { return MissionRun::path(0); };
   const Analysis a = analyzeLog(run.write(dir.path() + "/latched.lcmlog"));
   EXPECT_FALSE(a.metrics.mission_completed);
-  EXPECT_TRUE(mentions(a.metrics.failures, "the controller was in HOLD at t = 0.100 s (HOLD: POSE_ESTIMATE stale"))
+  EXPECT_TRUE(mentions(a.metrics.failures, "the controller never tracked the mission's trajectory (HOLD: POSE_ESTIMATE stale"))
       << ::testing::PrintToString(a.metrics.failures);
   EXPECT_NEAR(a.metrics.max_error_m, 0.02, 1e-9);   // the whole 20 mm move missed
+}
+
+TEST(Verdict, TheControllerMayTakeTheTrajectoryUpAFewStepsLateNotMore) {
+  testing::TempDir dir;
+  MissionRun run;
+  std::int64_t from = 120'000;   // 20 ms after the trajectory's start: within the grace
+  run.mode = [&](std::int64_t u) {
+    return u < from ? controller_status_t::MODE_HOLD : controller_status_t::MODE_TRACK;
+  };
+  run.reason = [&](std::int64_t u) { return u < from ? std::string("start-up") : std::string("tracking trajectory 7"); };
+  const Analysis a = analyzeLog(run.write(dir.path() + "/late20.lcmlog"));
+  EXPECT_TRUE(a.metrics.mission_completed) << ::testing::PrintToString(a.metrics.failures);
+  from = 200'000;   // 100 ms: not
+  const Analysis b = analyzeLog(run.write(dir.path() + "/late100.lcmlog"));
+  EXPECT_FALSE(b.metrics.mission_completed);
+  EXPECT_TRUE(mentions(b.metrics.failures, "the controller took the mission's trajectory up only at t = 0.200 s, 0.100 s after"))
+      << ::testing::PrintToString(b.metrics.failures);
 }
 
 TEST(Verdict, ASlackCableAnywhereInTheRunFailsAndMinTensionCoversTheWholeRun) {

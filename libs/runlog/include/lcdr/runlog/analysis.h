@@ -20,8 +20,9 @@
 // The verdict (Metrics::mission_completed, Metrics::failures): the mission is completed when
 //  - its trajectory is in the log and the truth covers it to its end (at most 1 % of the
 //    window's steps without SIM_TRUTH);
-//  - the controller never left TRACK (no HOLD, no DISABLED) inside the window, and tracked the
-//    mission's trajectory;
+//  - the controller took the mission's trajectory up (TRACK with its id) within
+//    kTrackStartGraceS of its start and never left TRACK (no HOLD, no DISABLED) nor that
+//    trajectory until the window's end;
 //  - no cable of the truth went below kSlackTensionN between the first CABLE_CMD and the end
 //    of the run (the END marker, else the last CABLE_CMD);
 //  - the truth stayed within path_bound_m of the path; in a disturbance run the transient from
@@ -53,6 +54,10 @@ namespace lcdr::runlog {
 /// A disturbance transient must have settled this long before the window ends [s]: one that
 /// is still moving at the end has not settled at all.
 constexpr double kSettleMarginS = 0.1;
+/// The controller must take the mission's trajectory up (TRACK with its id) within this long
+/// of the trajectory's start [s]: the planner dates a trajectory "now", so the controller
+/// receives it a few steps after its start; the path bound applies from the start anyway.
+constexpr double kTrackStartGraceS = 0.05;
 /// Strings from the bus are cut to this many bytes.
 constexpr std::size_t kMaxBusString = 200;
 
