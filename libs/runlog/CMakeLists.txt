@@ -10,7 +10,7 @@ lcdr_add_library(runlog
     PkgConfig::LCM
     Eigen3::Eigen
   PRIVATE_DEPS
-    lcdr::planning
+    lcdr::contract
     lcdr::trajectory)
 
 lcdr_add_test(runlog SOURCES test/runlog_test.cpp DEPS lcdr::runlog lcdr::test_support)

@@ -185,7 +185,7 @@ std::string validatePlannerStatus(const planner_status_t& msg) {
   return "";
 }
 
-std::string trajectoryFromMessage(const trajectory_t& msg, const Bounds& b, trajectory::PiecewisePolynomial& out) {
+std::string trajectoryFromMessage(const trajectory_t& msg, trajectory::PiecewisePolynomial& out) {
   const std::string p = "TRAJECTORY rejected: ";
   if (msg.trajectory_id <= 0) return p + "trajectory_id must be > 0";
   if (msg.num_segments < 1 || static_cast<std::size_t>(msg.num_segments) > trajectory::PiecewisePolynomial::kMaxSegments ||
@@ -202,6 +202,14 @@ std::string trajectoryFromMessage(const trajectory_t& msg, const Bounds& b, traj
   trajectory::PiecewisePolynomial path(std::move(segments));
   const std::string problem = path.validate();
   if (!problem.empty()) return p + problem;
+  out = std::move(path);
+  return "";
+}
+
+std::string trajectoryFromMessage(const trajectory_t& msg, const Bounds& b, trajectory::PiecewisePolynomial& out) {
+  const std::string p = "TRAJECTORY rejected: ";
+  trajectory::PiecewisePolynomial path;
+  if (std::string why = trajectoryFromMessage(msg, path); !why.empty()) return why;
   // The planner checked the path; every receiver still refuses one that leaves the box.
   const Eigen::Vector3d lo = b.workspace_min_m - Eigen::Vector3d::Constant(kTrajectoryBoxSlackM);
   const Eigen::Vector3d hi = b.workspace_max_m + Eigen::Vector3d::Constant(kTrajectoryBoxSlackM);

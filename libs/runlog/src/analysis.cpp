@@ -15,7 +15,7 @@
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/mission_request_t.hpp"
 #include "lcdr/planner_status_t.hpp"
-#include "lcdr/planning/messages.h"
+#include "lcdr/contract/messages.h"
 #include "lcdr/pose_estimate_t.hpp"
 #include "lcdr/run_marker_t.hpp"
 #include "lcdr/sim_disturbance_t.hpp"
@@ -429,10 +429,8 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
     if (it == trajectories.end()) {
       failures.push_back("the mission's TRAJECTORY " + std::to_string(id) + " is not in the log");
     } else {
-      trajectory::PiecewisePolynomial p = planning::fromMessage(it->second);
-      const std::string why = static_cast<int>(it->second.segments.size()) == it->second.num_segments
-                                  ? p.validate()
-                                  : std::string("segment count differs from num_segments");
+      trajectory::PiecewisePolynomial p;
+      const std::string why = contract::trajectoryFromMessage(it->second, p);
       if (!why.empty()) {
         failures.push_back("the mission's TRAJECTORY " + std::to_string(id) + " is invalid: " + cut(why));
       } else {

@@ -69,6 +69,8 @@ std::string validatePlannerStatus(const planner_status_t& msg);
 /// fills `out`, or the reason.
 inline constexpr double kTrajectoryBoxSlackM = 0.01;
 std::string trajectoryFromMessage(const trajectory_t& msg, const Bounds& bounds, trajectory::PiecewisePolynomial& out);
+/// The same without the box check, for a reader that has no robot config (a log's analysis).
+std::string trajectoryFromMessage(const trajectory_t& msg, trajectory::PiecewisePolynomial& out);
 /// PiecewisePolynomial -> TRAJECTORY (seq 0). The inverse of trajectoryFromMessage.
 trajectory_t trajectoryToMessage(const trajectory::PiecewisePolynomial& path, std::int64_t trajectory_id,
                                  std::int64_t start_utime, std::int64_t utime);

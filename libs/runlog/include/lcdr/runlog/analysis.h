@@ -12,7 +12,7 @@
 //
 // The tracking error is the truth against the mission's path: the TRAJECTORY that
 // PLANNER_STATUS names as accepted for the run's request id, converted with the planner's
-// own planning::fromMessage and sampled at each SIM_TRUTH utime (t - start_utime, as the
+// own contract::trajectoryFromMessage and sampled at each SIM_TRUTH utime (t - start_utime, as the
 // controller samples it). Never against the controller's setpoint, which in HOLD is the hold
 // point. The disturbance's onset is the first SIM_TRUTH step with a non-zero
 // external_force_n, whatever the runner intended.
