@@ -21,31 +21,41 @@ defaults:
   BUS: "unix:/tmp/lcdr-hil-bus.sock"   # the test bus (the simulator binds it, the gateway connects)
   DRIVE_FAULT: none         # WINCH:T[:CODE]: that winch's drive faults at sim time T (tests)
 
+# Real-time settings (deploy/README.md, "Real-time settings"): the loop (gateway -> estimator
+# -> controller -> gateway, and the emulated drives answering each SYNC) under SCHED_FIFO with
+# memory locked, the gateway highest (its SYNC is the clock); the planner and the bridge at
+# normal priority. Without CAP_SYS_NICE all run under SCHED_OTHER and say so.
 processes:
   - name: sim
     command: [lcdr-sim, --drives, canopen, --bus, "${BUS}", --cable-model, elastic,
               --duration, "${DURATION}", "--start-pos=${START_POS}",
               --inject-drive-fault, "${DRIVE_FAULT}", --config, "${LCDR_CONFIG}"]
     required: true
+    realtime: {policy: fifo, priority: 19, cpus: [1], lock_memory: true}
     restart: never
   - name: drive_gateway
     command: [lcdr-drive-gateway, --bus, "${BUS}", --config, "${LCDR_CONFIG}"]
     required: true
+    realtime: {policy: fifo, priority: 20, cpus: [1], lock_memory: true}
     restart: never
   - name: estimator
     command: [lcdr-estimator, --config, "${LCDR_CONFIG}", --cable-model, elastic]
     required: true
+    realtime: {policy: fifo, priority: 16, cpus: [1], lock_memory: true}
     restart: never
   - name: controller
     command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
     required: true
+    realtime: {policy: fifo, priority: 18, cpus: [1], lock_memory: true}
     restart: never
   - name: planner
     command: [lcdr-planner, --config, "${LCDR_CONFIG}"]
     required: true
+    realtime: {policy: other, cpus: [0]}
     restart: never
   - name: dds-bridge
     # The door to external supervisors (DDS). Not required: the control chain runs on without it.
     command: [lcdr-dds-bridge, --config, "${LCDR_CONFIG}", --domain, "${DDS_DOMAIN}"]
     required: false
+    realtime: {policy: other, cpus: [0]}
     restart: on-failure

@@ -20,26 +20,36 @@ defaults:
   START_POS: "0,0,-0.4"     # initial platform position X,Y,Z [m] in {O}
   DDS_DOMAIN: "0"           # DDS domain of the bridge (loopback only, config dds:)
 
+# Real-time settings (deploy/README.md, "Real-time settings", with the measurements behind
+# them): the loop (sim -> estimator -> controller -> sim) under SCHED_FIFO with its memory
+# locked, the simulator highest (it keeps the period), the controller above the estimator
+# (short work that answers the estimate at once); the planner and the bridge at normal
+# priority (policy: other, also when lcdr-launch itself runs under chrt). Without
+# CAP_SYS_NICE they all run under SCHED_OTHER and say so (lcdr-launch --status).
 processes:
   - name: sim
     command: [lcdr-sim, --mode, "${SIM_MODE}", --cable-model, "${CABLE_MODEL}",
               --duration, "${DURATION}", "--start-pos=${START_POS}", --config, "${LCDR_CONFIG}"]
     required: true
+    realtime: {policy: fifo, priority: 20, cpus: [1], lock_memory: true}
     restart: never
   - name: estimator
     # The estimator compensates cable stretch for elastic cables only (ideal-cable
     # encoders read the geometric length).
     command: [lcdr-estimator, --config, "${LCDR_CONFIG}", --cable-model, "${CABLE_MODEL}"]
     required: true
+    realtime: {policy: fifo, priority: 16, cpus: [1], lock_memory: true}
     restart: on-failure      # harmless: the controller holds on a stale estimate meanwhile
     restart_limit: 3
   - name: controller
     command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
     required: true
+    realtime: {policy: fifo, priority: 18, cpus: [1], lock_memory: true}
     restart: never           # a controller restart is the operator's decision (the sim brakes meanwhile)
   - name: planner
     command: [lcdr-planner, --config, "${LCDR_CONFIG}"]
     required: true
+    realtime: {policy: other, cpus: [0]}
     restart: on-failure
     restart_limit: 3
   - name: dds-bridge
@@ -47,4 +57,5 @@ processes:
     # control chain runs on without it.
     command: [lcdr-dds-bridge, --config, "${LCDR_CONFIG}", --domain, "${DDS_DOMAIN}"]
     required: false
+    realtime: {policy: other, cpus: [0]}
     restart: on-failure

@@ -10,10 +10,11 @@
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   52, 56  record, replay, report (tests/operations_test.cpp)
 #   53..55  lcdr-launch supervision of a real deployment (tests/supervision_test.cpp)
-#   60..69  launcher tests (libs/launch/test/)
+#   60..69  launcher tests (libs/launch/test/: 60..63 launch_process, 68, 69 launch_realtime)
 #   70..79  DDS bridge (tests/dds_bridge_test.cpp: 70, 71, 72; DDS domains 170..179)
 #   80..89  hardware-in-the-loop tests (tests/hil_test.cpp: 80, 81 circle HIL vs sim, 82 drive fault, 83 watchdog, 84 argument errors)
 #   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92), systemd units (tests/systemd_units_test.cpp: 93)
+#   95      lcdr-bench-latency smoke test (tools/bench/CMakeLists.txt)
 
 add_subdirectory(support)
 

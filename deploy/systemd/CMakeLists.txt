@@ -19,6 +19,8 @@ set(LCDR_SYSTEMD_UNIT_DIR ${CMAKE_INSTALL_PREFIX}/lib/systemd/system CACHE PATH
 set(_units lcdr@.service lcdr.target lcdr-sim.target lcdr-hardware.target)
 set(_static_units lcdr.target lcdr-sim.target lcdr-hardware.target)
 set(_env_files lcdr.env sim.env drive-gateway.env)
+# The loop's processes: a drop-in each with their real-time settings (SCHED_FIFO, memory lock).
+set(_realtime_units sim controller estimator)
 
 function(lcdr_generate_units dir bindir sysconfdir config docdir)
   set(LCDR_UNIT_BINDIR ${bindir})
@@ -31,6 +33,9 @@ function(lcdr_generate_units dir bindir sysconfdir config docdir)
     configure_file(${_f} ${dir}/${_f} COPYONLY)
   endforeach()
   configure_file(lcdr@drive-gateway.service.d/robot.conf ${dir}/lcdr@drive-gateway.service.d/robot.conf COPYONLY)
+  foreach(_p IN LISTS _realtime_units)
+    configure_file(lcdr@${_p}.service.d/realtime.conf ${dir}/lcdr@${_p}.service.d/realtime.conf COPYONLY)
+  endforeach()
 endfunction()
 
 set(LCDR_UNITS_INSTALLED_DIR ${CMAKE_CURRENT_BINARY_DIR}/installed)
@@ -61,6 +66,10 @@ foreach(_u IN LISTS _units)
 endforeach()
 install(FILES ${LCDR_UNITS_INSTALLED_DIR}/lcdr@drive-gateway.service.d/robot.conf
         DESTINATION ${LCDR_SYSTEMD_UNIT_DIR}/lcdr@drive-gateway.service.d)
+foreach(_p IN LISTS _realtime_units)
+  install(FILES ${LCDR_UNITS_INSTALLED_DIR}/lcdr@${_p}.service.d/realtime.conf
+          DESTINATION ${LCDR_SYSTEMD_UNIT_DIR}/lcdr@${_p}.service.d)
+endforeach()
 # The config and env files are the operator's once installed: an existing one is kept (the new
 # one is put beside it as NAME.new).
 foreach(_f IN ITEMS lcdr.env sim.env drive-gateway.env lcdr.yaml)

@@ -3,6 +3,7 @@ lcdr_add_library(launch
   SOURCES
     src/health.cpp
     src/manifest.cpp
+    src/realtime.cpp
     src/recorder.cpp
     src/supervisor.cpp
   DEPS
@@ -20,6 +21,7 @@ target_compile_definitions(lcdr_launch PRIVATE LCDR_CHRT="${CHRT_EXECUTABLE}")
 lcdr_add_test(launch
   SOURCES
     test/manifest_test.cpp
+    test/realtime_manifest_test.cpp
     test/supervisor_test.cpp
   DEPS
     lcdr::launch
@@ -38,3 +40,15 @@ lcdr_add_test(launch_process
 target_compile_definitions(lcdr-test-launch_process PRIVATE
   LCDR_DEPLOY_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../deploy")
 add_dependencies(lcdr-test-launch_process lcdr-launch)
+
+# lcdr-launch applies `realtime:` to an lcdr-planner child, which reports it in HEARTBEAT;
+# and the fallback without CAP_SYS_NICE (capsh). LCM slots 68, 69.
+lcdr_add_test(launch_realtime
+  SOURCES
+    test/launch_realtime_test.cpp
+  DEPS
+    lcdr::launch
+    lcdr::test_support
+    PkgConfig::LCM
+  TIMEOUT 120)
+add_dependencies(lcdr-test-launch_realtime lcdr-launch lcdr-planner)

@@ -1,7 +1,8 @@
 lcdr_add_library(lcmio
   SOURCES
     src/node.cpp
+    src/realtime.cpp
   DEPS
     lcdr::lcmtypes)
 
-lcdr_add_test(lcmio SOURCES test/node_test.cpp DEPS lcdr::lcmio)
+lcdr_add_test(lcmio SOURCES test/node_test.cpp test/realtime_test.cpp DEPS lcdr::lcmio)

@@ -19,3 +19,20 @@ lcdr_add_executable(bench-tension
 add_test(NAME bench_tension_smoke
   COMMAND lcdr-bench-tension --quick --benchmark_min_time=0.01)
 set_tests_properties(bench_tension_smoke PROPERTIES TIMEOUT 60 LABELS bench)
+
+# lcdr-bench-latency: one LCM round trip between two processes (200-byte datagram), p50/p99:
+# the floor the chain's latency is compared with.
+lcdr_add_executable(bench-latency
+  SOURCES
+    bench_latency.cpp
+  DEPS
+    lcdr::bench_common
+    CLI11::CLI11
+    PkgConfig::LCM)
+
+# Smoke test: a short run on a port of its own (slot 95); prints the figures, asserts none.
+add_test(NAME bench_latency_smoke
+  COMMAND lcdr-bench-latency --count 300 --warmup 50 --rate-hz 2000 --lcm-url "udpm://239.255.76.67:7795?ttl=0"
+          --chain-us 200,400)
+set_tests_properties(bench_latency_smoke PROPERTIES TIMEOUT 60 LABELS bench
+  PASS_REGULAR_EXPRESSION "round_trip_us p50 [0-9.]+ p99 [0-9.]+ max [0-9.]+ mean [0-9.]+.*chain p50 200.0 us = [0-9.]+ x")

@@ -18,6 +18,7 @@
 #include <functional>
 #include <filesystem>
 #include <iostream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -157,7 +158,14 @@ int main(int argc, char** argv) {
     std::cerr << "lcdr-launch: cannot use LCM on " << deployment.lcm_url << "\n";
     return 1;
   }
-  HeartbeatSink sink{[&](const lcdr::heartbeat_t& h) { supervisor.heartbeat(h.pid, h.name, h.state); }};
+  // A process's own real-time warning (what it asked for and did not get), printed once.
+  std::set<std::string> rt_warned;
+  HeartbeatSink sink{[&](const lcdr::heartbeat_t& h) {
+    supervisor.heartbeat(h.pid, h.name, h.state);
+    if (!h.rt_warning.empty() && rt_warned.insert(h.name + "\n" + h.rt_warning).second)
+      supervisor.print("lcdr-launch: '" + h.name + "' (pid " + std::to_string(h.pid) +
+                       ") real-time warning: " + h.rt_warning);
+  }};
   lcm.subscribe(lcdr::channels::HEARTBEAT, &HeartbeatSink::handle, &sink);
   try {
     supervisor.start();

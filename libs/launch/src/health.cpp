@@ -22,6 +22,32 @@ const char* stateName(int state) {
   }
 }
 
+std::string describeScheduling(const ProcessHealth& p) {
+  std::string out;
+  switch (p.sched_policy) {
+    case heartbeat_t::POLICY_FIFO:
+      out = "FIFO " + std::to_string(p.sched_priority);
+      break;
+    case heartbeat_t::POLICY_RR:
+      out = "RR " + std::to_string(p.sched_priority);
+      break;
+    case heartbeat_t::POLICY_BATCH:
+      out = "BATCH";
+      break;
+    case heartbeat_t::POLICY_IDLE:
+      out = "IDLE";
+      break;
+    default:
+      out = "OTHER";
+  }
+  std::string cpus;
+  for (int cpu = 0; cpu < 64; ++cpu)
+    if ((p.cpu_mask >> cpu) & 1) cpus += (cpus.empty() ? "" : ",") + std::to_string(cpu);
+  out += " cpus " + (cpus.empty() ? std::string("?") : cpus);
+  out += p.memory_locked ? " locked" : " not locked";
+  return out;
+}
+
 void HealthMonitor::add(const heartbeat_t& h, std::int64_t now_us) {
   Entry& e = entries_[{h.name, h.pid}];
   e.last = h;
@@ -40,6 +66,11 @@ std::vector<ProcessHealth> HealthMonitor::snapshot(std::int64_t now_us) const {
     p.pid = key.second;
     p.state = e.last.state;
     p.last_error = e.last.last_error;
+    p.sched_policy = e.last.sched_policy;
+    p.sched_priority = e.last.sched_priority;
+    p.cpu_mask = e.last.cpu_mask;
+    p.memory_locked = e.last.memory_locked;
+    p.rt_warning = e.last.rt_warning;
     p.age_s = (now_us - e.samples.back().t_us) * 1e-6;
     if (e.samples.size() >= 2) {
       const Sample& a = e.samples.front();
@@ -78,6 +109,8 @@ std::string HealthMonitor::table(const std::vector<ProcessHealth>& processes, st
     std::snprintf(line, sizeof line, "%-16s %8d %-9s %8.2f %7.1f  %s\n", p.name.c_str(), p.pid, stateName(p.state),
                   p.age_s, p.heartbeat_hz, rates.c_str());
     out += line;
+    out += "    sched: " + describeScheduling(p) + "\n";
+    if (!p.rt_warning.empty()) out += "    real-time warning: " + p.rt_warning + "\n";
     if (!p.last_error.empty()) out += "    last error: " + p.last_error + "\n";
   }
   if (processes.empty()) out += "(no HEARTBEAT heard)\n";

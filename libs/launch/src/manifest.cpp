@@ -1,6 +1,7 @@
 #include "lcdr/launch/manifest.h"
 
 #include "lcdr/launch/recorder.h"
+#include "realtime_yaml.h"
 
 #include <unistd.h>
 
@@ -25,7 +26,7 @@ const std::set<std::string> kTopLevelKeys = {"description", "lcm_url", "defaults
 const std::set<std::string> kProcessKeys = {"name",      "command",          "required",
                                             "restart",   "restart_limit",    "restart_backoff_s",
                                             "heartbeat", "heartbeat_timeout_s", "startup_timeout_s",
-                                            "env"};
+                                            "env",       "realtime"};
 
 std::string listOf(const std::set<std::string>& keys) {
   std::string out;
@@ -252,6 +253,7 @@ class Parser {
         p.env.emplace_back(var, kv.second.Scalar());
       }
     }
+    if (node["realtime"]) p.realtime = parseRealtimeNode(node["realtime"], key + ".realtime", source_);
     return p;
   }
 
@@ -391,6 +393,7 @@ Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& set
   }
 
   const auto path = settings.environment.find("PATH");
+  const int online_cpus = onlineCpuCount();
   for (std::size_t i = 0; i < manifest.processes.size(); ++i) {
     const ProcessEntry& p = manifest.processes[i];
     const std::string key = src + ": processes[" + std::to_string(i) + "] (" + p.name + ")";
@@ -412,6 +415,9 @@ Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& set
     spec.env.push_back(std::string(kLcmUrlVariable) + "=" + d.lcm_url);
     for (const auto& [name, value] : p.env)
       spec.env.push_back(name + "=" + expandVariables(value, vars, key + ".env." + name));
+    checkCpusPresent(p.realtime, key, online_cpus);
+    spec.realtime = p.realtime;
+    for (auto& e : realtimeEnvironment(p.realtime)) spec.env.push_back(std::move(e));
     d.processes.push_back(std::move(spec));
   }
   return d;
@@ -421,7 +427,11 @@ void addRecorder(Deployment& deployment, const std::string& log_path, const std:
   ProcessSpec spec;
   spec.name = "recorder";
   // All channels, with the help it needs to keep up (recorder.h).
-  spec.argv = recorderCommand(logger, deployment.lcm_url, log_path, defaultChrt()).argv;
+  std::vector<RealtimeRequest> chain;
+  for (const auto& p : deployment.processes) chain.push_back(p.realtime);
+  spec.argv = recorderCommand(logger, deployment.lcm_url, log_path, defaultChrt(),
+                              recorderPriority(lowestRealtimePriority(chain)))
+                  .argv;
   spec.env.push_back(std::string(kLcmUrlVariable) + "=" + deployment.lcm_url);
   spec.required = false;   // a recorder that dies is reported; the robot keeps running
   spec.heartbeat_timeout = std::chrono::milliseconds(0);   // lcm-logger publishes no HEARTBEAT
@@ -450,12 +460,13 @@ std::string describeDeployment(const Deployment& deployment) {
     if (p.restart.on_failure) out += ", restart on-failure up to " + std::to_string(p.restart.limit);
     out += "):";
     for (const auto& e : p.env) {
-      if (e.compare(0, url_prefix.size(), url_prefix) == 0) continue;
+      if (e.compare(0, url_prefix.size(), url_prefix) == 0 || isRealtimeEnvironment(e)) continue;
       const std::size_t eq = e.find('=');
       out += " " + e.substr(0, eq + 1) + shellQuote(e.substr(eq + 1));
     }
     for (const auto& a : p.argv) out += " " + shellQuote(a);
     out += "\n";
+    if (!p.realtime.empty()) out += "    realtime: " + describeRealtime(p.realtime) + "\n";
   }
   return out;
 }

@@ -6,7 +6,7 @@
 namespace lcdr::launch {
 namespace {
 
-constexpr int kRecorderPriority = 5;   // low among real-time priorities; the logger only copies
+constexpr int kRecorderPriority = 1;   // the lowest real-time priority: never above the chain (recorder.h)
 
 void* probe(void* arg) {
   sched_param p{};
@@ -33,17 +33,25 @@ bool realtimePriorityAllowed(int priority) {
 
 std::string defaultChrt() { return LCDR_CHRT; }
 
+int recorderPriority(int chain_priority) { return chain_priority >= kRecorderPriority + 1 ? kRecorderPriority : 0; }
+
 RecorderCommand recorderCommand(const std::string& logger, const std::string& lcm_url, const std::string& log_path,
                                 const std::string& chrt) {
+  return recorderCommand(logger, lcm_url, log_path, chrt, recorderPriority(kRecorderPriority + 1));
+}
+
+RecorderCommand recorderCommand(const std::string& logger, const std::string& lcm_url, const std::string& log_path,
+                                const std::string& chrt, int priority) {
   RecorderCommand c;
-  if (!chrt.empty() && realtimePriorityAllowed(kRecorderPriority)) {
-    c.argv = {chrt, "-f", std::to_string(kRecorderPriority)};
+  if (priority > 0 && !chrt.empty() && realtimePriorityAllowed(priority)) {
+    c.argv = {chrt, "-f", std::to_string(priority)};
     c.realtime = true;
-    c.note = "recorder under SCHED_FIFO priority " + std::to_string(kRecorderPriority);
+    c.note = "recorder under SCHED_FIFO priority " + std::to_string(priority) + " (below the chain)";
   } else {
-    c.note = chrt.empty() ? "recorder at normal priority (no chrt)"
-                          : "recorder at normal priority (real-time priority not allowed here): a fast run "
-                            "may lose messages, which the report counts";
+    c.note = priority == 0 ? "recorder at normal priority (the chain has no real-time priority to stay below)"
+             : chrt.empty() ? "recorder at normal priority (no chrt)"
+                            : "recorder at normal priority (real-time priority not allowed here): a fast run "
+                              "may lose messages, which the report counts";
   }
   for (const std::string& a :
        {logger, "--lcm-url=" + withReceiveBuffer(lcm_url), std::string("--force"), std::string("--quiet"),

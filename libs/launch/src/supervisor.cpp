@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -66,6 +67,24 @@ std::vector<std::string> childEnvironment(const std::vector<std::string>& overri
 // In the child between fork and exec (async-signal-safe calls only): moves `fd` above
 // the standard descriptors so that the dup2 calls below cannot overwrite it.
 int aboveStdio(int fd) { return fd > STDERR_FILENO ? fd : ::fcntl(fd, F_DUPFD_CLOEXEC, STDERR_FILENO + 1); }
+
+// What was refused, e.g. "SCHED_FIFO 20 refused (Operation not permitted: needs CAP_SYS_NICE
+// or an RLIMIT_RTPRIO of 20); ".
+std::string realtimeRefusal(const ProcessSpec& spec, int sched_errno, int affinity_errno) {
+  std::string out;
+  if (sched_errno != 0) {
+    out += describePolicy(spec.realtime.policy, spec.realtime.priority) + " refused (" + std::strerror(sched_errno);
+    if (sched_errno == EPERM)
+      out += ": needs CAP_SYS_NICE or an RLIMIT_RTPRIO of " + std::to_string(spec.realtime.priority);
+    out += "); ";
+  }
+  if (affinity_errno != 0) {
+    RealtimeRequest cpus_only;
+    cpus_only.cpus = spec.realtime.cpus;
+    out += describeRealtime(cpus_only) + " refused (" + std::strerror(affinity_errno) + "); ";
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -136,6 +155,16 @@ void Supervisor::spawn(Child& child) {
   }
   const int null_fd = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
   const pid_t parent = ::getpid();
+  // The real-time request, ready for the child (no allocation after fork).
+  const RealtimeRequest& rt = spec.realtime;
+  const int rt_policy = rt.policy == SchedPolicy::kFifo ? SCHED_FIFO
+                        : rt.policy == SchedPolicy::kRr ? SCHED_RR
+                                                        : SCHED_OTHER;
+  sched_param rt_param{};
+  rt_param.sched_priority = rt.realtimePolicy() ? rt.priority : 0;
+  cpu_set_t rt_cpus;
+  CPU_ZERO(&rt_cpus);
+  for (const int cpu : rt.cpus) CPU_SET(cpu, &rt_cpus);
 
   const pid_t pid = ::fork();
   if (pid == 0) {
@@ -154,6 +183,13 @@ void Supervisor::spawn(Child& child) {
     else ::close(STDIN_FILENO);
     ::dup2(w, STDOUT_FILENO);
     ::dup2(w, STDERR_FILENO);
+    // Scheduling and affinity on itself, kept across exec. A refusal leaves the child as
+    // it was (the fallback); the errnos go to the parent first, then exec's if it fails.
+    int rt_errno[2] = {0, 0};
+    if (rt.policy != SchedPolicy::kInherit && ::sched_setscheduler(0, rt_policy, &rt_param) != 0) rt_errno[0] = errno;
+    if (!rt.cpus.empty() && ::sched_setaffinity(0, sizeof rt_cpus, &rt_cpus) != 0) rt_errno[1] = errno;
+    ssize_t sent = ::write(e, rt_errno, sizeof rt_errno);
+    (void)sent;
     ::execve(c_args[0], c_args.data(), c_env.data());
     const int code = errno;
     ssize_t ignored = ::write(e, &code, sizeof code);
@@ -172,14 +208,19 @@ void Supervisor::spawn(Child& child) {
   }
   ::setpgid(pid, pid);   // also here, so the group exists whichever runs first
 
-  // exec() closes err[1] (O_CLOEXEC): EOF means the program runs, an int is its errno.
-  int exec_errno = 0;
-  ssize_t n;
-  do {
-    n = ::read(err[0], &exec_errno, sizeof exec_errno);
-  } while (n < 0 && errno == EINTR);
+  // The child writes two ints (the errnos of its scheduling and affinity calls), then exec()
+  // closes err[1] (O_CLOEXEC): EOF after them means the program runs, a third int is exec's errno.
+  int report[3] = {0, 0, 0};
+  std::size_t got = 0;
+  while (got < sizeof report) {
+    const ssize_t n = ::read(err[0], reinterpret_cast<char*>(report) + got, sizeof report - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    got += static_cast<std::size_t>(n);
+  }
   ::close(err[0]);
-  if (n > 0) {
+  const int exec_errno = report[2];
+  if (got > 2 * sizeof(int)) {
     int status = 0;
     while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
@@ -198,6 +239,11 @@ void Supervisor::spawn(Child& child) {
   child.heartbeat_state = -1;
   child.stalled = false;
   child.stall_reported = false;
+  if (got >= 2 * sizeof(int) && (report[0] != 0 || report[1] != 0) && !child.realtime_reported) {
+    child.realtime_reported = true;
+    print("lcdr-launch: WARNING: " + realtimeRefusal(spec, report[0], report[1]) + "'" + spec.name + "' (pid " +
+          std::to_string(pid) + ") runs without it (deploy/README.md, real-time settings)");
+  }
 }
 
 bool Supervisor::poll(milliseconds timeout) {

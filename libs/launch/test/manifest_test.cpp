@@ -123,7 +123,7 @@ TEST(Manifest, ProcessErrors) {
   expectError("lcm_url: u://x\nprocesses:\n  - {name: a, command: [x]}\n  - {name: a, command: [y]}\n",
               "processes[1].name 'a' is a duplicate: processes[0] has the same name");
   expectError(withProcess("    comand: [x]\n"),
-              "processes[0] (a).comand is not a known key; valid keys of a process: command, env, heartbeat, heartbeat_timeout_s, name, required, restart, restart_backoff_s, restart_limit, startup_timeout_s");
+              "processes[0] (a).comand is not a known key; valid keys of a process: command, env, heartbeat, heartbeat_timeout_s, name, realtime, required, restart, restart_backoff_s, restart_limit, startup_timeout_s");
   expectError(withProcess("    required: false\n"), "processes[0] (a).command is missing");
   expectError(withProcess("    command: lcdr-sim --mode lockstep\n"),
               "processes[0] (a).command must be a list of strings, e.g. [lcdr-sim, --config, \"${LCDR_CONFIG}\"], "
@@ -290,7 +290,10 @@ TEST(Deployment, SimManifestWithItsDefaults) {
     EXPECT_EQ(p.name, names[i]);
     EXPECT_TRUE(p.required) << p.name;
     EXPECT_EQ(p.argv[0], "/opt/lcdr/bin/lcdr-" + p.name);
-    EXPECT_EQ(p.env, (std::vector<std::string>{"LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0"})) << p.name;
+    EXPECT_EQ(p.env.at(0), "LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0") << p.name;
+    // The loop under SCHED_FIFO with its memory locked, the planner at normal priority.
+    EXPECT_EQ(p.realtime.policy, p.name == "planner" ? SchedPolicy::kOther : SchedPolicy::kFifo) << p.name;
+    EXPECT_EQ(p.realtime.lock_memory, p.name != "planner") << p.name;
     if (p.name == "estimator") {
       EXPECT_EQ(p.argv, (std::vector<std::string>{p.argv[0], "--config", "/etc/lcdr.yaml", "--cable-model", "ideal"}));
     } else if (i > 0) {
@@ -389,8 +392,8 @@ TEST(Deployment, DescriptionIsPastableShell) {
 
   Deployment d;
   d.lcm_url = "udpm://239.255.76.67:7667?ttl=0";
-  d.processes.push_back(ProcessSpec{"sim", {"/b/lcdr-sim", "--mode", "lockstep"}, {"LCM_DEFAULT_URL=" + d.lcm_url}, true, {}, {}, {}});
-  d.processes.push_back(ProcessSpec{"echo", {"/bin/sh", "-c", "echo $$"}, {"LCM_DEFAULT_URL=" + d.lcm_url, "A=x y"}, false, {}, {}, {}});
+  d.processes.push_back(ProcessSpec{"sim", {"/b/lcdr-sim", "--mode", "lockstep"}, {"LCM_DEFAULT_URL=" + d.lcm_url}, true, {}, {}, {}, {}});
+  d.processes.push_back(ProcessSpec{"echo", {"/bin/sh", "-c", "echo $$"}, {"LCM_DEFAULT_URL=" + d.lcm_url, "A=x y"}, false, {}, {}, {}, {}});
   EXPECT_EQ(describeDeployment(d),
             "lcm_url: udpm://239.255.76.67:7667?ttl=0\n"
             "sim (required): /b/lcdr-sim --mode lockstep\n"

@@ -30,7 +30,7 @@ using Clock = std::chrono::steady_clock;
 bool alive(pid_t pid) { return testing::processAlive(pid); }
 
 ProcessSpec shell(const std::string& name, const std::string& script, bool required = true) {
-  return ProcessSpec{name, {"/bin/sh", "-c", script}, {}, required, {}, {}, {}};
+  return ProcessSpec{name, {"/bin/sh", "-c", script}, {}, required, {}, {}, {}, {}};
 }
 
 class SupervisorTest : public ::testing::Test {
@@ -95,6 +95,7 @@ TEST_F(SupervisorTest, ChildrenGetTheEnvironmentOverridesAndNoStdin) {
                             {"/bin/sh", "-c", "echo \"$LCM_DEFAULT_URL $EXTRA $LCDR_LAUNCH_TEST_INHERITED\"; cat"},
                             {"LCM_DEFAULT_URL=memq://", "EXTRA=extra"},
                             true,
+                            {},
                             {},
                             {},
                             {}}},
@@ -212,7 +213,7 @@ TEST_F(SupervisorTest, AnExitedChildsLeftoversAreStopped) {
 }
 
 TEST_F(SupervisorTest, StartFailureNamesTheProgramAndStopsTheOthers) {
-  Supervisor s({shell("first", "exec sleep 30"), ProcessSpec{"bad", {"/nonexistent/program"}, {}, true, {}, {}, {}}}, options());
+  Supervisor s({shell("first", "exec sleep 30"), ProcessSpec{"bad", {"/nonexistent/program"}, {}, true, {}, {}, {}, {}}}, options());
   try {
     s.start();
     FAIL() << "no LaunchError";
@@ -226,7 +227,7 @@ TEST_F(SupervisorTest, StartFailureNamesTheProgramAndStopsTheOthers) {
 }
 
 TEST_F(SupervisorTest, BareProgramNotFoundInPath) {
-  Supervisor s({ProcessSpec{"bare", {"no-such-program"}, {}, true, {}, {}, {}}}, options());
+  Supervisor s({ProcessSpec{"bare", {"no-such-program"}, {}, true, {}, {}, {}, {}}}, options());
   try {
     s.start();
     FAIL() << "no LaunchError";

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "lcdr/channels.h"
+#include "lcdr/lcmio/realtime.h"
 
 namespace lcdr::lcmio {
 namespace {
@@ -114,6 +115,8 @@ Node::Node(std::string name, const std::string& url)
     : name_(std::move(name)), url_(url), lcm_(url), host_(hostName()), instance_id_(makeInstanceId()) {
   if (!lcm_.good()) throw std::runtime_error(name_ + ": cannot open LCM on '" + url + "'");
   counters_["decode_errors"];
+  // The real-time request of a launcher or systemd unit (memory locking is done here).
+  rt_warning_ = realtimeStartup(name_);
 }
 
 Node::Channel& Node::channel_(const std::string& channel) {

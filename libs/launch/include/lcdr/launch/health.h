@@ -23,7 +23,16 @@ struct ProcessHealth {
   double heartbeat_hz = 0.0;
   std::vector<std::pair<std::string, double>> rates;   ///< counter -> per second, largest first
   std::string last_error;
+  // The scheduling it runs with, and what it asked for and did not get (HEARTBEAT).
+  int sched_policy = 0;              ///< heartbeat_t::POLICY_*
+  int sched_priority = 0;
+  std::int64_t cpu_mask = 0;
+  bool memory_locked = false;
+  std::string rt_warning;
 };
+
+/// "FIFO 20 cpus 1 locked", "OTHER cpus 0,1 not locked": one process's scheduling.
+std::string describeScheduling(const ProcessHealth& process);
 
 /// "STARTING", "RUNNING", "DEGRADED", "FAULT", "STOPPING" (or "UNKNOWN").
 const char* stateName(int state);

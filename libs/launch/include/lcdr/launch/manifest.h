@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "lcdr/launch/realtime.h"
 #include "lcdr/launch/supervisor.h"
 
 namespace lcdr::launch {
@@ -43,6 +44,7 @@ struct ProcessEntry {
   double heartbeat_timeout_s = 1.0;                         // silent longer than this: failed
   double startup_timeout_s = 10.0;                          // no first HEARTBEAT within this: failed
   std::vector<std::pair<std::string, std::string>> env;     // extra environment, in order
+  RealtimeRequest realtime;                                 // realtime: (realtime.h)
 };
 
 struct Manifest {
@@ -116,7 +118,8 @@ struct Deployment {
 Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& settings);
 
 /// Adds `logger` (lcm-logger) recording every channel of the deployment's URL into
-/// `log_path` as the first process, not required: `lcdr-launch --record FILE`.
+/// `log_path` as the first process, not required: `lcdr-launch --record FILE`. Its priority
+/// is below every real-time process of the deployment (recorderPriority, recorder.h).
 void addRecorder(Deployment& deployment, const std::string& log_path, const std::string& logger);
 
 /// The resolved commands, one line per process, shell-quoted so they can be pasted

@@ -10,6 +10,12 @@
 //   - its socket asks for an 8 MiB receive buffer (the URL option recv_buf_size; the
 //     kernel caps it at net.core.rmem_max, which scripts/setup raises).
 // The analysis (runlog) counts what is lost anyway, from the publishers' seq numbers.
+//
+// The recorder must never outrank the loop: a logger above the chain delays the chain
+// whenever it handles a message. So it runs at SCHED_FIFO 1, the lowest real-time priority
+// (above every normal process, so a compiler cannot starve it, below every process of a
+// chain at FIFO 2 or more), and at normal priority when the chain itself is not real-time
+// (recorderPriority). Measured lossless in both cases: deploy/README.md, "The recorder".
 #pragma once
 
 #include <string>
@@ -30,9 +36,18 @@ struct RecorderCommand {
   std::string note;         ///< what was chosen and why, for the user
 };
 
+/// The recorder's SCHED_FIFO priority for a chain whose lowest real-time priority is
+/// `chain_priority` (0: no process of the chain asks for one): 1 when chain_priority >= 2,
+/// else 0 (normal priority: it may not outrank the chain).
+int recorderPriority(int chain_priority);
+
 /// The command that records every channel of `lcm_url` into `log_path` with `logger`
-/// (lcm-logger; --lcm-url=, as the short -l is broken in 1.3.1). `chrt` empty: never
-/// real-time.
+/// (lcm-logger; --lcm-url=, as the short -l is broken in 1.3.1), under SCHED_FIFO `priority`
+/// where allowed (0: normal priority). `chrt` empty: never real-time.
+RecorderCommand recorderCommand(const std::string& logger, const std::string& lcm_url, const std::string& log_path,
+                                const std::string& chrt, int priority);
+/// The same for a chain at real-time priorities of 2 or more (the deployments of deploy/):
+/// priority recorderPriority(2) = 1.
 RecorderCommand recorderCommand(const std::string& logger, const std::string& lcm_url, const std::string& log_path,
                                 const std::string& chrt);
 

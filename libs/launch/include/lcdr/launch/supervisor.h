@@ -25,6 +25,8 @@
 #include <string>
 #include <vector>
 
+#include "lcdr/launch/realtime.h"
+
 namespace lcdr::launch {
 
 /// A process could not be started (exec failed, no such program): exit code 1.
@@ -57,6 +59,9 @@ struct ProcessSpec {
   /// failed. 0 = not watched (a program that does not publish HEARTBEAT).
   std::chrono::milliseconds heartbeat_timeout{0};
   std::chrono::milliseconds startup_timeout{10000};
+  /// Scheduling and affinity set in the child before exec; memory locking is asked for
+  /// through the environment (realtime.h). A refusal is reported once per process.
+  RealtimeRequest realtime;
 };
 
 /// A decoded wait() status.
@@ -159,6 +164,7 @@ class Supervisor {
     int heartbeat_state = -1;
     bool stalled = false;        // killed for not heart-beating
     bool stall_reported = false; // (not restartable, not required): reported once
+    bool realtime_reported = false;   // a refused real-time setting: reported once
   };
 
   void spawn(Child& child);
