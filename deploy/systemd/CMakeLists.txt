@@ -50,7 +50,7 @@ set(LCDR_UNITS_BUILD_TREE_DIR ${LCDR_UNITS_BUILD_TREE_DIR} PARENT_SCOPE)
 
 # --- install ---
 # The processes the units run, and the operator's tools.
-set(_programs lcdr-sim lcdr-estimator lcdr-controller lcdr-planner lcdr-drive-gateway lcdr-dds-bridge lcdr-launch lcdr-mission lcdr-run lcdr-report lcdr-replay lcdr-model)
+set(_programs lcdr-sim lcdr-estimator lcdr-controller lcdr-planner lcdr-drive-gateway lcdr-dds-bridge lcdr-launch lcdr-record lcdr-mission lcdr-run lcdr-report lcdr-replay lcdr-model lcdr-bench-latency)
 if(TARGET lcdr-spy)
   list(APPEND _programs lcdr-spy)
   install(FILES ${LCDR_LCMTYPES_JAR} ${CMAKE_BINARY_DIR}/share/java/lcdr_spy_check.jar

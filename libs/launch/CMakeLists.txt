@@ -4,11 +4,13 @@ lcdr_add_library(launch
     src/health.cpp
     src/manifest.cpp
     src/realtime.cpp
+    src/record.cpp
     src/recorder.cpp
     src/supervisor.cpp
   DEPS
     lcdr::lcmtypes
   PRIVATE_DEPS
+    PkgConfig::LCM
     Threads::Threads
     yaml-cpp)
 find_program(CHRT_EXECUTABLE chrt)   # util-linux: the recorder's real-time priority

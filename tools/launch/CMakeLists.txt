@@ -6,4 +6,12 @@ lcdr_add_executable(launch
   DEPS
     lcdr::launch
     CLI11::CLI11)
-target_compile_definitions(lcdr-launch PRIVATE LCDR_LCM_LOGGER="${LCM_LOGGER_EXECUTABLE}")
+
+# lcdr-record: the recorder behind lcdr-launch --record and lcdr-run (libs/launch/record.h).
+lcdr_add_executable(record
+  SOURCES
+    record_main.cpp
+  DEPS
+    lcdr::launch
+    CLI11::CLI11)
+add_dependencies(lcdr-launch lcdr-record)

@@ -139,7 +139,8 @@ int main(int argc, char** argv) {
     settings.sets = parseSetArguments(sets);
     settings.environment = currentEnvironment();
     deployment = resolveDeployment(loadManifest(manifest_path), settings);
-    if (!record.empty()) addRecorder(deployment, record, LCDR_LCM_LOGGER);
+    // lcdr-record, built and installed beside lcdr-launch (launch/record.h: why not lcm-logger).
+    if (!record.empty()) addRecorder(deployment, record, ownDirectory() + "/lcdr-record");
   } catch (const ManifestError& e) {
     std::cerr << "lcdr-launch: " << e.what() << "\n";
     return 2;

@@ -165,11 +165,11 @@ RunResult runScenario(const RunOptions& options) {
                                    "--set", "DURATION=0", "--set",
                                    "DDS_DOMAIN=" + std::to_string(options.dds_domain >= 0 ? options.dds_domain
                                                                                           : ddsDomainFor(url))};
-  // Record everything on the bus with the real lcm-logger, started before the deployment
+  // Record everything on the bus with lcdr-record (lcm-logger's format), started before the deployment
   // so no message is missed, set up to keep up with a lockstep run (launch/recorder.h).
   const std::string log_path = options.out_dir + "/run.lcmlog";
   const launch::RecorderCommand recorder_command =
-      launch::recorderCommand(LCDR_LCM_LOGGER, url, log_path, launch::defaultChrt());
+      launch::recorderCommand(bin + "/lcdr-record", url, log_path, launch::defaultChrt());
   log("lcdr-run: %s\n", recorder_command.note.c_str());
   Deployment recorder(recorder_command.argv, options.out_dir + "/logger.log");
   // Wait until it records: announce the run on RUN_MARKER until the log file has data.

@@ -1,21 +1,23 @@
-// The recorder: the real lcm-logger, set up so that it keeps up with a lockstep run.
+// The recorder: lcdr-record (record.h; lcm-logger's log format and options), set up so that
+// it records every message without ever delaying the loop.
 //
 // Why it needs help: LCM 1.3.1 keeps at most 30 undelivered messages per subscription
 // (lcm_subscription_set_queue_capacity's default, which lcm-logger does not change) and
 // drops the rest in its receive thread. A lockstep run publishes ~20,000 messages per
-// second, so a logger that is not scheduled for 1.5 ms loses messages (measured: 1-2 %
-// of every channel with the chain, a compiler and the logger on 2 cores). Two remedies:
-//   - the logger runs under SCHED_FIFO (chrt) where the system allows it, so that it is
-//     never starved by the chain (0 messages lost in the same conditions);
+// second, so a logger that is not scheduled for 1.5 ms loses messages. The remedies:
+//   - lcdr-record takes messages off a large queue into memory and writes the log from
+//     another thread (record.h);
+//   - it runs under SCHED_FIFO 1 (chrt) where the system allows it, so that no normal
+//     process (a compiler, the planner) starves it;
 //   - its socket asks for an 8 MiB receive buffer (the URL option recv_buf_size; the
 //     kernel caps it at net.core.rmem_max, which scripts/setup raises).
 // The analysis (runlog) counts what is lost anyway, from the publishers' seq numbers.
 //
 // The recorder must never outrank the loop: a logger above the chain delays the chain
-// whenever it handles a message. So it runs at SCHED_FIFO 1, the lowest real-time priority
-// (above every normal process, so a compiler cannot starve it, below every process of a
-// chain at FIFO 2 or more), and at normal priority when the chain itself is not real-time
-// (recorderPriority). Measured lossless in both cases: deploy/README.md, "The recorder".
+// whenever it handles a message. So SCHED_FIFO 1 is the lowest real-time priority (below
+// every process of a chain at FIFO 2 or more), and the recorder runs at normal priority when
+// the chain itself is not real-time (recorderPriority). Measured: deploy/README.md, "The
+// recorder".
 #pragma once
 
 #include <string>
@@ -42,7 +44,8 @@ struct RecorderCommand {
 int recorderPriority(int chain_priority);
 
 /// The command that records every channel of `lcm_url` into `log_path` with `logger`
-/// (lcm-logger; --lcm-url=, as the short -l is broken in 1.3.1), under SCHED_FIFO `priority`
+/// (lcdr-record, or lcm-logger: the same options; --lcm-url=, as lcm-logger's short -l is
+/// broken in 1.3.1), under SCHED_FIFO `priority`
 /// where allowed (0: normal priority). `chrt` empty: never real-time.
 RecorderCommand recorderCommand(const std::string& logger, const std::string& lcm_url, const std::string& log_path,
                                 const std::string& chrt, int priority);
