@@ -23,15 +23,17 @@ defaults:
 
 # Real-time settings (deploy/README.md, "Real-time settings"): the loop (gateway -> estimator
 # -> controller -> gateway, and the emulated drives answering each SYNC) under SCHED_FIFO with
-# memory locked, the gateway highest (its SYNC is the clock); the planner and the bridge at
-# normal priority. Without CAP_SYS_NICE all run under SCHED_OTHER and say so.
+# memory locked on CPU 1, the gateway highest (its SYNC is the clock); the emulated drives
+# (sim) under SCHED_FIFO on CPU 0: they are the hardware, and their physics between two SYNCs
+# starved the estimator on a shared CPU (measured); the planner and the bridge at normal
+# priority. Without CAP_SYS_NICE all run under SCHED_OTHER and say so.
 processes:
   - name: sim
     command: [lcdr-sim, --drives, canopen, --bus, "${BUS}", --cable-model, elastic,
               --duration, "${DURATION}", "--start-pos=${START_POS}",
               --inject-drive-fault, "${DRIVE_FAULT}", --config, "${LCDR_CONFIG}"]
     required: true
-    realtime: {policy: fifo, priority: 19, cpus: [1], lock_memory: true}
+    realtime: {policy: fifo, priority: 19, cpus: [0], lock_memory: true}
     restart: never
   - name: drive_gateway
     command: [lcdr-drive-gateway, --bus, "${BUS}", --config, "${LCDR_CONFIG}"]
