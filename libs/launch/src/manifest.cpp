@@ -3,6 +3,7 @@
 #include "lcdr/launch/recorder.h"
 #include "realtime_yaml.h"
 
+#include <sched.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -427,8 +428,18 @@ void addRecorder(Deployment& deployment, const std::string& log_path, const std:
   ProcessSpec spec;
   spec.name = "recorder";
   // All channels, with the help it needs to keep up (recorder.h).
+  // What each process will run with: its own request, or the launcher's scheduling, which a
+  // process without `policy:` inherits (e.g. under `chrt -f 10 lcdr-launch ...`).
+  RealtimeRequest inherited;
+  sched_param param{};
+  const int own = ::sched_getscheduler(0) & ~SCHED_RESET_ON_FORK;
+  if ((own == SCHED_FIFO || own == SCHED_RR) && ::sched_getparam(0, &param) == 0) {
+    inherited.policy = own == SCHED_FIFO ? SchedPolicy::kFifo : SchedPolicy::kRr;
+    inherited.priority = param.sched_priority;
+  }
   std::vector<RealtimeRequest> chain;
-  for (const auto& p : deployment.processes) chain.push_back(p.realtime);
+  for (const auto& p : deployment.processes)
+    chain.push_back(p.realtime.policy == SchedPolicy::kInherit ? inherited : p.realtime);
   spec.argv = recorderCommand(logger, deployment.lcm_url, log_path, defaultChrt(),
                               recorderPriority(lowestRealtimePriority(chain)))
                   .argv;

@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
@@ -127,6 +128,31 @@ TEST_F(LaunchRealtimeTest, WithoutCapSysNiceItWarnsAndFallsBackToSchedOther) {
   EXPECT_TRUE(contains(status, "sched: OTHER cpus " + std::to_string(cpu_) + " not locked")) << status;
   EXPECT_TRUE(contains(status, "real-time warning: ")) << status;
   launcher.stop();
+}
+
+// The recorder never outranks the loop: SCHED_FIFO 1 below a real-time chain (asked for in the
+// manifest, or inherited from a launcher under chrt), normal priority beside a normal one.
+TEST_F(LaunchRealtimeTest, RecorderRunsBelowTheChain) {
+  if (!launch::realtimePriorityAllowed(kPriority)) GTEST_SKIP() << "SCHED_FIFO is not permitted here (no CAP_SYS_NICE)";
+  const std::string url = testing::privateLcmUrl(kAllowedUrl);
+  const std::string rt_manifest = writeManifest(url);
+  const std::string plain = dir_.path() + "/plain.yaml";
+  std::ofstream(plain) << "lcm_url: \"" << url << "\"\nprocesses:\n  - name: a\n    command: [/bin/true]\n";
+  const std::string log = dir_.path() + "/x.lcmlog";
+  const auto recorderLine = [&](const std::vector<std::string>& argv) {
+    std::string out;
+    EXPECT_EQ(testing::runCommand(argv, &out), 0) << out;
+    const std::size_t at = out.find("recorder (not required): ");
+    return at == std::string::npos ? std::string("(none)") : out.substr(at, out.find('\n', at) - at);
+  };
+  const std::string launcher = testing::binary("lcdr-launch");
+  std::string line = recorderLine({launcher, rt_manifest, "--record", log, "--dry-run"});
+  EXPECT_TRUE(contains(line, "chrt -f 1 ")) << line;
+  line = recorderLine({launcher, plain, "--record", log, "--dry-run"});
+  EXPECT_FALSE(contains(line, "chrt")) << line;
+  EXPECT_TRUE(contains(line, "lcdr-record")) << line;
+  line = recorderLine({"/usr/bin/chrt", "-f", "10", launcher, plain, "--record", log, "--dry-run"});
+  EXPECT_TRUE(contains(line, "chrt -f 1 ")) << line;
 }
 
 }  // namespace
