@@ -18,7 +18,8 @@ defaults:
   DDS_DOMAIN: "0"           # DDS domain of the bridge (loopback only by default, config dds:)
 
 # Real-time settings (deploy/README.md, "Real-time settings"): the loop (gateway -> estimator
-# -> controller -> gateway) under SCHED_FIFO with
+# -> controller -> gateway) under SCHED_FIFO (the estimator above the controller, so that
+# estimate k is there when the controller answers k), with
 # memory locked, the gateway highest (its SYNC is the clock); the planner and the bridge at
 # normal priority. Without CAP_SYS_NICE all run under SCHED_OTHER and say so.
 processes:
@@ -30,12 +31,12 @@ processes:
   - name: estimator
     command: [lcdr-estimator, --config, "${LCDR_CONFIG}", --cable-model, elastic]
     required: true
-    realtime: {policy: fifo, priority: 16, cpus: [1], lock_memory: true}
+    realtime: {policy: fifo, priority: 18, cpus: [1], lock_memory: true}
     restart: never
   - name: controller
     command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
     required: true
-    realtime: {policy: fifo, priority: 18, cpus: [1], lock_memory: true}
+    realtime: {policy: fifo, priority: 16, cpus: [1], lock_memory: true}
     restart: never
   - name: planner
     command: [lcdr-planner, --config, "${LCDR_CONFIG}"]

@@ -22,7 +22,8 @@ defaults:
   DRIVE_FAULT: none         # WINCH:T[:CODE]: that winch's drive faults at sim time T (tests)
 
 # Real-time settings (deploy/README.md, "Real-time settings"): the loop (gateway -> estimator
-# -> controller -> gateway, and the emulated drives answering each SYNC) under SCHED_FIFO with
+# -> controller -> gateway, and the emulated drives answering each SYNC) under SCHED_FIFO (the
+# estimator above the controller, so that estimate k is there when the controller answers k), with
 # memory locked on CPU 1, the gateway highest (its SYNC is the clock); the emulated drives
 # (sim) under SCHED_FIFO on CPU 0: they are the hardware, and their physics between two SYNCs
 # starved the estimator on a shared CPU (measured); the planner and the bridge at normal
@@ -43,12 +44,12 @@ processes:
   - name: estimator
     command: [lcdr-estimator, --config, "${LCDR_CONFIG}", --cable-model, elastic]
     required: true
-    realtime: {policy: fifo, priority: 16, cpus: [1], lock_memory: true}
+    realtime: {policy: fifo, priority: 18, cpus: [1], lock_memory: true}
     restart: never
   - name: controller
     command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
     required: true
-    realtime: {policy: fifo, priority: 18, cpus: [1], lock_memory: true}
+    realtime: {policy: fifo, priority: 16, cpus: [1], lock_memory: true}
     restart: never
   - name: planner
     command: [lcdr-planner, --config, "${LCDR_CONFIG}"]

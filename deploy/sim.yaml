@@ -2,7 +2,7 @@
 # chain (estimator, controller, planner) on one host. Schema: deploy/README.md.
 #
 #   build/bin/lcdr-launch deploy/sim.yaml                           # lockstep, ideal cables
-#   build/bin/lcdr-launch deploy/sim.yaml --set SIM_MODE=realtime --set CABLE_MODEL=elastic
+#   build/bin/lcdr-launch deploy/sim.yaml --set SIM_MODE=realtime --set LOOP_POLICY=fifo --set CABLE_MODEL=elastic
 #   build/bin/lcdr-launch deploy/sim.yaml --set DURATION=20         # ends when the sim does
 #   LCM_DEFAULT_URL="udpm://239.255.76.67:7701?ttl=0" build/bin/lcdr-launch deploy/sim.yaml
 #   build/bin/lcdr-launch deploy/sim.yaml --set DDS_DOMAIN=5             # the DDS bridge on domain 5
@@ -19,11 +19,15 @@ defaults:
   DURATION: "0"             # sim time [s]; 0 = until stopped; otherwise the sim's exit ends the run
   START_POS: "0,0,-0.4"     # initial platform position X,Y,Z [m] in {O}
   DDS_DOMAIN: "0"           # DDS domain of the bridge (loopback only, config dds:)
+  LOOP_POLICY: other        # the loop's scheduling: fifo for SIM_MODE=realtime; other in lockstep,
+                            # where the loop runs flat out and SCHED_FIFO makes it a CPU hog
+                            # (the kernel's RT throttling then stalled it for > 1 s: deploy/README.md)
 
 # Real-time settings (deploy/README.md, "Real-time settings", with the measurements behind
-# them): the loop (sim -> estimator -> controller -> sim) under SCHED_FIFO with its memory
-# locked, the simulator highest (it keeps the period), the controller above the estimator
-# (short work that answers the estimate at once); the planner and the bridge at normal
+# them): the loop (sim -> estimator -> controller -> sim) on CPU 1 with its memory locked,
+# under SCHED_FIFO with --set LOOP_POLICY=fifo (for real time), the simulator highest (it keeps
+# the period), the estimator above the controller (so that the estimate of sample k is there
+# when the controller answers sample k); the planner and the bridge on CPU 0 at normal
 # priority (policy: other, also when lcdr-launch itself runs under chrt). Without
 # CAP_SYS_NICE they all run under SCHED_OTHER and say so (lcdr-launch --status).
 processes:
@@ -31,20 +35,20 @@ processes:
     command: [lcdr-sim, --mode, "${SIM_MODE}", --cable-model, "${CABLE_MODEL}",
               --duration, "${DURATION}", "--start-pos=${START_POS}", --config, "${LCDR_CONFIG}"]
     required: true
-    realtime: {policy: fifo, priority: 20, cpus: [1], lock_memory: true}
+    realtime: {policy: "${LOOP_POLICY}", priority: 20, cpus: [1], lock_memory: true}
     restart: never
   - name: estimator
     # The estimator compensates cable stretch for elastic cables only (ideal-cable
     # encoders read the geometric length).
     command: [lcdr-estimator, --config, "${LCDR_CONFIG}", --cable-model, "${CABLE_MODEL}"]
     required: true
-    realtime: {policy: fifo, priority: 16, cpus: [1], lock_memory: true}
+    realtime: {policy: "${LOOP_POLICY}", priority: 18, cpus: [1], lock_memory: true}
     restart: on-failure      # harmless: the controller holds on a stale estimate meanwhile
     restart_limit: 3
   - name: controller
     command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
     required: true
-    realtime: {policy: fifo, priority: 18, cpus: [1], lock_memory: true}
+    realtime: {policy: "${LOOP_POLICY}", priority: 16, cpus: [1], lock_memory: true}
     restart: never           # a controller restart is the operator's decision (the sim brakes meanwhile)
   - name: planner
     command: [lcdr-planner, --config, "${LCDR_CONFIG}"]

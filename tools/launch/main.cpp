@@ -30,6 +30,7 @@
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/launch/health.h"
 #include "lcdr/launch/manifest.h"
+#include "lcdr/launch/recorder.h"
 #include "lcdr/launch/supervisor.h"
 
 namespace {
@@ -153,8 +154,15 @@ int main(int argc, char** argv) {
   installSignalHandlers();
   becomeChildSubreaper();
   Supervisor supervisor(deployment.processes, SupervisorOptions{deployment.stop_grace, STDOUT_FILENO});
-  // Heartbeats of the deployment, before any process starts.
-  lcm::LCM lcm(deployment.lcm_url);
+  // Heartbeats of the deployment, before any process starts: heard reliably beside a
+  // real-time loop (launch/recorder.h, raiseSupervisorPriority), with a large socket buffer.
+  {
+    std::vector<RealtimeRequest> chain;
+    for (const auto& p : deployment.processes) chain.push_back(p.realtime);
+    const std::string note = raiseSupervisorPriority(lowestRealtimePriority(chain));
+    if (!note.empty()) supervisor.print("lcdr-launch: " + note);
+  }
+  lcm::LCM lcm(withReceiveBuffer(deployment.lcm_url));
   if (!lcm.good()) {
     std::cerr << "lcdr-launch: cannot use LCM on " << deployment.lcm_url << "\n";
     return 1;

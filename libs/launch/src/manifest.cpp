@@ -418,6 +418,8 @@ Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& set
       spec.env.push_back(name + "=" + expandVariables(value, vars, key + ".env." + name));
     checkCpusPresent(p.realtime, key, online_cpus);
     spec.realtime = p.realtime;
+    if (!spec.realtime.policy_text.empty())
+      resolveRealtimePolicy(spec.realtime, expandVariables(p.realtime.policy_text, vars, key + ".realtime.policy"), key);
     for (auto& e : realtimeEnvironment(p.realtime)) spec.env.push_back(std::move(e));
     d.processes.push_back(std::move(spec));
   }

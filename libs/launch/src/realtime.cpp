@@ -100,6 +100,17 @@ std::vector<std::string> realtimeEnvironment(const RealtimeRequest& r) {
   return env;
 }
 
+void resolveRealtimePolicy(RealtimeRequest& r, const std::string& expanded, const std::string& where) {
+  if (expanded == "fifo") r.policy = SchedPolicy::kFifo;
+  else if (expanded == "rr") r.policy = SchedPolicy::kRr;
+  else if (expanded == "other") r.policy = SchedPolicy::kOther;
+  else
+    throw ManifestError(where + ".realtime.policy: '" + r.policy_text + "' expands to '" + expanded +
+                        "'; it must be one of: fifo, rr, other");
+  if (!r.realtimePolicy()) r.priority = 0;
+  r.policy_text.clear();
+}
+
 bool isRealtimeEnvironment(const std::string& entry) {
   return entry.rfind("LCDR_REALTIME=", 0) == 0 || entry.rfind("LCDR_LOCK_MEMORY=", 0) == 0;
 }
@@ -139,7 +150,12 @@ RealtimeRequest parseRealtimeNode(const YAML::Node& node, const std::string& key
   RealtimeRequest r;
   if (const YAML::Node p = node["policy"]) {
     const std::string v = p.IsScalar() ? p.Scalar() : "";
-    if (v == "fifo") r.policy = SchedPolicy::kFifo;
+    if (v.find("${") != std::string::npos) {
+      // Decided by a variable when the deployment is resolved (resolveRealtimePolicy); the
+      // priority is checked now as for fifo and applies if the policy becomes fifo or rr.
+      r.policy_text = v;
+      r.policy = SchedPolicy::kFifo;
+    } else if (v == "fifo") r.policy = SchedPolicy::kFifo;
     else if (v == "rr") r.policy = SchedPolicy::kRr;
     else if (v == "other") r.policy = SchedPolicy::kOther;
     else failAt(source, p, key + ".policy", "must be one of: fifo, rr, other, got " + shownNode(p));
@@ -151,7 +167,9 @@ RealtimeRequest parseRealtimeNode(const YAML::Node& node, const std::string& key
     if (!wholeNumber(p, 1, 99, &r.priority))
       failAt(source, p, key + ".priority", "must be a whole number in 1..99, got " + shownNode(p));
   } else if (r.realtimePolicy()) {
-    failAt(source, node, key + ".priority", "is missing: policy " + std::string(policyName(r.policy)) +
+    failAt(source, node, key + ".priority", "is missing: policy " +
+                                                (r.policy_text.empty() ? std::string(policyName(r.policy))
+                                                                       : "'" + r.policy_text + "'") +
                                                 " needs a priority in 1..99");
   }
   if (const YAML::Node c = node["cpus"]) {

@@ -33,6 +33,21 @@ bool realtimePriorityAllowed(int priority) {
 
 std::string defaultChrt() { return LCDR_CHRT; }
 
+std::string raiseSupervisorPriority(int chain_priority) {
+  // One above the recorder (a busy recorder at the same FIFO priority would not yield to it),
+  // still below the loop.
+  const int priority = recorderPriority(chain_priority) > 0 && chain_priority > kRecorderPriority + 1
+                           ? kRecorderPriority + 1
+                           : 0;
+  if (priority == 0 || (::sched_getscheduler(0) & ~SCHED_RESET_ON_FORK) != SCHED_OTHER) return "";
+  sched_param p{};
+  p.sched_priority = priority;
+  if (::sched_setscheduler(0, SCHED_FIFO | SCHED_RESET_ON_FORK, &p) != 0)
+    return "supervisor at normal priority (SCHED_FIFO " + std::to_string(priority) +
+           " not allowed): on a loaded host it may miss HEARTBEATs";
+  return "supervisor under SCHED_FIFO " + std::to_string(priority) + " (below the loop, children start unchanged)";
+}
+
 int recorderPriority(int chain_priority) { return chain_priority >= kRecorderPriority + 1 ? kRecorderPriority : 0; }
 
 RecorderCommand recorderCommand(const std::string& logger, const std::string& lcm_url, const std::string& log_path,

@@ -291,8 +291,8 @@ TEST(Deployment, SimManifestWithItsDefaults) {
     EXPECT_TRUE(p.required) << p.name;
     EXPECT_EQ(p.argv[0], "/opt/lcdr/bin/lcdr-" + p.name);
     EXPECT_EQ(p.env.at(0), "LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0") << p.name;
-    // The loop under SCHED_FIFO with its memory locked, the planner at normal priority.
-    EXPECT_EQ(p.realtime.policy, p.name == "planner" ? SchedPolicy::kOther : SchedPolicy::kFifo) << p.name;
+    // The loop with its memory locked, at normal priority unless LOOP_POLICY=fifo.
+    EXPECT_EQ(p.realtime.policy, SchedPolicy::kOther) << p.name;
     EXPECT_EQ(p.realtime.lock_memory, p.name != "planner") << p.name;
     if (p.name == "estimator") {
       EXPECT_EQ(p.argv, (std::vector<std::string>{p.argv[0], "--config", "/etc/lcdr.yaml", "--cable-model", "ideal"}));

@@ -115,6 +115,33 @@ TEST(RealtimeManifest, ResolvedProcessCarriesTheRequestAndTheDryRunShowsIt) {
   EXPECT_TRUE(contains(dry, "ctl (required): /bin/true\n    realtime: SCHED_FIFO 15, cpus 0, memory locked\n")) << dry;
 }
 
+TEST(RealtimeManifest, PolicyFromAVariableIsDecidedWhenResolving) {
+  const Manifest m = parseManifest(
+      "lcm_url: \"udpm://239.255.76.67:7667?ttl=0\"\ndefaults:\n  LOOP_POLICY: other\nprocesses:\n"
+      "  - name: ctl\n    command: [/bin/true]\n    realtime: {policy: \"${LOOP_POLICY}\", priority: 18}\n",
+      "rt.yaml");
+  LaunchSettings settings;
+  settings.config_path = "/c.yaml";
+  settings.bin_dir = "/bin";
+  RealtimeRequest r = resolveDeployment(m, settings).processes.at(0).realtime;
+  EXPECT_EQ(r.policy, SchedPolicy::kOther);   // the default
+  EXPECT_EQ(r.priority, 0);
+  settings.sets = {{"LOOP_POLICY", "fifo"}};
+  r = resolveDeployment(m, settings).processes.at(0).realtime;
+  EXPECT_EQ(r.policy, SchedPolicy::kFifo);
+  EXPECT_EQ(r.priority, 18);
+  settings.sets = {{"LOOP_POLICY", "sometimes"}};
+  try {
+    resolveDeployment(m, settings);
+    ADD_FAILURE() << "policy 'sometimes' accepted";
+  } catch (const ManifestError& e) {
+    EXPECT_TRUE(contains(e.what(), "rt.yaml: processes[0] (ctl).realtime.policy: '${LOOP_POLICY}' expands to "
+                                   "'sometimes'; it must be one of: fifo, rr, other"))
+        << e.what();
+  }
+  expectError("{policy: \"${P}\"}", "realtime.priority is missing: policy '${P}' needs a priority in 1..99");
+}
+
 TEST(RealtimeManifest, RecorderStaysBelowTheChain) {
   EXPECT_EQ(lowestRealtimePriority({}), 0);
   RealtimeRequest a, b, c;

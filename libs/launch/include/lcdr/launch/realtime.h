@@ -29,10 +29,18 @@ struct RealtimeRequest {
   int priority = 0;              ///< 1..99 for fifo/rr, 0 for other
   std::vector<int> cpus;         ///< empty: not pinned (the launcher's affinity)
   bool lock_memory = false;
+  /// `policy:` as written when it uses ${VARIABLES} (e.g. "${LOOP_POLICY}"): the policy is
+  /// decided when the deployment is resolved (resolveRealtimePolicy); "" otherwise.
+  std::string policy_text;
 
   bool empty() const { return policy == SchedPolicy::kInherit && cpus.empty() && !lock_memory; }
   bool realtimePolicy() const { return policy == SchedPolicy::kFifo || policy == SchedPolicy::kRr; }
 };
+
+/// Sets `request.policy` from `expanded`, the value of its policy_text after variable
+/// expansion: fifo, rr or other (the priority then no longer applies). Throws ManifestError
+/// naming `where` ("deploy/sim.yaml: processes[0] (sim)"), the text and the value.
+void resolveRealtimePolicy(RealtimeRequest& request, const std::string& expanded, const std::string& where);
 
 /// "fifo", "rr", "other" (as in the manifest), "inherit".
 const char* policyName(SchedPolicy policy);

@@ -54,6 +54,18 @@ RecorderCommand recorderCommand(const std::string& logger, const std::string& lc
 RecorderCommand recorderCommand(const std::string& logger, const std::string& lcm_url, const std::string& log_path,
                                 const std::string& chrt);
 
+/// The supervisor must hear every HEARTBEAT of a deployment whose loop runs under SCHED_FIFO:
+/// on udpm:// its socket also gets every loop datagram (~25,000 per second in lockstep), and a
+/// supervisor at normal priority on a loaded host falls behind, its socket buffer overflows and
+/// it takes a running process for hung (measured: "'sim' stopped heart-beating (none for
+/// 1.02 s)" in lcdr-run lockstep runs at a load average of 20). So, when `chain_priority` >= 2
+/// (recorderPriority), this process moves itself to SCHED_FIFO 2 (above the recorder, below the
+/// loop) with SCHED_RESET_ON_FORK (the
+/// children it starts still begin at normal priority, as they would have inherited), but only
+/// if it runs at normal priority now (under chrt its children inherit its policy). Returns what
+/// was done, for the user ("" if nothing).
+std::string raiseSupervisorPriority(int chain_priority);
+
 /// The chrt found at build time ("" if none).
 std::string defaultChrt();
 
