@@ -18,6 +18,7 @@
 #include <functional>
 #include <filesystem>
 #include <iostream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,7 @@
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/launch/health.h"
 #include "lcdr/launch/manifest.h"
+#include "lcdr/launch/recorder.h"
 #include "lcdr/launch/supervisor.h"
 
 namespace {
@@ -138,7 +140,8 @@ int main(int argc, char** argv) {
     settings.sets = parseSetArguments(sets);
     settings.environment = currentEnvironment();
     deployment = resolveDeployment(loadManifest(manifest_path), settings);
-    if (!record.empty()) addRecorder(deployment, record, LCDR_LCM_LOGGER);
+    // lcdr-record, built and installed beside lcdr-launch (launch/record.h: why not lcm-logger).
+    if (!record.empty()) addRecorder(deployment, record, ownDirectory() + "/lcdr-record");
   } catch (const ManifestError& e) {
     std::cerr << "lcdr-launch: " << e.what() << "\n";
     return 2;
@@ -151,13 +154,27 @@ int main(int argc, char** argv) {
   installSignalHandlers();
   becomeChildSubreaper();
   Supervisor supervisor(deployment.processes, SupervisorOptions{deployment.stop_grace, STDOUT_FILENO});
-  // Heartbeats of the deployment, before any process starts.
-  lcm::LCM lcm(deployment.lcm_url);
+  // Heartbeats of the deployment, before any process starts: heard reliably beside a
+  // real-time loop (launch/recorder.h, raiseSupervisorPriority), with a large socket buffer.
+  {
+    std::vector<RealtimeRequest> chain;
+    for (const auto& p : deployment.processes) chain.push_back(p.realtime);
+    const std::string note = raiseSupervisorPriority(lowestRealtimePriority(chain));
+    if (!note.empty()) supervisor.print("lcdr-launch: " + note);
+  }
+  lcm::LCM lcm(withReceiveBuffer(deployment.lcm_url));
   if (!lcm.good()) {
     std::cerr << "lcdr-launch: cannot use LCM on " << deployment.lcm_url << "\n";
     return 1;
   }
-  HeartbeatSink sink{[&](const lcdr::heartbeat_t& h) { supervisor.heartbeat(h.pid, h.name, h.state); }};
+  // A process's own real-time warning (what it asked for and did not get), printed once.
+  std::set<std::string> rt_warned;
+  HeartbeatSink sink{[&](const lcdr::heartbeat_t& h) {
+    supervisor.heartbeat(h.pid, h.name, h.state);
+    if (!h.rt_warning.empty() && rt_warned.insert(h.name + "\n" + h.rt_warning).second)
+      supervisor.print("lcdr-launch: '" + h.name + "' (pid " + std::to_string(h.pid) +
+                       ") real-time warning: " + h.rt_warning);
+  }};
   lcm.subscribe(lcdr::channels::HEARTBEAT, &HeartbeatSink::handle, &sink);
   try {
     supervisor.start();
