@@ -142,7 +142,7 @@ drives:
 # another interface and peers.
 dds:
   domain_id: 0                        # DDS domain 0..232; lcdr-dds-bridge --domain overrides
-  interface: 127.0.0.1                # UDPv4 bound to this IPv4 address only
+  interfaces: [127.0.0.1]             # UDPv4 bound to these IPv4 addresses only (add the LAN address for other hosts)
   initial_peers: [127.0.0.1]          # unicast discovery (no multicast)
   shared_memory: true                 # plus Fast DDS shared memory between processes of this host
   state_rate_hz: 50.0                 # lcdr/state and rt/lcdr/position, decimated from 1 kHz

@@ -143,3 +143,18 @@ lcdr_add_test(dds_bridge_process
     DdsBridge.Security)
 add_dependencies(lcdr-test-dds_bridge_process lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
   lcdr-dds-bridge lcdr-dds-supervisor)
+
+# Three hosts as network namespaces on a bridge (root only; skipped otherwise): the elastic
+# circle across hosts against one host, 2 % loss, --status, the start-up checks, a stopped
+# estimator (LCM slot 94 for the one-host reference, DDS domains 194..195). Timing-sensitive
+# (real time on two cores): alone.
+lcdr_add_test(multihost
+  SOURCES multihost_test.cpp
+  DEPS lcdr::test_support lcdr::runlog
+  TIMEOUT 240)
+target_compile_definitions(lcdr-test-multihost PRIVATE
+  LCDR_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy"
+  LCDR_LCM_LOGGER="${LCM_LOGGER_EXECUTABLE}")
+set_tests_properties(multihost PROPERTIES RUN_SERIAL TRUE)
+add_dependencies(lcdr-test-multihost lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
+  lcdr-dds-bridge lcdr-dds-supervisor)

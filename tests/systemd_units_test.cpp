@@ -80,11 +80,14 @@ std::vector<std::string> buildTreeUnitPaths(const std::string& dir) {
   units.push_back(dir + "/lcdr.target");
   units.push_back(dir + "/lcdr-sim.target");
   units.push_back(dir + "/lcdr-hardware.target");
+  for (const char* t : {"lcdr-robot-sim.target", "lcdr-robot-hardware.target", "lcdr-control.target"})
+    units.push_back(dir + "/" + t);   // one per host role of a multi-host deployment
   return units;
 }
 
 const std::vector<std::string> kNames = {"lcdr@",    "lcdr.target", "lcdr-sim.target", "lcdr-hardware.target",
-                                         "lcdr.env", "robot.conf",  "/deploy/systemd/"};
+                                         "lcdr-robot-sim.target", "lcdr-robot-hardware.target",
+                                         "lcdr-control.target", "lcdr.env", "robot.conf",  "/deploy/systemd/"};
 
 TEST(SystemdUnits, VerifyFindsNothingInTheUnits) {
   if (std::string(LCDR_SYSTEMD_ANALYZE).empty()) GTEST_SKIP() << "systemd-analyze is not installed (package systemd)";

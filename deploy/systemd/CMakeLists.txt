@@ -16,8 +16,12 @@ set(LCDR_SYSCONF_DIR /etc/lcdr CACHE PATH
 set(LCDR_SYSTEMD_UNIT_DIR ${CMAKE_INSTALL_PREFIX}/lib/systemd/system CACHE PATH
     "where `cmake --install` puts the systemd units (/usr/local/lib/systemd/system is on systemd's path)")
 
-set(_units lcdr@.service lcdr.target lcdr-sim.target lcdr-hardware.target)
-set(_static_units lcdr.target lcdr-sim.target lcdr-hardware.target)
+# lcdr-robot-sim, lcdr-robot-hardware, lcdr-control: one target per host role of a multi-host
+# deployment (docs/multihost.md).
+set(_units lcdr@.service lcdr.target lcdr-sim.target lcdr-hardware.target
+    lcdr-robot-sim.target lcdr-robot-hardware.target lcdr-control.target)
+set(_static_units lcdr.target lcdr-sim.target lcdr-hardware.target
+    lcdr-robot-sim.target lcdr-robot-hardware.target lcdr-control.target)
 set(_env_files lcdr.env sim.env drive-gateway.env)
 
 function(lcdr_generate_units dir bindir sysconfdir config docdir)

@@ -22,13 +22,23 @@ target_include_directories(lcdr_dds_types SYSTEM PUBLIC ${_gen})
 target_link_libraries(lcdr_dds_types PUBLIC fastrtps fastcdr)
 set_target_properties(lcdr_dds_types PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# The checks of commands without DDS (logic.h), a library of their own so that tools that only
+# need the checks (lcdr-mission mode) do not link Fast DDS.
+lcdr_add_library(dds_logic
+  SOURCES
+    src/logic.cpp
+  DEPS
+    lcdr::config
+    lcdr::planning
+    Eigen3::Eigen)
+
 lcdr_add_library(dds_bridge
   SOURCES
     src/bridge_core.cpp
     src/bridge_node.cpp
     src/dds_endpoint.cpp
-    src/logic.cpp
   DEPS
+    lcdr::dds_logic
     lcdr::config
     lcdr::lcmio
     lcdr::lcmtypes

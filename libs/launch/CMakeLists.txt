@@ -2,12 +2,14 @@
 lcdr_add_library(launch
   SOURCES
     src/health.cpp
+    src/hosts.cpp
     src/manifest.cpp
     src/recorder.cpp
     src/supervisor.cpp
   DEPS
     lcdr::lcmtypes
   PRIVATE_DEPS
+    lcdr::config
     Threads::Threads
     yaml-cpp)
 find_program(CHRT_EXECUTABLE chrt)   # util-linux: the recorder's real-time priority
@@ -19,6 +21,7 @@ target_compile_definitions(lcdr_launch PRIVATE LCDR_CHRT="${CHRT_EXECUTABLE}")
 # Manifest parsing, validation, expansion; the Supervisor in-process with /bin/sh children.
 lcdr_add_test(launch
   SOURCES
+    test/hosts_test.cpp
     test/manifest_test.cpp
     test/supervisor_test.cpp
   DEPS

@@ -19,17 +19,28 @@ int main(int argc, char** argv) {
   int domain = -1;
   app.add_option("--domain", domain, "DDS domain id 0..232 (default: dds.domain_id of the config)")
       ->check(CLI::Range(0, 232));
+  std::string interfaces, peers;
+  app.add_option("--interfaces", interfaces,
+                 "IPv4 addresses to bind DDS to, comma-separated (default: dds.interfaces), e.g. 127.0.0.1,192.168.10.2");
+  app.add_option("--peers", peers, "IPv4 discovery peers, comma-separated (default: dds.initial_peers)");
   if (const auto code = cli::parse(app, argc, argv, args)) return *code;
   const auto config = cli::loadConfigOrReport("lcdr-dds-bridge", args.config_path);
   if (!config) return cli::kExitUsage;
   try {
     lcmio::installStopSignals();
     lcmio::Node node(args.name, lcmio::lcmUrl(args.lcm_url));
-    const dds_bridge::ParticipantOptions options = dds_bridge::participantOptions(config->dds, "lcdr-dds-bridge", domain);
+    dds_bridge::ParticipantOptions options = dds_bridge::participantOptions(config->dds, "lcdr-dds-bridge", domain);
+    try {
+      dds_bridge::overrideTransport(options, interfaces, peers);
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "lcdr-dds-bridge: " << e.what() << "\n";
+      return cli::kExitUsage;
+    }
     dds_bridge::BridgeEndpoint endpoint(options, config->dds.deadline_ms);
     dds_bridge::BridgeCore core(*config, node, endpoint);
     std::cerr << "lcdr-dds-bridge: LCM " << node.url() << ", DDS domain " << options.domain_id << " on "
-              << options.interface << (options.shared_memory ? " + shared memory" : "")
+              << dds_bridge::joinAddresses(options.interfaces) << ", peers "
+              << dds_bridge::joinAddresses(options.initial_peers) << (options.shared_memory ? " + shared memory" : "")
               << (options.security.enabled() ? ", DDS-Security on" : ", DDS-Security off") << "\n";
     dds_bridge::runBridge(*config, node, core, endpoint);
   } catch (const std::exception& e) {

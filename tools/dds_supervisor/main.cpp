@@ -1,6 +1,7 @@
 // lcdr-dds-supervisor: a minimal external supervisor over DDS, for operators and the tests.
-// It joins the bridge's domain with the same loopback-only transport (config dds:), prints what
-// it sees and sends commands:
+// It joins the bridge's domain with the transport of a dds: section (--config: a file with only
+// dds:, or a whole lcdr.yaml; --interfaces / --peers override it), prints what it sees and sends
+// commands:
 //
 //   lcdr-dds-supervisor [--domain N] [--config FILE] [security files] watch [--duration S] [--match-timeout S]
 //   lcdr-dds-supervisor ... move-to --target X,Y,Z [--max-speed V] [--wait-at TOL]
@@ -15,7 +16,7 @@
 // Every command waits up to --timeout / 2 for a bridge to match (then sends anyway), and prints
 // one line
 //   ack request_id=N result=ACCEPTED|REJECTED latency_ms=L reason=...
-// and exits 0 ACCEPTED, 1 REJECTED, 3 no bridge / no ack within --timeout, 2 bad arguments.
+// and exits with one of the codes of kExitCodes (also in --help).
 // With --wait-at TOL a MOVE_TO then waits until lcdr/state shows the estimated position within
 // TOL [m] of the target ("arrived position=x,y,z after_s=T", exit 0) or exits 4.
 //
@@ -44,6 +45,28 @@
 namespace {
 
 using namespace lcdr;
+
+constexpr const char* kExitCodes = R"(
+Exit codes:
+  0  command: ACCEPTED (move-to --wait-at: and arrived); watch: at least one lcdr/state sample
+  1  command: REJECTED by the bridge (or the controller / planner behind it); the reason is printed
+  2  bad arguments, or a config file that cannot be read or is invalid
+  3  no bridge: none matched, or no ack within --timeout, or watch saw no lcdr/state; also a DDS
+     participant that could not be created (e.g. refused security files). "no bridge matched" is
+     printed when discovery found no bridge (same --domain? this host's address among the bridge's
+     dds.initial_peers, and the bridge's among --peers?)
+  4  move-to --wait-at: accepted, but not within TOL of the target before --timeout)";
+
+// Said whenever discovery found no bridge, with what to check.
+void noBridge(const dds_bridge::ParticipantOptions& o, double after_s) {
+  std::printf("no bridge matched within %.1f s (domain %d, interfaces %s, peers %s): is lcdr-dds-bridge running on "
+              "that domain, with one of these interfaces among its peers and its address among these peers?\n",
+              after_s, o.domain_id, dds_bridge::joinAddresses(o.interfaces).c_str(),
+              dds_bridge::joinAddresses(o.initial_peers).c_str());
+  std::fflush(stdout);
+}
+
+const dds_bridge::ParticipantOptions* g_options = nullptr;   // for noBridge() in the helpers
 using Clock = std::chrono::steady_clock;
 
 double seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
@@ -87,10 +110,11 @@ void printState(const dds_bridge::StateSample& s) {
               static_cast<long long>(s.planner_request_id), s.planner_status, s.planner_progress, s.mode_reason.c_str());
 }
 
-int watch(dds_bridge::SupervisorEndpoint& ep, double duration_s, double match_timeout_s) {
+int watch(dds_bridge::SupervisorEndpoint& ep, double duration_s, double match_timeout_s, double every_s) {
   // The clock starts when a bridge is matched (discovery takes a moment), or after match_timeout_s.
   const auto wait = Clock::now();
   while (!ep.stateMatched() && seconds(wait) < match_timeout_s) sleepMs(10);
+  if (!ep.stateMatched()) noBridge(*g_options, match_timeout_s);
   const auto start = Clock::now();
   int states = 0, fresh = 0, stale = 0, estimate_fresh = 0, positions = 0, healths = 0;
   double first_s = -1, last_s = -1;
@@ -98,7 +122,16 @@ int watch(dds_bridge::SupervisorEndpoint& ep, double duration_s, double match_ti
   dds_bridge::HealthSample h, last_health;
   Eigen::Vector3d p;
   std::int64_t pu = 0;
-  while (seconds(start) < duration_s) {
+  auto next_summary = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(every_s));
+  while (duration_s <= 0.0 || seconds(start) < duration_s) {
+    if (every_s > 0.0 && Clock::now() >= next_summary) {
+      // A running summary (deploy/supervisor.yaml watches for ever).
+      next_summary += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(every_s));
+      std::printf("watch after_s=%.1f state_samples=%d fresh=%d stale=%d health_samples=%d matched=%d\n", seconds(start),
+                  states, fresh, stale, healths, ep.stateMatched() ? 1 : 0);
+      if (states > 0) printState(last);
+      std::fflush(stdout);
+    }
     while (ep.takeState(s)) {
       const double t = seconds(start);
       if (first_s < 0) {
@@ -148,7 +181,8 @@ int sendAndWait(dds_bridge::SupervisorEndpoint& ep, std::int64_t id, double time
   while (!ep.commandsMatched()) {
     if (seconds(start) > timeout_s / 2) {
       // Sent anyway (and waited for): a bridge that cannot be matched must ignore it.
-      std::printf("no bridge matched within %.1f s; sending anyway\n", timeout_s / 2);
+      noBridge(*g_options, timeout_s / 2);
+      std::printf("sending anyway\n");
       matched = false;
       break;
     }
@@ -169,7 +203,8 @@ int sendAndWait(dds_bridge::SupervisorEndpoint& ep, std::int64_t id, double time
     }
     sleepMs(1);
   }
-  std::printf("no ack for request %lld within %.1f s\n", static_cast<long long>(id), timeout_s);
+  std::printf("no ack for request %lld within %.1f s%s\n", static_cast<long long>(id), timeout_s,
+              matched ? "" : " (no bridge matched)");
   std::fflush(stdout);
   return 3;
 }
@@ -200,12 +235,17 @@ int waitAt(dds_bridge::SupervisorEndpoint& ep, const Eigen::Vector3d& target, do
 
 int main(int argc, char** argv) {
   CLI::App app{"lcdr-dds-supervisor: watch the LCDR and send it commands over DDS", "lcdr-dds-supervisor"};
+  app.footer(kExitCodes);
   app.require_subcommand(1);
   std::string config_path = LCDR_DEFAULT_CONFIG;
   int domain = -1;
   config::DdsSecurityConfig sec;
   double deadline_ms = 1000.0;
-  app.add_option("--config", config_path, "configuration (its dds: section: transport)")->capture_default_str();
+  app.add_option("--config", config_path, "a file with a dds: section (only that, or a whole lcdr.yaml): transport")
+      ->capture_default_str();
+  std::string interfaces, peers;
+  app.add_option("--interfaces", interfaces, "IPv4 addresses to bind to, comma-separated (default: dds.interfaces)");
+  app.add_option("--peers", peers, "IPv4 discovery peers, comma-separated: the bridge's host (default: dds.initial_peers)");
   app.add_option("--domain", domain, "DDS domain id (default: dds.domain_id)")->check(CLI::Range(0, 232));
   app.add_option("--deadline-ms", deadline_ms, "requested deadline of lcdr/state")->capture_default_str();
   app.add_option("--ca", sec.identity_ca, "DDS-Security: identity and permissions CA certificate (PEM)");
@@ -214,9 +254,12 @@ int main(int argc, char** argv) {
   app.add_option("--governance", sec.governance, "DDS-Security: signed governance (.p7s)");
   app.add_option("--permissions", sec.permissions, "DDS-Security: signed permissions (.p7s)");
 
-  double duration = 3.0, match_timeout = 5.0;
+  double duration = 3.0, match_timeout = 5.0, every = 0.0;
   auto* watch_cmd = app.add_subcommand("watch", "print what lcdr/state, lcdr/health, rt/lcdr/position show");
-  watch_cmd->add_option("--duration", duration, "how long [s], from when a bridge is matched")->capture_default_str();
+  watch_cmd->add_option("--duration", duration, "how long [s], from when a bridge is matched; 0 = until stopped")
+      ->capture_default_str();
+  watch_cmd->add_option("--every", every, "also print a summary line every S seconds (0 = only at the end)")
+      ->check(CLI::Range(0.0, 86400.0));
   watch_cmd->add_option("--match-timeout", match_timeout, "wait this long for a bridge [s]")->capture_default_str();
 
   std::int64_t id = 0;
@@ -286,7 +329,7 @@ int main(int argc, char** argv) {
       is_mode = true;
       mode.request_id = id;
       mode.requester = mission.requester;
-      mode.mode = mode_name == "DISABLED" ? 0 : mode_name == "HOLD" ? 1 : mode_name == "TRACK" ? 2 : -1;
+      mode.mode = dds_bridge::parseModeName(mode_name);
       if (mode.mode < 0 && raw_kind < 0) throw cli::ArgumentError("mode: expected HOLD, TRACK or DISABLED, got '" + mode_name + "'");
       if (raw_kind >= 0) mode.mode = raw_kind;
     }
@@ -298,19 +341,26 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  config::LcdrConfig cfg;
+  config::DdsConfig dds;
   try {
-    cfg = config::loadConfig(config_path);
+    dds = config::loadDdsConfig(config_path);
   } catch (const config::ConfigError& e) {
     std::cerr << "lcdr-dds-supervisor: " << e.what() << "\n";
     return 2;
   }
   if (!sec.identity_ca.empty()) sec.permissions_ca = sec.identity_ca;
   try {
-    dds_bridge::ParticipantOptions options = dds_bridge::participantOptions(cfg.dds, "lcdr-dds-supervisor", domain);
+    dds_bridge::ParticipantOptions options = dds_bridge::participantOptions(dds, "lcdr-dds-supervisor", domain);
     options.security = sec;   // the supervisor's own credentials, never the bridge's
+    try {
+      dds_bridge::overrideTransport(options, interfaces, peers);
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "lcdr-dds-supervisor: " << e.what() << "\n";
+      return 2;
+    }
+    g_options = &options;
     dds_bridge::SupervisorEndpoint ep(options, deadline_ms);
-    if (watch_cmd->parsed()) return watch(ep, duration, match_timeout);
+    if (watch_cmd->parsed()) return watch(ep, duration, match_timeout, every);
     const Eigen::Vector3d goal = mission.request.target_O;
     const int code = is_mode ? sendAndWait(ep, id, timeout, [&] { ep.sendMode(mode); })
                              : sendAndWait(ep, id, timeout, [&] { ep.sendMission(mission); });

@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <functional>
+#include <optional>
 #include <filesystem>
 #include <iostream>
 #include <string>
@@ -28,6 +29,7 @@
 #include "lcdr/channels.h"
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/launch/health.h"
+#include "lcdr/launch/hosts.h"
 #include "lcdr/launch/manifest.h"
 #include "lcdr/launch/supervisor.h"
 
@@ -45,40 +47,90 @@ std::int64_t monotonicUs() {
       .count();
 }
 
-// Decodes HEARTBEAT safely (lcm-gen's decode may throw on a bad count).
+// Decodes HEARTBEAT safely (lcm-gen's decode may throw on a bad count) and validates it
+// (lcdr::launch::heartbeatProblem): a bad one is counted, never used.
 struct HeartbeatSink {
   std::function<void(const lcdr::heartbeat_t&)> fn;
   std::int64_t bad = 0;
+  std::string last_problem{};
   void handle(const lcm::ReceiveBuffer* rbuf, const std::string&) {
     lcdr::heartbeat_t h;
     try {
       if (h.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) {
-        ++bad;
+        reject("it does not decode as heartbeat_t");
         return;
       }
     } catch (const std::exception&) {
-      ++bad;
+      reject("it does not decode as heartbeat_t");
+      return;
+    }
+    const std::string problem = lcdr::launch::heartbeatProblem(h);
+    if (!problem.empty()) {
+      reject(problem);
       return;
     }
     fn(h);
   }
+  void reject(const std::string& problem) {
+    ++bad;
+    last_problem = problem;
+  }
 };
 
-// lcdr-launch --status: listen for `seconds`, print the health table.
-int printStatus(const std::string& url, double seconds) {
+// Prints the URL checks' findings; true if there is no error.
+bool reportUrlCheck(const lcdr::launch::UrlCheck& check, const std::string& url) {
+  for (const auto& e : check.errors) std::cerr << "lcdr-launch: " << url << ": " << e << "\n";
+  for (const auto& w : check.warnings) std::cerr << "lcdr-launch: warning: " << url << ": " << w << "\n";
+  return check.ok();
+}
+
+// lcdr-launch --status: listen for `seconds`, print the health table, name conflicts and the
+// silent hosts of `hosts` (the deployment file, if given).
+int printStatus(const std::string& url, double seconds, const std::optional<lcdr::launch::HostsFile>& hosts) {
+  using lcdr::launch::HealthMonitor;
+  const int host_count = hosts ? hosts->lcmHostCount() : 1;
+  try {
+    lcdr::launch::UrlCheck check = lcdr::launch::checkUrlForHosts(url, host_count);
+    if (!reportUrlCheck(check, url)) return 2;
+    reportUrlCheck(lcdr::launch::checkMulticastRoute(url, host_count, ""), url);
+  } catch (const lcdr::launch::ManifestError& e) {
+    std::cerr << "lcdr-launch: " << e.what() << "\n";
+    return 2;
+  }
   lcm::LCM lcm(url);
   if (!lcm.good()) {
     std::cerr << "lcdr-launch: cannot use LCM on " << url << "\n";
     return 1;
   }
-  lcdr::launch::HealthMonitor monitor;
+  HealthMonitor monitor;
   HeartbeatSink sink{[&](const lcdr::heartbeat_t& h) { monitor.add(h, monotonicUs()); }};
   lcm.subscribe(lcdr::channels::HEARTBEAT, &HeartbeatSink::handle, &sink);
   const std::int64_t end = monotonicUs() + static_cast<std::int64_t>(seconds * 1e6);
   while (monotonicUs() < end) lcm.handleTimeout(50);
-  std::cout << "HEARTBEATs on " << url << " over " << seconds << " s:\n"
-            << lcdr::launch::HealthMonitor::table(monitor.snapshot(monotonicUs()));
-  return monitor.snapshot(monotonicUs()).empty() ? 1 : 0;
+  const auto processes = monitor.snapshot(monotonicUs());
+  std::cout << "HEARTBEATs on " << url << " over " << seconds << " s:\n" << HealthMonitor::table(processes);
+  for (const auto& c : HealthMonitor::conflicts(processes)) {
+    std::string where;
+    for (const auto& w : c.where) where += (where.empty() ? "" : ", ") + w;
+    std::cout << "conflict: process '" << c.name << "' runs " << c.where.size() << " times: " << where
+              << " (one per deployment: stop the extra one, or give the deployments different LCM URLs)\n";
+  }
+  if (hosts) {
+    std::vector<std::string> names;
+    for (const auto& h : hosts->hosts)
+      if (h.lcm) names.push_back(h.hostname);
+    for (const auto& silent : HealthMonitor::silentHosts(processes, names)) {
+      const lcdr::launch::HostEntry* h = nullptr;
+      for (const auto& e : hosts->hosts)
+        if (e.hostname == silent) h = &e;
+      std::cout << "warning: host '" << silent << "' (" << h->role << ", " << h->address
+                << ") named in " << hosts->source << " is silent: no HEARTBEAT from it (is its launcher running? "
+                << "does its multicast route leave on " << h->interface << "? see docs/multihost.md)\n";
+    }
+  }
+  if (sink.bad > 0)
+    std::cout << "rejected " << sink.bad << " malformed HEARTBEAT(s); last: " << sink.last_problem << "\n";
+  return processes.empty() ? 1 : 0;
 }
 
 }  // namespace
@@ -97,6 +149,13 @@ int main(int argc, char** argv) {
   double status_seconds = 1.5, status_interval = 0.0;
   app.add_flag("--status", status,
                "print the health of the processes heard on the LCM URL (HEARTBEAT) and exit; no manifest");
+  std::string status_deployment;
+  app.add_option("--deployment", status_deployment,
+                 "with --status: the deployment file (deploy/deployment.yaml): its URL, and a warning for each "
+                 "of its hosts that is silent");
+  bool no_network_check = false;
+  app.add_flag("--no-network-check", no_network_check,
+               "start even if the start-up check of the LCM URL (ttl, multicast route, interface) fails");
   app.add_option("--listen", status_seconds, "with --status: how long to listen [s]")
       ->check(CLI::Range(0.2, 60.0))
       ->capture_default_str();
@@ -122,11 +181,19 @@ int main(int argc, char** argv) {
   }
 
   if (status) {
+    std::optional<HostsFile> hosts;
+    try {
+      if (!status_deployment.empty()) hosts = loadHostsFile(status_deployment);
+    } catch (const ManifestError& e) {
+      std::cerr << "lcdr-launch: " << e.what() << "\n";
+      return 2;
+    }
     const char* env = std::getenv("LCM_DEFAULT_URL");
     return printStatus(!settings.lcm_url.empty() ? settings.lcm_url
-                                                 : (env != nullptr && *env != 0 ? std::string(env)
-                                                                                : std::string(lcdr::kDefaultLcmUrl)),
-                       status_seconds);
+                       : env != nullptr && *env != 0 ? std::string(env)
+                       : hosts ? hosts->lcm_url
+                               : std::string(lcdr::kDefaultLcmUrl),
+                       status_seconds, hosts);
   }
   if (manifest_path.empty()) {
     std::cerr << "lcdr-launch: a manifest is required (or --status)\n" << app.help();
@@ -147,6 +214,30 @@ int main(int argc, char** argv) {
     std::cout << describeDeployment(deployment) << std::flush;
     return 0;
   }
+  // The LCM URL against the deployment's hosts and this host's network, before anything starts.
+  try {
+    UrlCheck check = checkUrlForHosts(deployment.lcm_url, deployment.host_count);
+    const UrlCheck route = checkMulticastRoute(deployment.lcm_url, deployment.host_count, deployment.host_interface);
+    check.errors.insert(check.errors.end(), route.errors.begin(), route.errors.end());
+    check.warnings.insert(check.warnings.end(), route.warnings.begin(), route.warnings.end());
+    for (const auto& problem : cableModelProblems(deployment, deployment.cable_model, settings.config_path))
+      check.errors.push_back(problem);
+    if (!deployment.host_name.empty()) {
+      char own[256] = {};
+      ::gethostname(own, sizeof own - 1);
+      if (deployment.host_name != own)
+        check.warnings.push_back("this host is '" + std::string(own) + "' but the deployment file names the " +
+                                 deployment.host_role + " host '" + deployment.host_name +
+                                 "': HEARTBEATs carry '" + own + "', so --status reports that host as silent");
+    }
+    if (!reportUrlCheck(check, deployment.lcm_url) && !no_network_check) {
+      std::cerr << "lcdr-launch: nothing was started (--no-network-check starts anyway)\n";
+      return 2;
+    }
+  } catch (const ManifestError& e) {
+    std::cerr << "lcdr-launch: " << e.what() << "\n";
+    return 2;
+  }
 
   installSignalHandlers();
   becomeChildSubreaper();
@@ -157,7 +248,10 @@ int main(int argc, char** argv) {
     std::cerr << "lcdr-launch: cannot use LCM on " << deployment.lcm_url << "\n";
     return 1;
   }
-  HeartbeatSink sink{[&](const lcdr::heartbeat_t& h) { supervisor.heartbeat(h.pid, h.name, h.state); }};
+  HeartbeatSink sink{[&](const lcdr::heartbeat_t& h) {
+    supervisor.heartbeat(HeartbeatSource{h.host, h.pid, h.instance_id, h.name}, h.state);
+  }};
+  std::int64_t bad_reported = 0;
   lcm.subscribe(lcdr::channels::HEARTBEAT, &HeartbeatSink::handle, &sink);
   try {
     supervisor.start();
@@ -176,9 +270,20 @@ int main(int argc, char** argv) {
     }
     while (lcm.handleTimeout(0) > 0) {
     }
+    if (sink.bad > bad_reported) {   // the first, then at most one line per status interval or 10 s
+      const std::int64_t now = monotonicUs();
+      static std::int64_t next_bad_report = 0;
+      if (now >= next_bad_report) {
+        supervisor.print("lcdr-launch: rejected " + std::to_string(sink.bad) + " malformed HEARTBEAT(s) so far; last: " +
+                         sink.last_problem);
+        bad_reported = sink.bad;
+        next_bad_report = now + 10'000'000;
+      }
+    }
     if (!supervisor.poll(std::chrono::milliseconds(20))) break;
     if (status_interval > 0 && monotonicUs() >= next_status) {
-      supervisor.print("lcdr-launch: status: " + supervisor.statusLine());
+      supervisor.print("lcdr-launch: status: " + supervisor.statusLine() +
+                       (sink.bad > 0 ? " | rejected HEARTBEATs " + std::to_string(sink.bad) : std::string()));
       next_status += static_cast<std::int64_t>(status_interval * 1e6);
     }
   }

@@ -6,6 +6,7 @@ lcdr_add_library(mission_cli
     src/mission_cli.cpp
   DEPS
     lcdr::cli
+    lcdr::dds_logic
     lcdr::lcmio
     lcdr::planning
   PRIVATE_DEPS

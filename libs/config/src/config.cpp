@@ -436,24 +436,30 @@ DdsConfig parseDds(MapReader& r, const std::string& config_dir) {
     // With the RTPS default port mapping (PB 7400, DG 250) the highest usable domain is 232.
     fail(r.key("domain_id"), "must be <= 232 (RTPS port mapping), got " + std::to_string(d.domain_id));
   }
-  d.interface = r.string("interface");
-  if (!isIpv4(d.interface)) {
-    fail(r.key("interface"), "must be an IPv4 address such as 127.0.0.1, got '" + d.interface + "'");
+  if (r.has("interface")) {
+    fail(r.key("interface"), "is now dds.interfaces, a list of IPv4 addresses, e.g. [127.0.0.1, 192.168.10.2] "
+                             "(loopback for the supervisors of this host, plus the LAN address)");
   }
-  {
-    const YAML::Node peers = r.required("initial_peers");
-    if (!peers.IsSequence() || peers.size() == 0) {
-      fail(r.key("initial_peers"), "must be a non-empty list of IPv4 addresses, got " + describe(peers));
+  auto addressList = [&](const std::string& name) {
+    const YAML::Node list = r.required(name);
+    if (!list.IsSequence() || list.size() == 0) {
+      fail(r.key(name), "must be a non-empty list of IPv4 addresses, got " + describe(list));
     }
-    d.initial_peers.clear();
-    for (std::size_t i = 0; i < peers.size(); ++i) {
-      const std::string k = r.key("initial_peers") + "[" + std::to_string(i) + "]";
-      if (!peers[i].IsScalar() || !isIpv4(peers[i].Scalar())) {
-        fail(k, "must be an IPv4 address such as 127.0.0.1, got " + describe(peers[i]));
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const std::string k = r.key(name) + "[" + std::to_string(i) + "]";
+      if (!list[i].IsScalar() || !isIpv4(list[i].Scalar())) {
+        fail(k, "must be an IPv4 address such as 127.0.0.1, got " + describe(list[i]));
       }
-      d.initial_peers.push_back(peers[i].Scalar());
+      for (const auto& earlier : out) {
+        if (earlier == list[i].Scalar()) fail(k, "repeats " + earlier);
+      }
+      out.push_back(list[i].Scalar());
     }
-  }
+    return out;
+  };
+  d.interfaces = addressList("interfaces");
+  d.initial_peers = addressList("initial_peers");
   d.shared_memory = r.boolean("shared_memory");
   d.state_rate_hz = r.number("state_rate_hz", [](double v) { return v > 0.0 && v <= 1000.0; }, "in (0, 1000]");
   d.health_rate_hz = r.number("health_rate_hz", [](double v) { return v > 0.0 && v <= 1000.0; }, "in (0, 1000]");
@@ -546,6 +552,30 @@ LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) 
     return config;
   } catch (const ConfigError& e) {
     throw ConfigError(source + ": " + e.what());
+  }
+}
+
+DdsConfig loadDdsConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open config file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  YAML::Node root;
+  try {
+    root = YAML::Load(buffer.str());
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path + ": not valid YAML: " + e.what());
+  }
+  if (!root.IsMap()) throw ConfigError(path + ": must be a map with a dds: section");
+  if (root.size() != 1 || !root["dds"]) return parseConfig(buffer.str(), path).dds;   // a whole lcdr.yaml
+  try {
+    const auto slash = path.rfind('/');
+    MapReader r(root["dds"], "dds");
+    DdsConfig d = parseDds(r, slash == std::string::npos ? "." : path.substr(0, slash));
+    r.rejectUnknownKeys();
+    return d;
+  } catch (const ConfigError& e) {
+    throw ConfigError(path + ": " + e.what());
   }
 }
 

@@ -24,14 +24,6 @@ Eigen::Vector3d vec(const double (&a)[3]) { return {a[0], a[1], a[2]}; }
 
 bool finite3(const double (&a)[3]) { return std::isfinite(a[0]) && std::isfinite(a[1]) && std::isfinite(a[2]); }
 
-const char* modeName(int mode) {
-  switch (mode) {
-    case control_mode_t::MODE_DISABLED: return "DISABLED";
-    case control_mode_t::MODE_HOLD: return "HOLD";
-    case control_mode_t::MODE_TRACK: return "TRACK";
-  }
-  return "unknown";
-}
 
 }  // namespace
 

@@ -1,6 +1,11 @@
 // The one hand-written translation unit with Fast DDS (2.9, DDS API) in it; see dds_endpoint.h.
 #include "lcdr/dds_bridge/dds_endpoint.h"
 
+#include <arpa/inet.h>
+
+#include <sstream>
+#include <stdexcept>
+
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -187,14 +192,15 @@ dds::DomainParticipantQos participantQos(const ParticipantOptions& o) {
   q.name(o.name);
   q.transport().use_builtin_transports = false;
   auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-  udp->interfaceWhiteList.push_back(o.interface);
+  for (const std::string& address : o.interfaces) udp->interfaceWhiteList.push_back(address);
   q.transport().user_transports.push_back(udp);
   if (o.shared_memory) {
     q.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
   }
   // A metatraffic unicast locator of our own disables the default multicast discovery
   // locators; discovery is then unicast to the initial peers only.
-  q.wire_protocol().builtin.metatrafficUnicastLocatorList.push_back(udpLocator(o.interface));
+  for (const std::string& address : o.interfaces)
+    q.wire_protocol().builtin.metatrafficUnicastLocatorList.push_back(udpLocator(address));
   for (const std::string& peer : o.initial_peers) q.wire_protocol().builtin.initialPeersList.push_back(udpLocator(peer));
   if (o.security.enabled()) {
     auto& p = q.properties().properties();
@@ -395,11 +401,40 @@ ParticipantOptions participantOptions(const config::DdsConfig& d, const std::str
   ParticipantOptions o;
   o.name = name;
   o.domain_id = domain_id >= 0 ? domain_id : d.domain_id;
-  o.interface = d.interface;
+  o.interfaces = d.interfaces;
   o.initial_peers = d.initial_peers;
   o.shared_memory = d.shared_memory;
   o.security = d.security;
   return o;
+}
+
+namespace {
+
+std::vector<std::string> addressList(const std::string& text, const std::string& option) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    in_addr a{};
+    if (::inet_pton(AF_INET, item.c_str(), &a) != 1)
+      throw std::invalid_argument(option + ": '" + item + "' is not an IPv4 address (expected e.g. 127.0.0.1,192.168.10.2)");
+    out.push_back(item);
+  }
+  if (out.empty()) throw std::invalid_argument(option + ": expected a comma-separated list of IPv4 addresses, got '" + text + "'");
+  return out;
+}
+
+}  // namespace
+
+void overrideTransport(ParticipantOptions& options, const std::string& interfaces, const std::string& peers) {
+  if (!interfaces.empty()) options.interfaces = addressList(interfaces, "--interfaces");
+  if (!peers.empty()) options.initial_peers = addressList(peers, "--peers");
+}
+
+std::string joinAddresses(const std::vector<std::string>& addresses) {
+  std::string out;
+  for (const auto& a : addresses) out += (out.empty() ? "" : ",") + a;
+  return out;
 }
 
 // ---- BridgeEndpoint ----------------------------------------------------------------------------

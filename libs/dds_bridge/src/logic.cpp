@@ -1,5 +1,7 @@
 #include "lcdr/dds_bridge/logic.h"
 
+#include <cctype>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -99,6 +101,24 @@ std::string validateMode(const ModeCommand& command) {
     return "requester longer than " + std::to_string(kMaxTextLength) + " characters";
   }
   return {};
+}
+
+const char* modeName(int mode) {
+  switch (mode) {
+    case 0: return "DISABLED";
+    case 1: return "HOLD";
+    case 2: return "TRACK";
+  }
+  return "unknown";
+}
+
+int parseModeName(const std::string& text) {
+  std::string t;
+  for (const char c : text) t += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (t == "disable" || t == "disabled") return 0;
+  if (t == "hold") return 1;
+  if (t == "track") return 2;
+  return -1;
 }
 
 TokenBucket::TokenBucket(double rate_per_s, int burst)

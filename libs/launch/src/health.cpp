@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <tuple>
 
 namespace lcdr::launch {
 
@@ -22,22 +23,78 @@ const char* stateName(int state) {
   }
 }
 
-void HealthMonitor::add(const heartbeat_t& h, std::int64_t now_us) {
-  Entry& e = entries_[{h.name, h.pid}];
+namespace {
+
+bool saneName(const std::string& name) {
+  if (name.empty() || name.size() > 64) return false;
+  for (std::size_t i = 0; i < name.size(); ++i) {
+    const char c = name[i];
+    const bool alnum = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9');
+    if (!alnum && (i == 0 || (c != '_' && c != '-' && c != '.'))) return false;
+  }
+  return true;
+}
+
+bool printableWord(const std::string& text, std::size_t max) {
+  if (text.empty() || text.size() > max) return false;
+  for (const char c : text)
+    if (c <= ' ' || c > '~') return false;
+  return true;
+}
+
+// What a peer sent, quoted and cut short, for messages.
+std::string quoted(const std::string& text) {
+  std::string out;
+  for (const char c : text.substr(0, 40)) out += (c >= ' ' && c <= '~') ? c : '?';
+  return "'" + out + (text.size() > 40 ? "...'" : "'");
+}
+
+}  // namespace
+
+std::string heartbeatProblem(const heartbeat_t& h) {
+  if (h.state < heartbeat_t::STATE_STARTING || h.state > heartbeat_t::STATE_STOPPING)
+    return "state " + std::to_string(h.state) + " is not one of 0..4 (STATE_*)";
+  if (h.pid <= 0) return "pid " + std::to_string(h.pid) + " is not > 0";
+  if (!saneName(h.name)) return "name " + quoted(h.name) + " is not [A-Za-z0-9][A-Za-z0-9_.-]* (at most 64)";
+  if (!printableWord(h.host, 255)) return "host " + quoted(h.host) + " is empty or not printable ASCII";
+  // "<boot id>:<pid>:<start>": the pid inside must be the sender's.
+  const std::string& id = h.instance_id;
+  const auto a = id.find(':');
+  const auto b = a == std::string::npos ? a : id.find(':', a + 1);
+  if (!printableWord(id, 128) || b == std::string::npos || a == 0 || b + 1 >= id.size() ||
+      id.substr(a + 1, b - a - 1) != std::to_string(h.pid))
+    return "instance_id " + quoted(id) + " is not '<boot id>:" + std::to_string(h.pid) + ":<start>'";
+  if (h.num_counters < 0 || static_cast<std::size_t>(h.num_counters) != h.counter_names.size() ||
+      h.counter_values.size() != h.counter_names.size())
+    return "num_counters " + std::to_string(h.num_counters) + " does not match its arrays";
+  return "";
+}
+
+bool HealthMonitor::add(const heartbeat_t& h, std::int64_t now_us) {
+  const std::string problem = heartbeatProblem(h);
+  if (!problem.empty()) {
+    ++rejected_;
+    last_rejection_ = problem;
+    return false;
+  }
+  Entry& e = entries_[h.instance_id];
   e.last = h;
   Sample s{now_us, {}};
   const std::size_t n = std::min(h.counter_names.size(), h.counter_values.size());
   for (std::size_t i = 0; i < n; ++i) s.counters.emplace_back(h.counter_names[i], h.counter_values[i]);
   e.samples.push_back(std::move(s));
   while (e.samples.size() > 2 && now_us - e.samples.front().t_us > 2'000'000) e.samples.pop_front();
+  return true;
 }
 
 std::vector<ProcessHealth> HealthMonitor::snapshot(std::int64_t now_us) const {
   std::vector<ProcessHealth> out;
   for (const auto& [key, e] : entries_) {
     ProcessHealth p;
-    p.name = key.first;
-    p.pid = key.second;
+    p.host = e.last.host;
+    p.name = e.last.name;
+    p.pid = e.last.pid;
+    p.instance_id = key;
     p.state = e.last.state;
     p.last_error = e.last.last_error;
     p.age_s = (now_us - e.samples.back().t_us) * 1e-6;
@@ -59,14 +116,37 @@ std::vector<ProcessHealth> HealthMonitor::snapshot(std::int64_t now_us) const {
     }
     out.push_back(std::move(p));
   }
+  std::sort(out.begin(), out.end(), [](const ProcessHealth& x, const ProcessHealth& y) {
+    return std::tie(x.name, x.host, x.pid) < std::tie(y.name, y.host, y.pid);
+  });
+  return out;
+}
+
+std::vector<NameConflict> HealthMonitor::conflicts(const std::vector<ProcessHealth>& processes, double live_s) {
+  std::map<std::string, std::vector<std::string>> by_name;
+  for (const auto& p : processes)
+    if (p.age_s <= live_s) by_name[p.name].push_back(p.host + " pid " + std::to_string(p.pid));
+  std::vector<NameConflict> out;
+  for (auto& [name, where] : by_name)
+    if (where.size() > 1) out.push_back(NameConflict{name, std::move(where)});
+  return out;
+}
+
+std::vector<std::string> HealthMonitor::silentHosts(const std::vector<ProcessHealth>& processes,
+                                                    const std::vector<std::string>& expected) {
+  std::vector<std::string> out;
+  for (const auto& host : expected) {
+    const bool heard = std::any_of(processes.begin(), processes.end(), [&](const ProcessHealth& p) { return p.host == host; });
+    if (!heard) out.push_back(host);
+  }
   return out;
 }
 
 std::string HealthMonitor::table(const std::vector<ProcessHealth>& processes, std::size_t max_rates) {
   std::string out;
   char line[512];
-  std::snprintf(line, sizeof line, "%-16s %8s %-9s %8s %7s  %s\n", "process", "pid", "state", "age [s]", "hb [Hz]",
-                "rates [1/s]");
+  std::snprintf(line, sizeof line, "%-16s %-16s %8s %-9s %8s %7s  %s\n", "host", "process", "pid", "state", "age [s]",
+                "hb [Hz]", "rates [1/s]");
   out += line;
   for (const auto& p : processes) {
     std::string rates;
@@ -75,8 +155,8 @@ std::string HealthMonitor::table(const std::vector<ProcessHealth>& processes, st
       std::snprintf(r, sizeof r, "%s%s %.0f", i ? ", " : "", p.rates[i].first.c_str(), p.rates[i].second);
       rates += r;
     }
-    std::snprintf(line, sizeof line, "%-16s %8d %-9s %8.2f %7.1f  %s\n", p.name.c_str(), p.pid, stateName(p.state),
-                  p.age_s, p.heartbeat_hz, rates.c_str());
+    std::snprintf(line, sizeof line, "%-16s %-16s %8d %-9s %8.2f %7.1f  %s\n", p.host.c_str(), p.name.c_str(), p.pid,
+                  stateName(p.state), p.age_s, p.heartbeat_hz, rates.c_str());
     out += line;
     if (!p.last_error.empty()) out += "    last error: " + p.last_error + "\n";
   }

@@ -1,5 +1,6 @@
 #include "lcdr/launch/manifest.h"
 
+#include "lcdr/launch/hosts.h"
 #include "lcdr/launch/recorder.h"
 
 #include <unistd.h>
@@ -21,7 +22,8 @@ namespace {
 constexpr const char* kLcmUrlVariable = "LCM_DEFAULT_URL";
 constexpr long long kMaxStopGraceMs = 600000;
 
-const std::set<std::string> kTopLevelKeys = {"description", "lcm_url", "defaults", "processes", "stop_grace_ms"};
+const std::set<std::string> kTopLevelKeys = {"description", "lcm_url",       "defaults", "processes",
+                                             "stop_grace_ms", "deployment", "host"};
 const std::set<std::string> kProcessKeys = {"name",      "command",          "required",
                                             "restart",   "restart_limit",    "restart_backoff_s",
                                             "heartbeat", "heartbeat_timeout_s", "startup_timeout_s",
@@ -72,8 +74,11 @@ class Parser {
     checkKeys(root, "", kTopLevelKeys);
 
     if (root["description"]) m.description = scalar(root["description"], "description");
-    m.lcm_url = scalar(require(root, "lcm_url", ""), "lcm_url");
-    if (m.lcm_url.empty()) fail(root["lcm_url"], "lcm_url", "must not be empty, e.g. \"udpm://239.255.76.67:7667?ttl=0\"");
+    hostKeys(root, m);
+    if (m.deployment.empty() || root["lcm_url"]) {   // with a deployment file, its lcm_url is the default
+      m.lcm_url = scalar(require(root, "lcm_url", ""), "lcm_url");
+      if (m.lcm_url.empty()) fail(root["lcm_url"], "lcm_url", "must not be empty, e.g. \"udpm://239.255.76.67:7667?ttl=0\"");
+    }
     if (root["defaults"]) m.defaults = defaults(root["defaults"]);
     if (root["stop_grace_ms"]) m.stop_grace = std::chrono::milliseconds(stopGrace(root["stop_grace_ms"]));
 
@@ -126,6 +131,17 @@ class Parser {
   std::string scalar(const YAML::Node& node, const std::string& key) const {
     if (!node.IsScalar()) fail(node, key, "must be a string, got " + shown(node));
     return node.Scalar();
+  }
+
+  // `deployment:` (the shared deployment file, hosts.h) and `host:` (this host's role in it):
+  // both or neither.
+  void hostKeys(const YAML::Node& root, Manifest& m) const {
+    if (root["deployment"]) m.deployment = scalar(root["deployment"], "deployment");
+    if (root["host"]) m.host = scalar(root["host"], "host");
+    if (m.deployment.empty() != m.host.empty())
+      fail(root[m.host.empty() ? "deployment" : "host"], m.host.empty() ? "deployment" : "host",
+           "needs " + std::string(m.host.empty() ? "host: ROLE (this host's role in the deployment file)"
+                                                 : "deployment: FILE (the deployment file naming the hosts)"));
   }
 
   std::map<std::string, std::string> defaults(const YAML::Node& node) const {
@@ -372,14 +388,54 @@ std::string resolveProgram(const std::string& program, const std::string& bin_di
   return program;   // not found: the supervisor refuses to start it, naming it
 }
 
+std::optional<HostsFile> manifestHosts(const Manifest& manifest, const std::map<std::string, std::string>& variables) {
+  if (manifest.deployment.empty()) return std::nullopt;
+  std::string path = expandVariables(manifest.deployment, variables, manifest.source + ": deployment");
+  if (path.empty()) throw ManifestError(manifest.source + ": deployment expands to an empty path");
+  const auto slash = manifest.source.rfind('/');
+  if (path[0] != '/' && slash != std::string::npos) path = manifest.source.substr(0, slash + 1) + path;
+  HostsFile hosts = loadHostsFile(path);
+  if (hosts.find(manifest.host) == nullptr)
+    throw ManifestError(manifest.source + ": host '" + manifest.host + "' is not a role of " + path +
+                        "; its roles: " + hosts.roles());
+  return hosts;
+}
+
+namespace {
+
+// The host variables sit above the manifest's defaults and below the environment and --set.
+std::map<std::string, std::string> withHostVariables(const Manifest& manifest, const LaunchSettings& settings,
+                                                     std::optional<HostsFile>& hosts) {
+  Manifest lowest = manifest;
+  hosts = manifestHosts(manifest, deploymentVariables(manifest, settings));
+  if (hosts)
+    for (const auto& [name, value] : hostVariables(*hosts, manifest.host)) lowest.defaults[name] = value;
+  return deploymentVariables(lowest, settings);
+}
+
+}  // namespace
+
 Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& settings) {
-  const std::map<std::string, std::string> vars = deploymentVariables(manifest, settings);
+  std::optional<HostsFile> hosts;
+  const std::map<std::string, std::string> vars = withHostVariables(manifest, settings, hosts);
   const std::string& src = manifest.source;
 
   Deployment d;
   d.source = src;
   d.stop_grace = manifest.stop_grace;
-  const std::string manifest_url = expandVariables(manifest.lcm_url, vars, src + ": lcm_url");
+  if (hosts) {
+    const HostEntry& own = *hosts->find(manifest.host);
+    d.host_count = hosts->lcmHostCount();
+    d.host_role = own.role;
+    d.host_interface = own.lcm ? own.interface : "";
+    d.host_name = own.hostname;
+    d.cable_model = hosts->cable_model;
+    for (const auto& h : hosts->hosts)
+      if (h.lcm) d.host_names.push_back(h.hostname);
+  }
+  const std::string manifest_url = manifest.lcm_url.empty() && hosts
+                                       ? hosts->lcm_url
+                                       : expandVariables(manifest.lcm_url, vars, src + ": lcm_url");
   const auto env_url = settings.environment.find(kLcmUrlVariable);
   d.lcm_url = chooseLcmUrl(manifest_url, env_url == settings.environment.end() ? "" : env_url->second,
                            settings.lcm_url);

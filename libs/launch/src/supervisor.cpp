@@ -86,7 +86,16 @@ std::string signalName(int signal) {
   return std::string("SIG") + abbrev;
 }
 
-Supervisor::Supervisor(std::vector<ProcessSpec> processes, SupervisorOptions options) : options_(options) {
+namespace {
+std::string gethostnameOr(const std::string& fallback) {
+  char buf[256] = {};
+  if (::gethostname(buf, sizeof buf - 1) != 0 || buf[0] == 0) return fallback;
+  return buf;
+}
+}  // namespace
+
+Supervisor::Supervisor(std::vector<ProcessSpec> processes, SupervisorOptions options)
+    : options_(options), own_host_(options.own_host.empty() ? gethostnameOr("unknown") : options.own_host) {
   children_.reserve(processes.size());
   for (auto& p : processes) {
     Child c;
@@ -196,6 +205,7 @@ void Supervisor::spawn(Child& child) {
   child.started_at = Clock::now();
   child.last_heartbeat.reset();
   child.heartbeat_state = -1;
+  child.instance_id.clear();
   child.stalled = false;
   child.stall_reported = false;
 }
@@ -299,14 +309,25 @@ void Supervisor::failed(Child& c, const std::string& what) {
   }
 }
 
-void Supervisor::heartbeat(pid_t pid, const std::string& name, int state) {
+bool Supervisor::heartbeat(const HeartbeatSource& source, int state) {
+  if (stopping_) return false;
   Child* child = nullptr;
-  for (auto& c : children_)
-    if (c.running && c.pid == pid) child = &c;
-  if (child == nullptr)
-    for (auto& c : children_)
-      if (c.running && c.spec.name == name) child = &c;
-  if (child == nullptr || stopping_) return;
+  bool impostor = false;
+  for (auto& c : children_) {
+    if (!c.running) continue;
+    const bool same_process = source.host == own_host_ && source.pid == c.pid;
+    if (!c.instance_id.empty()) {
+      if (source.instance_id == c.instance_id) child = &c;
+      else if (same_process) impostor = true;
+    } else if (same_process) {
+      child = &c;
+    }
+  }
+  if (child == nullptr) {
+    ++(impostor ? impostor_heartbeats_ : foreign_heartbeats_);
+    return false;
+  }
+  if (child->instance_id.empty()) child->instance_id = source.instance_id;
   child->last_heartbeat = Clock::now();
   if (child->stall_reported) {
     print("lcdr-launch: '" + child->spec.name + "' is heart-beating again");
@@ -320,6 +341,7 @@ void Supervisor::heartbeat(pid_t pid, const std::string& name, int state) {
                                          : std::string()));
     child->heartbeat_state = state;
   }
+  return true;
 }
 
 std::string Supervisor::statusLine() const {
@@ -566,7 +588,7 @@ std::vector<Supervisor::ProcessInfo> Supervisor::processes() const {
   std::vector<ProcessInfo> out;
   for (const auto& c : children_)
     out.push_back(ProcessInfo{c.spec.name, c.pid, c.running, c.exit, c.restarts, c.restart_at.has_value(),
-                              c.heartbeat_state});
+                              c.heartbeat_state, c.instance_id});
   return out;
 }
 

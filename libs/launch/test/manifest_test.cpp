@@ -92,7 +92,8 @@ TEST(Manifest, DocumentErrors) {
   expectError("- a\n- b\n", "the manifest must be a map with lcm_url and processes, got a list");
   expectError("lcm_url: [\n", "invalid YAML");
   expectError(std::string(kMinimal) + "foo: 1\n",
-              "foo is not a known key; valid keys: defaults, description, lcm_url, processes, stop_grace_ms");
+              "foo is not a known key; valid keys: defaults, deployment, description, host, lcm_url, processes, "
+              "stop_grace_ms");
   expectError(std::string(kMinimal) + "lcm_url: again\n", "lcm_url appears twice");
 }
 

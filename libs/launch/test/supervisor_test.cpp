@@ -331,7 +331,7 @@ TEST_F(SupervisorTest, ASilentProcessIsKilledAndRestartedWhenItsPolicySaysSo) {
   // Heart-beating for 0.5 s: nothing happens.
   const auto beat_until = Clock::now() + 500ms;
   EXPECT_FALSE(runUntil(s, [&] { return s.processes()[0].pid != first; }, 500ms, [&] {
-    if (Clock::now() < beat_until) s.heartbeat(s.processes()[0].pid, "watched", 1);
+    if (Clock::now() < beat_until) s.heartbeat(HeartbeatSource{s.ownHost(), s.processes()[0].pid, "b:" + std::to_string(s.processes()[0].pid) + ":1", "watched"}, 1);
   }));
   EXPECT_EQ(s.processes()[0].heartbeat_state, 1);
   // Then silence: killed, restarted with a new pid.

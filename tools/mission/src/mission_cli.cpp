@@ -10,6 +10,9 @@
 #include <CLI/CLI.hpp>
 
 #include "lcdr/channels.h"
+#include "lcdr/control_mode_t.hpp"
+#include "lcdr/controller_status_t.hpp"
+#include "lcdr/dds_bridge/logic.h"
 #include "lcdr/cli/args.h"
 #include "lcdr/planning/messages.h"
 
@@ -18,8 +21,9 @@ namespace lcdr::mission_cli {
 namespace {
 
 constexpr const char* kFooter = R"(
-Exit codes: 0 accepted (with --wait-complete: and completed), 1 rejected (or, with
---wait-complete, replaced before completing), 2 bad arguments or no answer in time.
+Exit codes: 0 accepted (with --wait-complete: and completed; mode: the controller is in it),
+1 rejected (or, with --wait-complete, replaced before completing; mode: the controller stays in
+another mode), 2 bad arguments or no answer in time.
 Positions X,Y,Z are of the platform centre in {O} (origin at the top plate centre, z up) [m],
 e.g. --target -0.1,0,-0.4 or --target "-0.1, 0, -0.4". NaN and infinities are refused.)";
 
@@ -92,6 +96,9 @@ bool parseCommandLine(const std::vector<std::string>& args, Options& options, in
     sub->add_option("--max-speed", max_speed, "speed limit [m/s] (default: the configured limit)")->type_name("V");
   }
   CLI::App* stop = app.add_subcommand("stop", "a smooth stop of the running trajectory");
+  std::string mode_name;
+  CLI::App* mode = app.add_subcommand("mode", "the controller's mode (CONTROL_MODE): hold, track or disable");
+  mode->add_option("mode", mode_name, "hold | track | disable")->required();
 
   std::vector<std::string> reversed(args.begin() + (args.empty() ? 0 : 1), args.end());
   std::reverse(reversed.begin(), reversed.end());
@@ -130,6 +137,9 @@ bool parseCommandLine(const std::vector<std::string>& args, Options& options, in
       if (r.waypoints_O.size() > 32767) throw cli::ArgumentError("--points: more than 32767 points");
     } else if (stop->parsed()) {
       r.kind = planning::MissionKind::kStop;
+    } else if (mode->parsed()) {
+      options.mode = dds_bridge::parseModeName(mode_name);
+      if (options.mode < 0) throw cli::ArgumentError("mode: expected hold, track or disable, got '" + mode_name + "'");
     }
   } catch (const cli::ArgumentError& e) {
     err << "lcdr-mission: " << e.what() << "\n";
@@ -226,6 +236,50 @@ Outcome sendAndWait(lcmio::Node& node, const planning::MissionRequest& request, 
   return waiter.outcome();
 }
 
+void ModeWaiter::onStatus(int mode, const std::string& reason, double since_sent_s) {
+  if (done_) return;
+  const std::string tag = " mode request " + std::to_string(request_id_);
+  if (mode == mode_) {
+    done_ = true;
+    outcome_ = {kExitAccepted, "ACCEPTED" + tag + ": controller in " + dds_bridge::modeName(mode) +
+                                   (reason.empty() ? "" : ": " + reason)};
+  } else if (since_sent_s > kModeConfirm_s) {
+    done_ = true;
+    outcome_ = {kExitRejected, "REJECTED" + tag + ": controller stays in " + std::string(dds_bridge::modeName(mode)) +
+                                   ": " + reason};
+  }
+}
+
+Outcome sendModeAndWait(lcmio::Node& node, std::int64_t request_id, int mode, double timeout_s) {
+  dds_bridge::ModeCommand command{request_id, mode, "lcdr-mission pid " + std::to_string(::getpid())};
+  if (const std::string problem = dds_bridge::validateMode(command); !problem.empty())
+    return {kExitUsage, "lcdr-mission: mode request refused: " + problem};
+  ModeWaiter waiter(request_id, mode);
+  std::int64_t sent_us = 0;
+  node.subscribe<controller_status_t>(channels::CONTROLLER_STATUS, [&](const controller_status_t& s) {
+    if (sent_us > 0) waiter.onStatus(s.mode, s.mode_reason, (lcmio::monotonicUtime() - sent_us) * 1e-6);
+  });
+  control_mode_t msg{};
+  msg.utime = lcmio::wallUtime();
+  msg.mode = static_cast<std::int8_t>(command.mode);
+  msg.reason = "mission-cli: " + command.requester + " (request " + std::to_string(request_id) + ")";
+  node.publish(channels::CONTROL_MODE, msg);
+  sent_us = lcmio::monotonicUtime();
+  const std::int64_t timeout_us = static_cast<std::int64_t>(timeout_s * 1e6);
+  while (!waiter.done()) {
+    if (lcmio::monotonicUtime() - sent_us >= timeout_us)
+    {
+      std::ostringstream msg;
+      msg << "lcdr-mission: no CONTROLLER_STATUS within " << timeout_s << " s (is lcdr-controller running on "
+          << node.url() << "?)";
+      return {kExitUsage, msg.str()};
+    }
+    if (lcmio::stopRequested()) return {kExitUsage, "lcdr-mission: interrupted"};
+    node.handleFor(50000);
+  }
+  return waiter.outcome();
+}
+
 int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   Options options;
   int exit_code = kExitUsage;
@@ -234,7 +288,9 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   try {
     lcmio::installStopSignals();
     lcmio::Node node("mission-cli", lcmio::lcmUrl(options.lcm_url));
-    const Outcome outcome = sendAndWait(node, options.request, options.timeout_s, options.wait_complete, out);
+    const Outcome outcome =
+        options.mode >= 0 ? sendModeAndWait(node, options.request.request_id, options.mode, options.timeout_s)
+                          : sendAndWait(node, options.request, options.timeout_s, options.wait_complete, out);
     (outcome.exit_code == kExitUsage ? err : out) << outcome.message << "\n";
     return outcome.exit_code;
   } catch (const std::exception& e) {

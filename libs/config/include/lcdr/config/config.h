@@ -148,7 +148,9 @@ struct DdsSecurityConfig {
 /// these are the defaults.
 struct DdsConfig {
   int domain_id = 0;                  ///< DDS domain, 0..232 (--domain overrides)
-  std::string interface = "127.0.0.1";   ///< IPv4 address UDPv4 is bound to; also the initial peer
+  /// IPv4 addresses UDPv4 is bound to (loopback for this host's supervisors, plus a LAN address
+  /// for other hosts'); each also gets a discovery locator.
+  std::vector<std::string> interfaces{"127.0.0.1"};
   std::vector<std::string> initial_peers{"127.0.0.1"};   ///< unicast discovery peers (IPv4)
   bool shared_memory = true;          ///< also the shared-memory transport (same host)
   double state_rate_hz = 50.0;        ///< lcdr/state and rt/lcdr/position rate
@@ -177,6 +179,10 @@ struct LcdrConfig {
 
 /// Loads and validates a config file. Throws ConfigError (also for an unreadable file).
 LcdrConfig loadConfig(const std::string& path);
+
+/// The dds: section of a file that has only that section (what a supervisor host needs), or of a
+/// whole config file (validated whole). Throws ConfigError.
+DdsConfig loadDdsConfig(const std::string& path);
 
 /// Parses and validates YAML text; `source` names it in error messages.
 LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source = "<string>");

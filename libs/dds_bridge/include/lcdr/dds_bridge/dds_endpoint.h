@@ -2,9 +2,10 @@
 // so that Fast DDS and the fastddsgen-generated types are compiled there only. The rest of the
 // stack sees plain C++ (logic.h).
 //
-// Transport (both ends): Fast DDS builtin transports off; UDPv4 restricted to one interface
-// (interfaceWhiteList, default 127.0.0.1), metatraffic unicast locator on that address, initial
-// peers (default 127.0.0.1, well-known ports), no multicast; plus shared memory if enabled. With
+// Transport (both ends): Fast DDS builtin transports off; UDPv4 restricted to a list of
+// interfaces (interfaceWhiteList, default 127.0.0.1; loopback plus a LAN address to reach other
+// hosts and this host's supervisors alike), a metatraffic unicast locator on each, initial peers
+// (default 127.0.0.1, well-known ports), no multicast; plus shared memory if enabled. With
 // DdsSecurityConfig filled in, the DDS-Security builtin plugins: PKI-DH authentication,
 // Access-Permissions access control, AES-GCM-GMAC crypto (Fast DDS 2.9 property names).
 //
@@ -47,7 +48,7 @@ inline constexpr const char* kPositionFrameId = "lcdr_O";
 struct ParticipantOptions {
   std::string name = "lcdr-dds";
   int domain_id = 0;
-  std::string interface = "127.0.0.1";
+  std::vector<std::string> interfaces{"127.0.0.1"};
   std::vector<std::string> initial_peers{"127.0.0.1"};
   bool shared_memory = true;
   config::DdsSecurityConfig security;   ///< empty: no DDS-Security
@@ -55,6 +56,14 @@ struct ParticipantOptions {
 
 /// The options of config.dds, with `domain_id` if >= 0 (the --domain override).
 ParticipantOptions participantOptions(const config::DdsConfig& dds, const std::string& name, int domain_id = -1);
+
+/// Command-line overrides of the transport (--interfaces, --peers of lcdr-dds-bridge and
+/// lcdr-dds-supervisor): comma-separated IPv4 lists, "" = keep the config's. Throws
+/// std::invalid_argument naming the option and the bad address.
+void overrideTransport(ParticipantOptions& options, const std::string& interfaces, const std::string& peers);
+
+/// "127.0.0.1,10.77.0.2" (for messages).
+std::string joinAddresses(const std::vector<std::string>& addresses);
 
 /// The bridge's participant: writers of state, health, ack, position; readers of mission, mode.
 /// Throws std::runtime_error if the participant or an entity cannot be created (e.g. a security

@@ -104,7 +104,14 @@ struct ModeCommand {
 std::string validateMission(const MissionCommand& command, const config::LcdrConfig& config);
 
 /// Checks of a mode request: request id > 0, mode 0..2, requester length. "" = may be forwarded.
+/// The one check of a mode request, for the DDS bridge and lcdr-mission mode alike.
 std::string validateMode(const ModeCommand& command);
+
+/// "DISABLED", "HOLD", "TRACK", or "unknown".
+const char* modeName(int mode);
+/// A mode as an operator types it: hold, track, disable or disabled, in any case -> 0..2
+/// (control_mode_t::MODE_*); -1 for anything else.
+int parseModeName(const std::string& text);
 
 /// A token bucket: `rate_per_s` tokens per second, at most `burst` stored, one per command.
 class TokenBucket {

@@ -16,8 +16,10 @@
 namespace lcdr::launch {
 
 struct ProcessHealth {
+  std::string host;                  ///< heartbeat_t::host
   std::string name;
   std::int32_t pid = 0;
+  std::string instance_id;
   int state = -1;                    ///< heartbeat_t::STATE_*
   double age_s = 0.0;                ///< since its last HEARTBEAT
   double heartbeat_hz = 0.0;
@@ -28,15 +30,37 @@ struct ProcessHealth {
 /// "STARTING", "RUNNING", "DEGRADED", "FAULT", "STOPPING" (or "UNKNOWN").
 const char* stateName(int state);
 
+/// Why a HEARTBEAT may not be used, "" if it may: state outside STATE_*, pid <= 0, a name that
+/// is not [A-Za-z0-9][A-Za-z0-9_.-]* of at most 64 characters, a host that is empty, longer
+/// than 255 or not printable ASCII without spaces, an instance id that is not
+/// "<boot id>:<pid>:<start>" with this pid, counter arrays of different lengths than
+/// num_counters. A spoofed or garbled HEARTBEAT is rejected and counted, never matched.
+std::string heartbeatProblem(const heartbeat_t& heartbeat);
+
+/// Two or more live instances of one process name: on two hosts, or twice on one host.
+struct NameConflict {
+  std::string name;
+  std::vector<std::string> where;    ///< "host pid N" of each instance
+};
+
 class HealthMonitor {
  public:
-  /// A HEARTBEAT received at `now_us` (monotonic). Processes are told apart by name and pid.
-  void add(const heartbeat_t& heartbeat, std::int64_t now_us);
-  /// Every process heard, sorted by name. Rates over the last ~2 s of heartbeats.
+  /// A HEARTBEAT received at `now_us` (monotonic). It is validated first (heartbeatProblem):
+  /// a bad one is counted in rejected() and returns false. Processes are told apart by their
+  /// instance id (host, boot, pid and start), so equal pids on two hosts stay two processes.
+  bool add(const heartbeat_t& heartbeat, std::int64_t now_us);
+  /// Every process heard, sorted by name, then host. Rates over the last ~2 s of heartbeats.
   std::vector<ProcessHealth> snapshot(std::int64_t now_us) const;
-  /// A table, one line per process: name, pid, state, heartbeat age and rate, the top
+  /// A table, one line per process: host, name, pid, state, heartbeat age and rate, the top
   /// `max_rates` counter rates, the last error.
   static std::string table(const std::vector<ProcessHealth>& processes, std::size_t max_rates = 3);
+  /// Names heard from more than one instance with a HEARTBEAT younger than `live_s`.
+  static std::vector<NameConflict> conflicts(const std::vector<ProcessHealth>& processes, double live_s = 1.0);
+  /// The hosts of `expected` from which no HEARTBEAT was heard.
+  static std::vector<std::string> silentHosts(const std::vector<ProcessHealth>& processes,
+                                              const std::vector<std::string>& expected);
+  std::int64_t rejected() const { return rejected_; }
+  const std::string& lastRejection() const { return last_rejection_; }
 
  private:
   struct Sample {
@@ -47,7 +71,9 @@ class HealthMonitor {
     heartbeat_t last;
     std::deque<Sample> samples;
   };
-  std::map<std::pair<std::string, std::int32_t>, Entry> entries_;
+  std::map<std::string, Entry> entries_;   // by instance id
+  std::int64_t rejected_ = 0;
+  std::string last_rejection_;
 };
 
 }  // namespace lcdr::launch

@@ -13,10 +13,12 @@
 
 #include <chrono>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "lcdr/launch/hosts.h"
 #include "lcdr/launch/supervisor.h"
 
 namespace lcdr::launch {
@@ -52,6 +54,10 @@ struct Manifest {
   std::map<std::string, std::string> defaults;              // lowest-priority variables
   std::vector<ProcessEntry> processes;
   std::chrono::milliseconds stop_grace{3000};               // SIGTERM -> SIGKILL
+  // Several hosts (hosts.h): the deployment file (may hold ${...}; relative to the manifest's
+  // directory) and this host's role in it; both empty for a one-host manifest.
+  std::string deployment;
+  std::string host;
 };
 
 /// Parses and validates manifest text. `source` names it in messages.
@@ -91,7 +97,7 @@ struct LaunchSettings {
 };
 
 /// The variables for expansion, lowest to highest priority: manifest defaults, the
-/// environment, --set, LCDR_CONFIG and LCDR_BIN. Throws if --set names LCDR_CONFIG or
+/// deployment file's host variables (hostVariables(), multi-host manifests), the environment, --set, LCDR_CONFIG and LCDR_BIN. Throws if --set names LCDR_CONFIG or
 /// LCDR_BIN (use --config / --bin-dir).
 std::map<std::string, std::string> deploymentVariables(const Manifest& manifest, const LaunchSettings& settings);
 
@@ -110,7 +116,18 @@ struct Deployment {
   std::string lcm_url;                     // chosen URL; every child gets it as LCM_DEFAULT_URL
   std::vector<ProcessSpec> processes;      // argv[0] resolved; env holds LCM_DEFAULT_URL first
   std::chrono::milliseconds stop_grace{3000};
+  // From the deployment file (hosts.h); one host and no names without one.
+  int host_count = 1;
+  std::string host_role;                   // this host's role
+  std::string host_interface;              // this host's LAN interface for LCM multicast
+  std::string host_name;                   // the host name the file gives this host
+  std::vector<std::string> host_names;     // every LCM host's name (for --status)
+  std::string cable_model;                 // the deployment file's cable_model ("" = not set)
 };
+
+/// The deployment file a manifest names, its path resolved (relative to the manifest's
+/// directory) and loaded; nullopt for a one-host manifest. Throws ManifestError.
+std::optional<HostsFile> manifestHosts(const Manifest& manifest, const std::map<std::string, std::string>& variables);
 
 /// Expands and resolves `manifest` with `settings`. Throws ManifestError.
 Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& settings);

@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -88,6 +89,18 @@ enum class Ending {
 struct SupervisorOptions {
   std::chrono::milliseconds stop_grace{3000};   // SIGTERM -> SIGKILL
   int output_fd = STDOUT_FILENO;                // prefixed lines and reports go here
+  std::string own_host{};                       // this host's name as HEARTBEAT.host has it; "" = gethostname()
+};
+
+/// Who sent a HEARTBEAT: heartbeat_t's identity fields (validated by the caller, see
+/// health.h heartbeatProblem()). PIDs repeat across hosts (and pid namespaces), names repeat
+/// across deployments, so a child is matched by host and pid only until its instance id is
+/// learned, and by the instance id from then on; never by name.
+struct HeartbeatSource {
+  std::string host;          // heartbeat_t::host
+  pid_t pid = 0;             // heartbeat_t::pid
+  std::string instance_id;   // heartbeat_t::instance_id, "<boot id>:<pid>:<start>"
+  std::string name;          // heartbeat_t::name (reports only)
 };
 
 class Supervisor {
@@ -100,6 +113,7 @@ class Supervisor {
     int restarts = 0;
     bool restart_pending = false;       // failed; waiting for its back-off to start again
     int heartbeat_state = -1;           // heartbeat_t::STATE_* of its last HEARTBEAT, -1 none yet
+    std::string instance_id;            // learned from its first HEARTBEAT ("" none yet)
   };
 
   explicit Supervisor(std::vector<ProcessSpec> processes, SupervisorOptions options = {});
@@ -117,9 +131,18 @@ class Supervisor {
   /// false once the deployment has ended (see ending()). A signal cuts the wait short.
   bool poll(std::chrono::milliseconds timeout);
 
-  /// A HEARTBEAT from process `pid` (its `name` is used when the pid is not a child's, e.g.
-  /// behind a shell) in state `state` (heartbeat_t::STATE_*), received now.
-  void heartbeat(pid_t pid, const std::string& name, int state);
+  /// A HEARTBEAT from `source` in state `state` (heartbeat_t::STATE_*), received now. It is
+  /// a child's when its instance id is the one learned for that child, or, before one is
+  /// learned, when its host is this host and its pid the child's pid (a child behind a shell
+  /// that does not exec is therefore not matched: its HEARTBEAT pid is not the child's).
+  /// Anything else (other hosts, other deployments, a stale instance) is counted in
+  /// foreignHeartbeats() and otherwise ignored. Returns true if it was matched.
+  bool heartbeat(const HeartbeatSource& source, int state);
+  /// HEARTBEATs that matched no child, and the ones with a child's host and pid but another
+  /// instance id than the one learned (a stale or spoofed sender).
+  std::int64_t foreignHeartbeats() const { return foreign_heartbeats_; }
+  std::int64_t impostorHeartbeats() const { return impostor_heartbeats_; }
+  const std::string& ownHost() const { return own_host_; }
 
   /// One line with each process's state: "sim RUNNING pid 12 | estimator DEGRADED pid 13
   /// (1 restart) | ...".
@@ -157,6 +180,7 @@ class Supervisor {
     std::chrono::steady_clock::time_point started_at;
     std::optional<std::chrono::steady_clock::time_point> last_heartbeat;
     int heartbeat_state = -1;
+    std::string instance_id;     // learned from its first HEARTBEAT; cleared at each (re)start
     bool stalled = false;        // killed for not heart-beating
     bool stall_reported = false; // (not restartable, not required): reported once
   };
@@ -176,6 +200,9 @@ class Supervisor {
 
   std::vector<Child> children_;
   SupervisorOptions options_;
+  std::string own_host_;
+  std::int64_t foreign_heartbeats_ = 0;
+  std::int64_t impostor_heartbeats_ = 0;
   bool started_ = false;
   bool stopping_ = false;
   bool stopped_ = false;

@@ -8,6 +8,12 @@
 //     move-to    --target X,Y,Z [--max-speed V]
 //     waypoints  --points "X,Y,Z;X,Y,Z;..." [--max-speed V]
 //     stop
+//     mode       hold|track|disable
+//                (CONTROL_MODE to the controller, checked by the DDS bridge's own check,
+//                dds_bridge::validateMode; it waits for CONTROLLER_STATUS to show the mode:
+//                0 the controller is in it, 1 it stays in another (the reason is printed),
+//                2 no CONTROLLER_STATUS within --timeout. HOLD latches in the controller: after an
+//                estimator restart `lcdr-mission mode track` resumes tracking.)
 //
 // It sends one MISSION_REQUEST and waits for the PLANNER_STATUS with its request_id, prints it
 // ("ACCEPTED request 17: ..." or "REJECTED request 17: <reason>") and exits with
@@ -47,6 +53,7 @@ inline constexpr double kDefaultTimeout_s = 5.0;
 
 struct Options {
   planning::MissionRequest request;   ///< request_id 0 until run() fills in the default
+  int mode = -1;                      ///< `mode`: control_mode_t::MODE_*; -1 = a mission
   std::string lcm_url;                ///< "" = $LCM_DEFAULT_URL or the project default
   double timeout_s = kDefaultTimeout_s;
   bool wait_complete = false;
@@ -102,6 +109,31 @@ class StatusWaiter {
 /// outcome (its message is not printed).
 Outcome sendAndWait(lcmio::Node& node, const planning::MissionRequest& request, double timeout_s,
                     bool wait_complete, std::ostream& out);
+
+/// How long the controller may show another mode after the request before the answer is "it
+/// stays there" (a few control steps; the DDS bridge waits as long, kModeConfirm_us).
+inline constexpr double kModeConfirm_s = 0.2;
+
+/// The wait for a mode request over CONTROLLER_STATUS (no LCM, for tests): accepted when the
+/// controller reports `mode`, rejected when it still reports another kModeConfirm_s after the
+/// request was sent.
+class ModeWaiter {
+ public:
+  ModeWaiter(std::int64_t request_id, int mode) : request_id_(request_id), mode_(mode) {}
+  /// A CONTROLLER_STATUS (mode, mode_reason) received `since_sent_s` after the request.
+  void onStatus(int mode, const std::string& reason, double since_sent_s);
+  bool done() const { return done_; }
+  const Outcome& outcome() const { return outcome_; }
+
+ private:
+  std::int64_t request_id_;
+  int mode_;
+  bool done_ = false;
+  Outcome outcome_;
+};
+
+/// Publishes CONTROL_MODE `mode` (after dds_bridge::validateMode) and waits as ModeWaiter says.
+Outcome sendModeAndWait(lcmio::Node& node, std::int64_t request_id, int mode, double timeout_s);
 
 /// The whole tool: parse, send, wait, print (status lines on `out`, errors on `err`); returns
 /// the exit code.
