@@ -154,7 +154,9 @@ lcdr_add_test(multihost
   TIMEOUT 240)
 target_compile_definitions(lcdr-test-multihost PRIVATE
   LCDR_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy"
-  LCDR_LCM_LOGGER="${LCM_LOGGER_EXECUTABLE}")
+  LCDR_LCM_LOGGER="${LCM_LOGGER_EXECUTABLE}"
+  LCDR_JAVA="${Java_JAVA_EXECUTABLE}"
+  LCDR_LCM_JAR="$<$<BOOL:${LCM_JAR}>:${LCM_JAR}>")
 set_tests_properties(multihost PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(lcdr-test-multihost lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
   lcdr-dds-bridge lcdr-dds-supervisor)

@@ -336,6 +336,51 @@ TEST_F(MultiHost, CircleAcrossHostsLossStatusChecksAndAStoppedEstimator) {
   EXPECT_EQ(control.stop(10s), 0) << control.log();
   EXPECT_EQ(robot.stop(10s), 0) << robot.log();
   std::printf("control's launcher:\n%s\nrobot's launcher:\n%s", control.log().c_str(), robot.log().c_str());
+
+  // ---- Without multicast: LCM's TCP hub on control, tcpq:// everywhere; --status from the
+  // supervisor namespace, which has no multicast route.
+  if (std::string(LCDR_JAVA).empty() || std::string(LCDR_LCM_JAR).empty()) {
+    std::printf("(no java or lcm.jar: the tcpq:// part is left out)\n");
+    return;
+  }
+  const std::string tcpq = "tcpq://" + address(2) + ":7797";
+  start("hub", {"ip", "netns", "exec", ns("control"), LCDR_JAVA, "-cp", LCDR_LCM_JAR, "lcm.lcm.TCPService", "7797"});
+  std::this_thread::sleep_for(1500ms);   // the JVM starts
+  robot_argv.insert(robot_argv.end(), {"--lcm-url", tcpq});
+  control_argv.insert(control_argv.end(), {"--lcm-url", tcpq});
+  ChildProcess& robot_tcp = start("robot_tcp", inHost("robot", robot_argv));
+  ChildProcess& control_tcp = start("control_tcp", inHost("control", control_argv));
+  EXPECT_TRUE(waitForState(robot_tcp, "sim", "RUNNING", 20s)) << robot_tcp.log();
+  EXPECT_TRUE(waitForState(control_tcp, "estimator", "RUNNING", 20s)) << control_tcp.log() << robot_tcp.log();
+  std::string status;
+  EXPECT_EQ(testing::runCommand(inHost("supervisor", {binary("lcdr-launch"), "--status", "--lcm-url", tcpq,
+                                                      "--deployment", deploymentFile(), "--listen", "1.5"}),
+                                &status, 20s),
+            0);
+  std::printf("over tcpq:\n%s", status.c_str());
+  EXPECT_TRUE(std::regex_search(status, std::regex("\\nrobot +sim "))) << status;
+  EXPECT_TRUE(std::regex_search(status, std::regex("\\ncontrol +estimator "))) << status;
+  EXPECT_EQ(status.find("is silent"), std::string::npos) << status;
+  EXPECT_EQ(control_tcp.stop(10s), 0) << control_tcp.log();
+  EXPECT_EQ(robot_tcp.stop(10s), 0) << robot_tcp.log();
+}
+
+// No namespaces needed: the supervisor's exit codes are in --help, it reads a dds:-only file,
+// and it says "no bridge matched" when discovery finds none (DDS domain 196: nobody's).
+TEST(DdsSupervisor, ExitCodesInHelpDdsOnlyConfigAndNoBridgeMatched) {
+  std::string help;
+  EXPECT_EQ(testing::runCommand({binary("lcdr-dds-supervisor"), "--help"}, &help, 10s), 0);
+  EXPECT_NE(help.find("Exit codes:"), std::string::npos) << help;
+  for (const char* code : {"\n  0  ", "\n  1  ", "\n  2  ", "\n  3  ", "\n  4  "})
+    EXPECT_NE(help.find(code), std::string::npos) << code << "\n" << help;
+  std::string out;
+  const int code = testing::runCommand({binary("lcdr-dds-supervisor"), "--config", kSource + "/config/dds-supervisor.yaml",
+                                        "--domain", "196", "watch", "--match-timeout", "1", "--duration", "0.3"},
+                                       &out, 20s);
+  std::printf("%s", out.c_str());
+  EXPECT_EQ(code, 3);
+  EXPECT_NE(out.find("no bridge matched within 1.0 s (domain 196, interfaces 127.0.0.1, peers 127.0.0.1)"),
+            std::string::npos) << out;
 }
 
 }  // namespace

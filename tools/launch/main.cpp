@@ -214,14 +214,16 @@ int main(int argc, char** argv) {
     std::cout << describeDeployment(deployment) << std::flush;
     return 0;
   }
-  // The LCM URL against the deployment's hosts and this host's network, before anything starts.
+  // The LCM URL against the deployment's hosts and this host's network, before anything starts
+  // (not on a DDS-only host: it is not on the LCM bus).
   try {
-    UrlCheck check = checkUrlForHosts(deployment.lcm_url, deployment.host_count);
-    const UrlCheck route = checkMulticastRoute(deployment.lcm_url, deployment.host_count, deployment.host_interface);
-    check.errors.insert(check.errors.end(), route.errors.begin(), route.errors.end());
-    check.warnings.insert(check.warnings.end(), route.warnings.begin(), route.warnings.end());
-    for (const auto& problem : cableModelProblems(deployment, deployment.cable_model, settings.config_path))
-      check.errors.push_back(problem);
+    UrlCheck check;
+    if (deployment.on_lcm) {
+      check = checkUrlForHosts(deployment.lcm_url, deployment.host_count);
+      const UrlCheck route = checkMulticastRoute(deployment.lcm_url, deployment.host_count, deployment.host_interface);
+      check.errors.insert(check.errors.end(), route.errors.begin(), route.errors.end());
+      check.warnings.insert(check.warnings.end(), route.warnings.begin(), route.warnings.end());
+    }
     if (!deployment.host_name.empty()) {
       char own[256] = {};
       ::gethostname(own, sizeof own - 1);
@@ -234,6 +236,13 @@ int main(int argc, char** argv) {
       std::cerr << "lcdr-launch: nothing was started (--no-network-check starts anyway)\n";
       return 2;
     }
+    // The cable model is no network matter: a mismatch is always refused.
+    const auto cable = cableModelProblems(deployment, deployment.cable_model, settings.config_path);
+    for (const auto& problem : cable) std::cerr << "lcdr-launch: " << deployment.source << ": " << problem << "\n";
+    if (!cable.empty()) {
+      std::cerr << "lcdr-launch: nothing was started\n";
+      return 2;
+    }
   } catch (const ManifestError& e) {
     std::cerr << "lcdr-launch: " << e.what() << "\n";
     return 2;
@@ -243,9 +252,11 @@ int main(int argc, char** argv) {
   becomeChildSubreaper();
   Supervisor supervisor(deployment.processes, SupervisorOptions{deployment.stop_grace, STDOUT_FILENO});
   // Heartbeats of the deployment, before any process starts.
-  lcm::LCM lcm(deployment.lcm_url);
+  // A DDS-only host hears no HEARTBEAT: an in-process bus keeps the loop the same.
+  const std::string listen_url = deployment.on_lcm ? deployment.lcm_url : std::string("memq://");
+  lcm::LCM lcm(listen_url);
   if (!lcm.good()) {
-    std::cerr << "lcdr-launch: cannot use LCM on " << deployment.lcm_url << "\n";
+    std::cerr << "lcdr-launch: cannot use LCM on " << listen_url << "\n";
     return 1;
   }
   HeartbeatSink sink{[&](const lcdr::heartbeat_t& h) {

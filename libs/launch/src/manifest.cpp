@@ -430,6 +430,7 @@ Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& set
     d.host_interface = own.lcm ? own.interface : "";
     d.host_name = own.hostname;
     d.cable_model = hosts->cable_model;
+    d.on_lcm = own.lcm;
     for (const auto& h : hosts->hosts)
       if (h.lcm) d.host_names.push_back(h.hostname);
   }

@@ -1,6 +1,9 @@
 // Tests of lcdr-mission's logic without a process: argument parsing, the request it builds, the
 // wait's state machine.
 #include "lcdr/mission_cli/mission_cli.h"
+#include "lcdr/controller_status_t.hpp"
+#include "lcdr/control_mode_t.hpp"
+#include "lcdr/channels.h"
 
 #include <sstream>
 #include <string>
@@ -182,6 +185,55 @@ TEST(StatusWaiter, TimeoutsSayWhatWasMissing) {
   EXPECT_EQ(w.timedOut(5, "udpm://x").exit_code, kExitUsage);
   w.onStatus(status(5, planner_status_t::STATUS_ACCEPTED, 10));
   EXPECT_TRUE(contains(w.timedOut(5, "udpm://x").message, "nothing was heard about trajectory 10"));
+}
+
+TEST(ModeCommand, ParsesTheModeNames) {
+  EXPECT_EQ(parse({"mode", "track"}).options.mode, 2);
+  EXPECT_EQ(parse({"mode", "HOLD"}).options.mode, 1);
+  EXPECT_EQ(parse({"mode", "disable", "--timeout", "2"}).options.mode, 0);
+  EXPECT_EQ(parse({"circle"}).options.mode, -1);
+  const Parsed bad = parse({"mode", "fly"});
+  EXPECT_FALSE(bad.ok);
+  EXPECT_EQ(bad.exit_code, kExitUsage);
+  EXPECT_TRUE(contains(bad.err, "mode: expected hold, track or disable, got 'fly'")) << bad.err;
+}
+
+TEST(ModeWaiter, AcceptedWhenTheControllerIsInItRejectedWhenItStaysElsewhere) {
+  ModeWaiter w(5, controller_status_t::MODE_TRACK);
+  w.onStatus(controller_status_t::MODE_HOLD, "POSE_ESTIMATE stale", 0.05);   // not yet switched
+  EXPECT_FALSE(w.done());
+  w.onStatus(controller_status_t::MODE_TRACK, "CONTROL_MODE from mission-cli", 0.1);
+  ASSERT_TRUE(w.done());
+  EXPECT_EQ(w.outcome().exit_code, kExitAccepted);
+  EXPECT_TRUE(contains(w.outcome().message, "ACCEPTED mode request 5: controller in TRACK")) << w.outcome().message;
+  ModeWaiter r(6, controller_status_t::MODE_TRACK);
+  r.onStatus(controller_status_t::MODE_HOLD, "POSE_ESTIMATE stale", kModeConfirm_s + 0.01);
+  ASSERT_TRUE(r.done());
+  EXPECT_EQ(r.outcome().exit_code, kExitRejected);
+  EXPECT_TRUE(contains(r.outcome().message, "controller stays in HOLD: POSE_ESTIMATE stale")) << r.outcome().message;
+}
+
+// Over an in-process bus with a stand-in controller that takes every requested mode.
+TEST(ModeCommand, SendsControlModeAndWaitsForTheControllerThroughTheBridgesCheck) {
+  lcmio::Node node("mission-cli-test", "memq://");
+  controller_status_t status{};
+  int requested = -1;
+  node.subscribe<control_mode_t>(channels::CONTROL_MODE, [&](const control_mode_t& m) {
+    requested = m.mode;
+    status.mode = m.mode;
+    status.mode_reason = "CONTROL_MODE: " + m.reason;
+    node.publish(channels::CONTROLLER_STATUS, status);
+  });
+  const Outcome ok = sendModeAndWait(node, 17, controller_status_t::MODE_TRACK, 2.0);
+  EXPECT_EQ(ok.exit_code, kExitAccepted) << ok.message;
+  EXPECT_EQ(requested, controller_status_t::MODE_TRACK);
+  EXPECT_TRUE(contains(ok.message, "controller in TRACK")) << ok.message;
+  // The DDS bridge's own check refuses a request without id; nothing is sent.
+  requested = -1;
+  const Outcome refused = sendModeAndWait(node, 0, controller_status_t::MODE_HOLD, 0.5);
+  EXPECT_EQ(refused.exit_code, kExitUsage);
+  EXPECT_TRUE(contains(refused.message, "request_id missing")) << refused.message;
+  EXPECT_EQ(requested, -1);
 }
 
 }  // namespace

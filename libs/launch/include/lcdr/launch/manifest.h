@@ -123,6 +123,7 @@ struct Deployment {
   std::string host_name;                   // the host name the file gives this host
   std::vector<std::string> host_names;     // every LCM host's name (for --status)
   std::string cable_model;                 // the deployment file's cable_model ("" = not set)
+  bool on_lcm = true;                      // false: this host is DDS only (lcm: false), no LCM checks
 };
 
 /// The deployment file a manifest names, its path resolved (relative to the manifest's
