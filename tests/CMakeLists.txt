@@ -151,12 +151,19 @@ add_dependencies(lcdr-test-dds_bridge_process lcdr-launch lcdr-sim lcdr-estimato
 lcdr_add_test(multihost
   SOURCES multihost_test.cpp
   DEPS lcdr::test_support lcdr::runlog
-  TIMEOUT 240)
+  TIMEOUT 240
+  CASES
+    MultiHost.CircleAcrossHostsStatusChecksTcpqAndAStoppedEstimator
+    MultiHost.TwoPercentLossBetweenRobotAndControl
+    DdsSupervisor.ExitCodesInHelpDdsOnlyConfigAndNoBridgeMatched)
 target_compile_definitions(lcdr-test-multihost PRIVATE
   LCDR_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy"
   LCDR_LCM_LOGGER="${LCM_LOGGER_EXECUTABLE}"
   LCDR_JAVA="${Java_JAVA_EXECUTABLE}"
   LCDR_LCM_JAR="$<$<BOOL:${LCM_JAR}>:${LCM_JAR}>")
-set_tests_properties(multihost PROPERTIES RUN_SERIAL TRUE)
+set_tests_properties(
+  multihost.MultiHost.CircleAcrossHostsStatusChecksTcpqAndAStoppedEstimator
+  multihost.MultiHost.TwoPercentLossBetweenRobotAndControl
+  PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(lcdr-test-multihost lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
   lcdr-dds-bridge lcdr-dds-supervisor)

@@ -228,8 +228,16 @@ class MultiHost : public ::testing::Test {
       // recorder's bursts delay the estimator past rates.estimate_stale_ms.
       ChildProcess rec(realtime(argv), dir_.path() + "/" + name + "_logger.log");
       std::this_thread::sleep_for(500ms);
-      const bool ok = circle(role, domain);
+      bool ok = circle(role, domain);
       rec.stop(5s);
+      if (ok) {
+        // The platform followed: within a tenth of the paper circle's 0.1 m radius all along
+        // (a run whose actuators stayed braked after a HOLD leaves it at the start).
+        const runlog::Analysis a = runlog::analyzeLog(*log_path);
+        ok = a.metrics.steps > 0 && a.metrics.max_error_m < 0.01;
+        if (!ok) std::printf("%s: attempt %d: the platform did not follow the circle (max error %.4f m)\n", name.c_str(),
+                             attempt, a.metrics.max_error_m);
+      }
       if (ok) return true;
       std::printf("%s: attempt %d did not complete in TRACK (the controller latched HOLD or the mission did not "
                   "finish)%s\n", name.c_str(), attempt, attempt == 1 ? "; once more" : "");
@@ -238,6 +246,7 @@ class MultiHost : public ::testing::Test {
   }
 
   std::string logger() const { return LCDR_LCM_LOGGER; }
+  void scenario(bool with_loss);
 
   testing::TempDir dir_;
   std::string prefix_, group_, url_, ip_, chrt_;
@@ -246,10 +255,11 @@ class MultiHost : public ::testing::Test {
   std::vector<std::unique_ptr<ChildProcess>> children_;
 };
 
-TEST_F(MultiHost, CircleAcrossHostsLossStatusChecksAndAStoppedEstimator) {
+// Everything but the loss, or (with_loss) only the deployment and the circle under 2 % loss.
+void MultiHost::scenario(bool with_loss) {
   // ---- The reference: everything on this host.
   double single_rms = 0.0;
-  {
+  if (!with_loss) {
     const std::string url = testing::privateLcmUrl(kSlot);
     ChildProcess& launch = start("single", realtime({binary("lcdr-launch"), kDeploy + "/sim.yaml", "--lcm-url", url,
                                                      "--set", "SIM_MODE=realtime", "--set", "CABLE_MODEL=elastic",
@@ -267,7 +277,7 @@ TEST_F(MultiHost, CircleAcrossHostsLossStatusChecksAndAStoppedEstimator) {
   }
 
   // ---- The start-up checks, before anything runs across the hosts.
-  {
+  if (!with_loss) {
     std::string out;
     const int ttl0 = testing::runCommand(
         inHost("control", {"/bin/sh", "-c", "exec \"$@\" 2>&1", "sh", binary("lcdr-launch"), kDeploy + "/control.yaml",
@@ -311,7 +321,7 @@ TEST_F(MultiHost, CircleAcrossHostsLossStatusChecksAndAStoppedEstimator) {
   std::this_thread::sleep_for(1s);
 
   // --status from the control host: both hosts' processes, no conflict, no silent host.
-  {
+  if (!with_loss) {
     std::string status;
     EXPECT_EQ(testing::runCommand(inHost("control", {binary("lcdr-launch"), "--status", "--deployment",
                                                      deploymentFile(), "--listen", "1.5"}),
@@ -324,7 +334,7 @@ TEST_F(MultiHost, CircleAcrossHostsLossStatusChecksAndAStoppedEstimator) {
     EXPECT_EQ(status.find("is silent"), std::string::npos) << status;
   }
 
-  {
+  if (!with_loss) {
     std::string log;
     EXPECT_TRUE(recordedCircle("multi", "supervisor", kDomainMulti, ns("control"), url_, &log)) << control.log();
     const runlog::Analysis a = analyse(log, "robot + control");
@@ -335,7 +345,7 @@ TEST_F(MultiHost, CircleAcrossHostsLossStatusChecksAndAStoppedEstimator) {
   }
 
   // ---- 2 % random loss on the robot host's LAN interface, both directions.
-  {
+  if (with_loss) {
     std::string out;
     ASSERT_EQ(sh("ip netns exec " + ns("robot") +
                      " iptables -A INPUT -i eth0 -m statistic --mode random --probability 0.02 -j DROP && "
@@ -360,7 +370,7 @@ TEST_F(MultiHost, CircleAcrossHostsLossStatusChecksAndAStoppedEstimator) {
   }
 
   // ---- The estimator on control stops (SIGSTOP): control's launcher reports it, robot's does not.
-  {
+  if (!with_loss) {
     std::smatch m;
     const std::string log = control.log();
     ASSERT_TRUE(std::regex_search(log, m, std::regex("estimator \\(pid ([0-9]+)\\)"))) << log;
@@ -376,6 +386,7 @@ TEST_F(MultiHost, CircleAcrossHostsLossStatusChecksAndAStoppedEstimator) {
   EXPECT_EQ(robot.stop(10s), 0) << robot.log();
   std::printf("control's launcher:\n%s\nrobot's launcher:\n%s", control.log().c_str(), robot.log().c_str());
 
+  if (with_loss) return;
   // ---- Without multicast: LCM's TCP hub on control, tcpq:// for the control host's processes;
   // --status from the supervisor namespace, which has no multicast route. (Monitoring and tools
   // only: the 1 kHz loop does not keep up through the hub, docs/multihost.md.)
@@ -398,6 +409,10 @@ TEST_F(MultiHost, CircleAcrossHostsLossStatusChecksAndAStoppedEstimator) {
   EXPECT_TRUE(std::regex_search(status, std::regex("\\ncontrol +planner "))) << status;
   EXPECT_EQ(control_tcp.stop(10s), 0) << control_tcp.log();
 }
+
+TEST_F(MultiHost, CircleAcrossHostsStatusChecksTcpqAndAStoppedEstimator) { scenario(false); }
+
+TEST_F(MultiHost, TwoPercentLossBetweenRobotAndControl) { scenario(true); }
 
 // No namespaces needed: the supervisor's exit codes are in --help, it reads a dds:-only file,
 // and it says "no bridge matched" when discovery finds none (DDS domain 196: nobody's).
