@@ -2,6 +2,7 @@
 lcdr_add_library(launch
   SOURCES
     src/health.cpp
+    src/hosts.cpp
     src/manifest.cpp
     src/realtime.cpp
     src/record.cpp
@@ -11,6 +12,7 @@ lcdr_add_library(launch
     lcdr::lcmtypes
   PRIVATE_DEPS
     PkgConfig::LCM
+    lcdr::config
     Threads::Threads
     yaml-cpp)
 find_program(CHRT_EXECUTABLE chrt)   # util-linux: the recorder's real-time priority
@@ -22,6 +24,7 @@ target_compile_definitions(lcdr_launch PRIVATE LCDR_CHRT="${CHRT_EXECUTABLE}")
 # Manifest parsing, validation, expansion; the Supervisor in-process with /bin/sh children.
 lcdr_add_test(launch
   SOURCES
+    test/hosts_test.cpp
     test/manifest_test.cpp
     test/realtime_manifest_test.cpp
     test/supervisor_test.cpp
