@@ -28,6 +28,10 @@ find_package(benchmark REQUIRED)
 # Benchmark baseline only (SLSQP, the fmincon analogue). Debian ships the C and
 # the C++ flavours; either provides the C API we use.
 find_package(NLopt REQUIRED)
+# lcdr-viewer: JSON, and HTTP + WebSocket (websocketpp on standalone asio, header-only).
+find_package(nlohmann_json 3 REQUIRED)
+find_path(LCDR_WEBSOCKETPP_INCLUDE websocketpp/server.hpp REQUIRED)
+find_path(LCDR_ASIO_INCLUDE asio.hpp REQUIRED)
 if(TARGET NLopt::nlopt_cxx)
   set(LCDR_NLOPT_TARGET NLopt::nlopt_cxx)
 else()

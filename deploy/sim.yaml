@@ -6,7 +6,8 @@
 #   build/bin/lcdr-launch deploy/sim.yaml --set DURATION=20         # ends when the sim does
 #   LCM_DEFAULT_URL="udpm://239.255.76.67:7701?ttl=0" build/bin/lcdr-launch deploy/sim.yaml
 #   build/bin/lcdr-launch deploy/sim.yaml --set DDS_DOMAIN=5             # the DDS bridge on domain 5
-description: LCDR in simulation (lcdr-sim + estimator + controller + planner + DDS bridge)
+#   build/bin/lcdr-launch deploy/sim.yaml --set VIEWER_PORT=8076         # the 3D view on http://127.0.0.1:8076/
+description: LCDR in simulation (lcdr-sim + estimator + controller + planner + DDS bridge + viewer)
 
 # Loopback multicast, ttl=0: nothing leaves the host. $LCM_DEFAULT_URL or --lcm-url
 # override it, so that two deployments can run side by side.
@@ -19,6 +20,7 @@ defaults:
   DURATION: "0"             # sim time [s]; 0 = until stopped; otherwise the sim's exit ends the run
   START_POS: "0,0,-0.4"     # initial platform position X,Y,Z [m] in {O}
   DDS_DOMAIN: "0"           # DDS domain of the bridge (loopback only, config dds:)
+  VIEWER_PORT: "0"          # lcdr-viewer's port on 127.0.0.1; 0 = a free one (printed: "serving http://...")
 
 processes:
   - name: sim
@@ -46,5 +48,12 @@ processes:
     # The door to external supervisors (DDS, loopback only by default). Not required: the
     # control chain runs on without it.
     command: [lcdr-dds-bridge, --config, "${LCDR_CONFIG}", --domain, "${DDS_DOMAIN}"]
+    required: false
+    restart: on-failure
+  - name: viewer
+    # The live 3D view in a browser (read-only, loopback only). Not required: the chain runs on
+    # without it. Port 0 by default so that deployments side by side (tests, lcdr-run) never
+    # collide; the launcher's output names the address.
+    command: [lcdr-viewer, --config, "${LCDR_CONFIG}", --port, "${VIEWER_PORT}"]
     required: false
     restart: on-failure

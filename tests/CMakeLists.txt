@@ -14,6 +14,7 @@
 #   70..79  DDS bridge (tests/dds_bridge_test.cpp: 70, 71, 72; DDS domains 170..179)
 #   80..89  hardware-in-the-loop tests (tests/hil_test.cpp: 80, 81 circle HIL vs sim, 82 drive fault, 83 watchdog, 84 argument errors)
 #   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92), systemd units (tests/systemd_units_test.cpp: 93)
+#   95..97  lcdr-viewer (tests/viewer_test.cpp: 95 circle in chromium, 96 log playback, 97 operator control)
 
 add_subdirectory(support)
 
@@ -143,3 +144,20 @@ lcdr_add_test(dds_bridge_process
     DdsBridge.Security)
 add_dependencies(lcdr-test-dds_bridge_process lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
   lcdr-dds-bridge lcdr-dds-supervisor)
+
+# lcdr-viewer end to end: deploy/sim.yaml with the page in headless chromium (puppeteer-core),
+# bad input, log playback, operator control (slots 95..97, DDS domain 195).
+lcdr_add_test(viewer_process
+  SOURCES viewer_test.cpp
+  DEPS lcdr::test_support lcdr::lcmtypes PkgConfig::LCM nlohmann_json::nlohmann_json Eigen3::Eigen
+  TIMEOUT 300
+  CASES
+    Viewer.CircleInHeadlessChromiumAgainstSimYaml
+    Viewer.LogPlaybackPauseAndSeek
+    Viewer.OperatorHoldOnlyWhenEnabled
+    Viewer.BadArgumentsAreUsageErrors)
+target_include_directories(lcdr-test-viewer_process PRIVATE ${PROJECT_SOURCE_DIR}/libs/viewer/test)
+add_dependencies(lcdr-test-viewer_process lcdr-viewer lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
+  lcdr-mission lcdr-dds-bridge)
+# A realtime deployment and a browser with a software renderer load both cores: alone.
+set_tests_properties(viewer_process.Viewer.CircleInHeadlessChromiumAgainstSimYaml PROPERTIES RUN_SERIAL TRUE)

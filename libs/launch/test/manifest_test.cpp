@@ -279,7 +279,7 @@ TEST(Deployment, SimManifestWithItsDefaults) {
   const Manifest m = loadManifest(std::string(LCDR_DEPLOY_DIR) + "/sim.yaml");
   const Deployment d = resolveDeployment(m, settings());
   EXPECT_EQ(d.lcm_url, "udpm://239.255.76.67:7667?ttl=0");
-  ASSERT_EQ(d.processes.size(), 5u);
+  ASSERT_EQ(d.processes.size(), 6u);
   EXPECT_EQ(d.processes[0].name, "sim");
   EXPECT_EQ(d.processes[0].argv,
             (std::vector<std::string>{"/opt/lcdr/bin/lcdr-sim", "--mode", "lockstep", "--cable-model", "ideal",
@@ -303,6 +303,12 @@ TEST(Deployment, SimManifestWithItsDefaults) {
   EXPECT_FALSE(bridge.required);
   EXPECT_EQ(bridge.argv, (std::vector<std::string>{"/opt/lcdr/bin/lcdr-dds-bridge", "--config", "/etc/lcdr.yaml",
                                                    "--domain", "0"}));
+  // The viewer, not required, on a free port.
+  const ProcessSpec& viewer = d.processes[5];
+  EXPECT_EQ(viewer.name, "viewer");
+  EXPECT_FALSE(viewer.required);
+  EXPECT_EQ(viewer.argv, (std::vector<std::string>{"/opt/lcdr/bin/lcdr-viewer", "--config", "/etc/lcdr.yaml",
+                                                   "--port", "0"}));
 }
 
 TEST(Deployment, SimManifestOverridden) {

@@ -92,6 +92,7 @@ std::string markdown(const runlog::Analysis& a, const std::vector<std::string>& 
     o << "; metrics window " << fmt("%.3f", *a.window_start_utime * 1e-6) << " s to "
       << fmt("%.3f", *a.window_end_utime * 1e-6) << " s of sim time";
   o << ".\n\n";
+  o << "3D view of the run, with play, pause, speed and scrub: `lcdr-viewer --log " << a.log_path << "`\n\n";
   for (const auto& n : a.notes) o << "- " << n << "\n";
   o << "\n## Metrics\n\n| metric | value |\n|---|---|\n";
   o << "| steps in the window | " << m.steps << " (incomplete: " << m.incomplete_steps << ") |\n";
