@@ -150,13 +150,22 @@ add_dependencies(lcdr-test-dds_bridge_process lcdr-launch lcdr-sim lcdr-estimato
 lcdr_add_test(viewer_process
   SOURCES viewer_test.cpp
   DEPS lcdr::test_support lcdr::lcmtypes PkgConfig::LCM nlohmann_json::nlohmann_json Eigen3::Eigen
-  TIMEOUT 300
+  TIMEOUT 420
   CASES
     Viewer.CircleInHeadlessChromiumAgainstSimYaml
     Viewer.LogPlaybackPauseAndSeek
     Viewer.OperatorHoldOnlyWhenEnabled
     Viewer.BadArgumentsAreUsageErrors)
 target_include_directories(lcdr-test-viewer_process PRIVATE ${PROJECT_SOURCE_DIR}/libs/viewer/test)
+find_program(LCDR_NODE_EXECUTABLE node)
+find_program(LCDR_CHROMIUM_EXECUTABLE chromium)
+foreach(_v LCDR_NODE_EXECUTABLE LCDR_CHROMIUM_EXECUTABLE)
+  if(NOT ${_v})
+    set(${_v} "")
+  endif()
+endforeach()
+target_compile_definitions(lcdr-test-viewer_process PRIVATE
+  LCDR_NODE="${LCDR_NODE_EXECUTABLE}" LCDR_CHROMIUM="${LCDR_CHROMIUM_EXECUTABLE}")
 add_dependencies(lcdr-test-viewer_process lcdr-viewer lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
   lcdr-mission lcdr-dds-bridge)
 # A realtime deployment and a browser with a software renderer load both cores: alone.

@@ -316,7 +316,7 @@ function rate() {
 // ---- test hook: what the page shows ---------------------------------------------------------
 function writeTestState() {
   const s = {
-    frames, fullFrames, errors, rate_hz: rate(), pathPoints, trailPoints: history.length, events: events.length,
+    now_ms: performance.now(), frames, fullFrames, errors, rate_hz: rate(), pathPoints, trailPoints: history.length, events: events.length,
     mode: last && last.controller ? last.controller.mode : null,
     estimate_shown: estimate.visible ? [estimate.position.x, estimate.position.y, estimate.position.z] : null,
     estimate_sensor_utime: last && last.estimate ? last.estimate.sensor_utime : null,
@@ -345,6 +345,7 @@ function connect() {
       arrivals.push(now);
       while (arrivals.length > 2 && now - arrivals[0] > 2000) arrivals.shift();
       applyFrame(f);
+      dirty = true;
       writeTestState();
     } else if (f.type === 'ack' || f.type === 'error') {
       $('ack').textContent = f.type === 'ack' ? `${f.cmd} ${f.result} ${f.reason || ''}` : `error: ${f.reason}`;
@@ -371,13 +372,21 @@ function resize() {
   camera.aspect = w / Math.max(1, h);
   camera.updateProjectionMatrix();
 }
-window.addEventListener('resize', resize);
+window.addEventListener('resize', () => { resize(); dirty = true; });
 resize();
-function animate() {
+// Draws only when something changed (a frame arrived, the view was moved), at most ~30 times a
+// second: the page must stay light on an operator's machine (and on a software renderer).
+let dirty = true;
+let lastDraw = 0;
+controls.addEventListener('change', () => { dirty = true; });
+function animate(now) {
   requestAnimationFrame(animate);
   controls.update();
+  if (!dirty || now - lastDraw < 30) return;
+  dirty = false;
+  lastDraw = now;
   renderer.render(scene, camera);
   drawPlots();
 }
-animate();
+requestAnimationFrame(animate);
 connect();

@@ -24,8 +24,8 @@ const browser = await puppeteer.launch({
   headless: true,
   // Root in CI: no sandbox. WebGL on the CPU (SwiftShader): there is no GPU.
   args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist',
-         '--window-size=1400,900', '--no-first-run', '--disable-extensions'],
-  defaultViewport: { width: 1400, height: 900 },
+         '--window-size=1280,800', '--no-first-run', '--disable-extensions'],
+  defaultViewport: { width: 1280, height: 800, deviceScaleFactor: 1 },
 });
 let code = 0;
 try {
@@ -33,11 +33,13 @@ try {
   page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
   page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
   page.on('requestfailed', (r) => consoleErrors.push(`requestfailed: ${r.url()} ${r.failure() && r.failure().errorText}`));
-  await page.goto(url, { waitUntil: 'load', timeout: 20000 });
+  await page.goto(url, { waitUntil: 'load', timeout: 90000 });
   await page.waitForFunction(() => {
     const t = document.getElementById('lcdr-test').textContent;
     return t && JSON.parse(t).frames > 0;
-  }, { timeout: 15000 });
+  }, { timeout: 60000 });
+  // The caller waits for this line (e.g. to start a mission while the page watches).
+  process.stderr.write('e2e: page ready\n');
   const t0 = Date.now();
   while (Date.now() - t0 < seconds * 1000) {
     await new Promise((r) => setTimeout(r, 500));
