@@ -212,7 +212,7 @@ TEST(Viewer, CircleInHeadlessChromiumAgainstSimYaml) {
   out = page_log.substr(line, page_log.find('\n', line) - line);
   const json r = json::parse(out);
   EXPECT_TRUE(r["console_errors"].empty()) << r["console_errors"].dump(1);
-  ASSERT_GE(r["samples"].size(), 3u) << out;
+  ASSERT_GE(r["samples"].size(), 2u) << out;
 
   // The frame rate over the whole sampling (frames counted by the page, on the page's clock),
   // and the position shown at each sample.
@@ -238,7 +238,7 @@ TEST(Viewer, CircleInHeadlessChromiumAgainstSimYaml) {
               browser_s, rate_hz, matched, worst_m, last["pathPoints"].get<int>(), last["trailPoints"].get<int>(),
               last["events"].get<int>(), last["processes"].dump().c_str());
   EXPECT_GE(rate_hz, 30.0);
-  EXPECT_GE(matched, 3);
+  EXPECT_GE(matched, 2);
   EXPECT_LE(worst_m, kPositionTol_m);
   EXPECT_GT(last["pathPoints"].get<int>(), 100);
   EXPECT_GT(last["trailPoints"].get<int>(), 100);

@@ -133,7 +133,9 @@ std::string parseClientMessage(const std::string& text, ClientMessage& out) {
 
 Feed::Feed(SceneState& scene, lcmio::Node& node)
     : scene_(scene), node_(node), decode_errors_(node.counters()["decode_errors"]), rejected_(node.counters()["rejected_msgs"]) {
-  for (const std::string& c : channels()) node_.counters()["rx_" + c];
+  for (const std::string& c : channels()) {
+    counters_[c] = ChannelCounters{&node_.counters()["rx_" + c], &node_.counters()["rejected_" + c]};
+  }
 }
 
 const std::vector<std::string>& Feed::channels() {
@@ -177,10 +179,11 @@ void Feed::dispatch(const std::string& channel, const void* data, int size, std:
     node_.setError("could not decode a message on " + channel);
     return;
   }
-  ++node_.counters()["rx_" + channel];
+  const ChannelCounters& c = counters_.find(channel)->second;   // every channel dispatched has its entry
+  ++*c.rx;
   if (!error.empty()) {
     ++rejected_;
-    ++node_.counters()["rejected_" + channel];
+    ++*c.rejected;
     node_.setError(channel + " rejected: " + error);
   }
 }

@@ -250,7 +250,9 @@ TEST(Scene, ALateClientGetsTheWholeSceneAndAnEarlyOneEveryDroppedSample) {
   early_rows += json::parse(s.frameJson(early, 0))["history"].size();
   for (int k = 0; k < 1000; ++k) {   // 1 s at 1 kHz: 100 history samples
     ASSERT_EQ(s.onPoseEstimate(pose(1000 * k, 1e-4 * k, 0, -0.4), k), "");
-    if (k == 500) ASSERT_EQ(s.onControllerStatus(status(1000 * k, controller_status_t::MODE_HOLD, "operator"), k), "");
+    if (k == 500) {
+      ASSERT_EQ(s.onControllerStatus(status(1000 * k, controller_status_t::MODE_HOLD, "operator"), k), "");
+    }
     // The early client takes a frame only every 137 ms (the server dropped the others).
     if (k % 137 == 0) early_rows += json::parse(s.frameJson(early, k))["history"].size();
   }

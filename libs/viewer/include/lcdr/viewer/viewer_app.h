@@ -31,6 +31,7 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -90,10 +91,17 @@ class Feed {
   void dispatch(const std::string& channel, const void* data, int size, std::int64_t rx_us);
 
  private:
+  struct ChannelCounters {
+    std::int64_t* rx = nullptr;
+    std::int64_t* rejected = nullptr;
+  };
+
   SceneState& scene_;
   lcmio::Node& node_;
   std::int64_t& decode_errors_;
   std::int64_t& rejected_;
+  /// Looked up once, not per message (thousands of messages a second in a lockstep run).
+  std::map<std::string, ChannelCounters, std::less<>> counters_;
 };
 
 /// Plays an LCM log into a Feed on the log's own clock (its event time stamps).
