@@ -229,6 +229,10 @@ function updatePanel(f) {
     $('player').hidden = false;
     $('play').textContent = app.log.playing ? 'pause' : 'play';
     if (!scrubbing) $('scrub').value = String(Math.round(1000 * app.log.position_s / Math.max(1e-9, app.log.duration_s)));
+    if (document.activeElement !== $('speed') && Number($('speed').value) !== app.log.speed) {
+      const match = [...$('speed').options].find((o) => Number(o.value) === app.log.speed);
+      if (match) $('speed').value = match.value;
+    }
     $('ppos').textContent = `${app.log.position_s.toFixed(1)} / ${app.log.duration_s.toFixed(1)} s x${app.log.speed}`;
   }
 }
