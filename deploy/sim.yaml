@@ -6,7 +6,8 @@
 #   build/bin/lcdr-launch deploy/sim.yaml --set DURATION=20         # ends when the sim does
 #   LCM_DEFAULT_URL="udpm://239.255.76.67:7701?ttl=0" build/bin/lcdr-launch deploy/sim.yaml
 #   build/bin/lcdr-launch deploy/sim.yaml --set DDS_DOMAIN=5             # the DDS bridge on domain 5
-description: LCDR in simulation (lcdr-sim + estimator + controller + planner + DDS bridge)
+#   build/bin/lcdr-launch deploy/sim.yaml --set VIEWER_PORT=8076         # the 3D view on http://127.0.0.1:8076/
+description: LCDR in simulation (lcdr-sim + estimator + controller + planner + DDS bridge + viewer)
 
 # Loopback multicast, ttl=0: nothing leaves the host. $LCM_DEFAULT_URL or --lcm-url
 # override it, so that two deployments can run side by side.
@@ -22,6 +23,7 @@ defaults:
   LOOP_POLICY: other        # the loop's scheduling: fifo for SIM_MODE=realtime; other in lockstep,
                             # where the loop runs flat out and SCHED_FIFO makes it a CPU hog
                             # (the kernel's RT throttling then stalled it for > 1 s: deploy/README.md)
+  VIEWER_PORT: "0"          # lcdr-viewer's port on 127.0.0.1; 0 = a free one (printed: "serving http://...")
 
 # Real-time settings (deploy/README.md, "Real-time settings", with the measurements behind
 # them): the loop (sim -> estimator -> controller -> sim) on CPU 1 with its memory locked,
@@ -65,4 +67,11 @@ processes:
     command: [lcdr-dds-bridge, --config, "${LCDR_CONFIG}", --domain, "${DDS_DOMAIN}"]
     required: false
     realtime: {policy: other, cpus: [0]}
+    restart: on-failure
+  - name: viewer
+    # The live 3D view in a browser (read-only, loopback only). Not required: the chain runs on
+    # without it. Port 0 by default so that deployments side by side (tests, lcdr-run) never
+    # collide; the launcher's output names the address.
+    command: [lcdr-viewer, --config, "${LCDR_CONFIG}", --port, "${VIEWER_PORT}"]
+    required: false
     restart: on-failure

@@ -15,6 +15,7 @@
 #   80..89  hardware-in-the-loop tests (tests/hil_test.cpp: 80, 81 circle HIL vs sim, 82 drive fault, 83 watchdog, 84 argument errors)
 #   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92), systemd units (tests/systemd_units_test.cpp: 93)
 #   95      lcdr-bench-latency smoke test (tools/bench/CMakeLists.txt)
+#   96..98  lcdr-viewer (tests/viewer_test.cpp: 96 circle in chromium, 97 log playback, 98 operator control)
 
 add_subdirectory(support)
 
@@ -170,3 +171,28 @@ set_tests_properties(
   PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(lcdr-test-multihost lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
   lcdr-dds-bridge lcdr-dds-supervisor)
+# lcdr-viewer end to end: deploy/sim.yaml with the page in headless chromium (puppeteer-core),
+# bad input, log playback, operator control (slots 96..98, DDS domain 197).
+lcdr_add_test(viewer_process
+  SOURCES viewer_test.cpp
+  DEPS lcdr::test_support lcdr::lcmtypes PkgConfig::LCM nlohmann_json::nlohmann_json Eigen3::Eigen
+  TIMEOUT 420
+  CASES
+    Viewer.CircleInHeadlessChromiumAgainstSimYaml
+    Viewer.LogPlaybackPauseAndSeek
+    Viewer.OperatorHoldOnlyWhenEnabled
+    Viewer.BadArgumentsAreUsageErrors)
+target_include_directories(lcdr-test-viewer_process PRIVATE ${PROJECT_SOURCE_DIR}/libs/viewer/test)
+find_program(LCDR_NODE_EXECUTABLE node)
+find_program(LCDR_CHROMIUM_EXECUTABLE chromium)
+foreach(_v LCDR_NODE_EXECUTABLE LCDR_CHROMIUM_EXECUTABLE)
+  if(NOT ${_v})
+    set(${_v} "")
+  endif()
+endforeach()
+target_compile_definitions(lcdr-test-viewer_process PRIVATE
+  LCDR_NODE="${LCDR_NODE_EXECUTABLE}" LCDR_CHROMIUM="${LCDR_CHROMIUM_EXECUTABLE}")
+add_dependencies(lcdr-test-viewer_process lcdr-viewer lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
+  lcdr-mission lcdr-dds-bridge)
+# A realtime deployment and a browser with a software renderer load both cores: alone.
+set_tests_properties(viewer_process.Viewer.CircleInHeadlessChromiumAgainstSimYaml PROPERTIES RUN_SERIAL TRUE)

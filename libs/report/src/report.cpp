@@ -142,6 +142,7 @@ std::string markdown(const runlog::Analysis& a, const std::vector<std::string>& 
   o << "Tracking error: SIM\\_TRUTH against the mission's path (TRAJECTORY " << m.mission_trajectory_id
     << " as the planner accepted it), bound " << fmt("%.3f", m.path_bound_m * 1e3) << " mm; slack below "
     << fmt("%g", m.slack_threshold_n) << " N.\n\n";
+  o << "3D view of the run, with play, pause, speed and scrub: `lcdr-viewer --log " << markdownText(a.log_path) << "`\n\n";
   for (const auto& n : a.notes) o << "- " << markdownText(n) << "\n";
   o << "\n## Metrics\n\n| metric | value |\n|---|---|\n";
   o << "| mission completed | " << (m.mission_completed ? "yes" : "**no**") << " |\n";
