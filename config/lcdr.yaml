@@ -79,6 +79,10 @@ control:
   fallback_max_s: 2.0                 # covers an estimator restart (back-off + start-up)
   extrapolate_max_ms: 20.0
   max_setpoint_jump_m: 0.01           # a resume never jumps: a new path must start at the setpoint
+  # The actuator layer applies the command for sample k over step k+1 -> k+2 (libs/actuator):
+  # the controller acts for the middle of that interval, 1.5 control periods after the sample
+  # (feedback predicted, the trajectory sampled that much ahead). 0 = no compensation.
+  actuation_delay_ms: 1.5
 
 rates:
   control_rate_hz: 1000.0             # CABLE_STATE / CABLE_CMD rate

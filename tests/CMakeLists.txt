@@ -6,7 +6,7 @@
 #   10..19  estimator process tests (libs/estimation/test/)
 #   20..29  planner process tests (libs/planning/test/: 20, 21; tools/mission/test/: 25, 26)
 #   30..39  controller process tests (libs/control/test/)
-#   40..59  end-to-end tests (tests/; e2e_scenarios_test.cpp: 40..45)
+#   40..59  end-to-end tests (tests/; e2e_scenarios_test.cpp: 40..45; faults_test.cpp: 46..49, 57)
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   52, 56  record, replay, report (tests/operations_test.cpp)
 #   53..55  lcdr-launch supervision of a real deployment (tests/supervision_test.cpp)
@@ -196,3 +196,22 @@ add_dependencies(lcdr-test-viewer_process lcdr-viewer lcdr-launch lcdr-sim lcdr-
   lcdr-mission lcdr-dds-bridge)
 # A realtime deployment and a browser with a software renderer load both cores: alone.
 set_tests_properties(viewer_process.Viewer.CircleInHeadlessChromiumAgainstSimYaml PROPERTIES RUN_SERIAL TRUE)
+
+# Faults and hostile input end to end (slots 46..49, 57): a flood of hostile datagrams during the
+# circle (lockstep), the estimator stopped and killed, the controller killed (real time: alone).
+lcdr_add_test(faults
+  SOURCES faults_test.cpp
+  DEPS lcdr::test_support lcdr::lcmtypes lcdr::contract lcdr::config PkgConfig::LCM Eigen3::Eigen
+  TIMEOUT 600
+  CASES
+    Faults.AFloodOfHostileDatagramsChangesNothing
+    Faults.EstimatorStoppedFor200msMidCircleIsRiddenThrough
+    Faults.EstimatorKilledMidCircleIsRestartedAndRiddenThrough
+    Faults.ControllerKilledMidCircleTheRobotStopsTautAndRunsOn)
+set_tests_properties(
+  faults.Faults.EstimatorStoppedFor200msMidCircleIsRiddenThrough
+  faults.Faults.EstimatorKilledMidCircleIsRestartedAndRiddenThrough
+  faults.Faults.ControllerKilledMidCircleTheRobotStopsTautAndRunsOn
+  PROPERTIES RUN_SERIAL TRUE)
+add_dependencies(lcdr-test-faults lcdr-run lcdr-fuzz lcdr-launch lcdr-record lcdr-sim lcdr-estimator lcdr-controller
+  lcdr-planner lcdr-dds-bridge lcdr-viewer)

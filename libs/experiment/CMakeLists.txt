@@ -11,6 +11,7 @@ lcdr_add_library(experiment
     lcdr::report
   PRIVATE_DEPS
     lcdr::config
+    lcdr::contract
     lcdr::launch
     lcdr::lcmio)
 target_compile_definitions(lcdr_experiment PRIVATE

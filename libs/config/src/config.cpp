@@ -328,6 +328,8 @@ ControlConfig parseControl(MapReader& r) {
   c.fallback_max_s = r.positive("fallback_max_s");
   c.extrapolate_max_ms = r.positive("extrapolate_max_ms");
   c.max_setpoint_jump_m = r.positive("max_setpoint_jump_m");
+  c.actuation_delay_ms = r.number(
+      "actuation_delay_ms", [](double v) { return v >= 0.0 && v <= 10.0; }, "in [0, 10]");
   return c;
 }
 

@@ -34,7 +34,8 @@ const char* toString(Feedback feedback) {
 Controller::Controller(const config::LcdrConfig& config)
     : config_(config),
       model_(config.robot),
-      solver_(model_.numCables(), config.limits.t_min_n, config.limits.t_max_n) {
+      solver_(model_.numCables(), config.limits.t_min_n, config.limits.t_max_n),
+      delay_us_(static_cast<std::int64_t>(std::llround(config.control.actuation_delay_ms * 1e3))) {
   const int m = model_.numCables(), n_w = model_.numWinches();
   W_.resize(6, m);
   t_.setZero(m);
@@ -55,7 +56,7 @@ std::string Controller::setTrajectory(const trajectory::PiecewisePolynomial& tra
   if (mode_ == Mode::kDisabled) return "trajectory " + std::to_string(id) + " refused: controller DISABLED";
   if (have_good_ && !hold_pending_) {
     // A resume never jumps: the new path must pass through the current setpoint now.
-    const trajectory::Sample now = trajectory.evaluate((last_utime_ - start_utime) * 1e-6);
+    const trajectory::Sample now = trajectory.evaluate((last_utime_ + delay_us_ - start_utime) * 1e-6);
     const double jump = (now.p_OM - setpoint_.p_OM).norm();
     if (jump > config_.control.max_setpoint_jump_m) {
       char buf[160];
@@ -118,7 +119,7 @@ void Controller::stop(const std::string& reason, bool fault) {
     return;
   }
   reference_ = trajectory::PiecewisePolynomial::stopFrom(setpoint_, config_.limits.max_accel_mps2);
-  reference_start_utime_ = last_utime_;
+  reference_start_utime_ = last_utime_ + delay_us_;   // setpoint_ is the reference at that time
 }
 
 trajectory::Sample Controller::referenceAt(std::int64_t utime) const {
@@ -181,6 +182,7 @@ const Output& Controller::step(const Estimate& estimate) {
     out_.min_tension_n = out_.max_tension_n = 0.0;
     out_.error.setZero();
     out_.p_desired = p;
+    out_.a_command.setZero();
     setpoint_ = trajectory::Sample{};
     setpoint_.p_OM = p;
     integrator_.setZero();
@@ -193,9 +195,19 @@ const Output& Controller::step(const Estimate& estimate) {
     hold_pending_ = false;
   }
 
-  // Desired state: the reference (the mission's trajectory, or a stop) at the sensor time,
-  // or the setpoint at rest.
-  const trajectory::Sample desired = referenceAt(estimate.sensor_utime);
+  // The command acts actuation_delay_ms after the sample (the actuator layer's fixed timing):
+  // predict the state to then with the last commanded acceleration, and take the reference
+  // there, so the known delay does not eat into the loop's phase margin.
+  const double d = config_.control.actuation_delay_ms * 1e-3;
+  const std::int64_t act_utime = estimate.sensor_utime + delay_us_;
+  if (valid && d > 0.0) {
+    p = p + v * d + 0.5 * out_.a_command * d * d;
+    v = v + out_.a_command * d;
+  }
+
+  // Desired state: the reference (the mission's trajectory, or a stop) at the time the command
+  // acts, or the setpoint at rest.
+  const trajectory::Sample desired = referenceAt(act_utime);
   setpoint_ = desired;
   if (reference_) feedforward(desired);
 

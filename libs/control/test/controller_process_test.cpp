@@ -136,8 +136,12 @@ TEST_F(ControllerProcess, AnswersEachEstimateAndTracksATrajectory) {
   ASSERT_FALSE(rx_.status.empty());
   const controller_status_t& st = rx_.status.back();
   EXPECT_EQ(st.trajectory_id, 5);
-  EXPECT_NEAR(st.desired_position_m[0], -0.025, 1e-12);   // half way at tau = 0.5 s
-  EXPECT_NEAR(st.tracking_error_m[0], -0.025, 1e-12);
+  // The setpoint is taken where the command acts: control.actuation_delay_ms after the sample
+  // (half way at tau = 0.5 s without it).
+  const double tau = 0.5 + config::loadConfig(LCDR_DEFAULT_CONFIG).control.actuation_delay_ms * 1e-3;
+  const double x_d = -0.05 * (10 * std::pow(tau, 3) - 15 * std::pow(tau, 4) + 6 * std::pow(tau, 5));
+  EXPECT_NEAR(st.desired_position_m[0], x_d, 1e-12);
+  EXPECT_NEAR(st.tracking_error_m[0], x_d, 1e-9);   // the platform at rest at x = 0
 
   // An operator HOLD sticks: the planner's 1 Hz re-send of the same trajectory does not
   // put the controller back into TRACK.

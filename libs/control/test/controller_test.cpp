@@ -13,7 +13,12 @@ namespace {
 
 const Eigen::Vector3d kStart(0.0, 0.0, -0.4);
 
-config::LcdrConfig loadDefault() { return config::loadConfig(LCDR_DEFAULT_CONFIG); }
+// These loops apply each command at once (no actuator timing): nothing to compensate.
+config::LcdrConfig loadDefault() {
+  config::LcdrConfig c = config::loadConfig(LCDR_DEFAULT_CONFIG);
+  c.control.actuation_delay_ms = 0.0;
+  return c;
+}
 
 trajectory::PiecewisePolynomial paperCircle() {
   const trajectory::CircleTrajectory circle = trajectory::paperCircle();

@@ -22,14 +22,6 @@ std::string num(double v) {
 
 Eigen::Vector3d vec(const double (&a)[3]) { return {a[0], a[1], a[2]}; }
 
-const char* modeName(int mode) {
-  switch (mode) {
-    case control_mode_t::MODE_DISABLED: return "DISABLED";
-    case control_mode_t::MODE_HOLD: return "HOLD";
-    case control_mode_t::MODE_TRACK: return "TRACK";
-  }
-  return "unknown";
-}
 
 }  // namespace
 

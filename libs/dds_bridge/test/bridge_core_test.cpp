@@ -51,7 +51,8 @@ class BridgeCoreTest : public ::testing::Test {
     m.position_m[0] = x;
     m.position_m[1] = y;
     m.position_m[2] = z;
-    m.num_winches = 0;
+    m.num_winches = 6;
+    m.residual_m.assign(6, 0.0);
     m.health = pose_estimate_t::HEALTH_OK;
     m.excluded_winch = -1;
     node_.lcm().publish(channels::POSE_ESTIMATE, &m);
@@ -62,6 +63,7 @@ class BridgeCoreTest : public ::testing::Test {
     controller_status_t m{};
     m.mode = mode;
     m.mode_reason = reason;
+    m.desired_position_m[2] = m.estimated_position_m[2] = -0.4;
     m.min_tension_n = 20.0;
     m.max_tension_n = 40.0;
     node_.lcm().publish(channels::CONTROLLER_STATUS, &m);

@@ -157,7 +157,7 @@ TEST_F(EstimatorProcessTest, AnswersEveryCableStateWithItsSensorTime) {
   EXPECT_EQ(est->stop(), 0) << est->log();
 }
 
-TEST_F(EstimatorProcessTest, BadCableStatesAreRejectedCountedAndSurvived) {
+TEST_F(EstimatorProcessTest, BadReadingsExcludeTheirWinchMalformedSamplesAreRejected) {
   const std::string url = testing::privateLcmUrl(kBadMessages);
   Recorder rec;
   auto node = listen(url, rec);
@@ -179,6 +179,8 @@ TEST_F(EstimatorProcessTest, BadCableStatesAreRejectedCountedAndSurvived) {
   cable_state_t inf_tension = good;
   inf_tension.utime = 4000;
   inf_tension.tension_n[0] = std::numeric_limits<double>::infinity();
+  cable_state_t first = good;
+  node->publish(channels::CABLE_STATE, first);
   node->publish(channels::CABLE_STATE, nan_length);
   node->publish(channels::CABLE_STATE, wrong_size);
   node->publish(channels::CABLE_STATE, inf_tension);
@@ -189,12 +191,21 @@ TEST_F(EstimatorProcessTest, BadCableStatesAreRejectedCountedAndSurvived) {
   after.utime = 5000;
   node->publish(channels::CABLE_STATE, after);
 
-  ASSERT_TRUE(pump(*node, [&] { return !rec.estimates.empty(); })) << est->log();
+  // One policy for a bad reading: its winch is excluded (DEGRADED), the sample answered; only
+  // the malformed sample is rejected.
+  ASSERT_TRUE(pump(*node, [&] { return rec.estimates.size() >= 4; })) << est->log();
   ASSERT_TRUE(pump(*node, [&] {
-    return counter(rec.beats.back(), "rejected_msgs") == 3 && counter(rec.beats.back(), "estimates") == 1;
+    return counter(rec.beats.back(), "rejected_msgs") == 1 && counter(rec.beats.back(), "estimates") == 4;
   })) << "rejected_msgs " << counter(rec.beats.back(), "rejected_msgs") << "; log:\n" << est->log();
-  ASSERT_EQ(rec.estimates.size(), 1u);   // only the good one is answered
-  EXPECT_EQ(rec.estimates[0].sensor_utime, 5000);
+  ASSERT_EQ(rec.estimates.size(), 4u);
+  EXPECT_EQ(rec.estimates[0].sensor_utime, 1000);
+  EXPECT_EQ(rec.estimates[1].sensor_utime, 2000);
+  EXPECT_EQ(rec.estimates[1].health, pose_estimate_t::HEALTH_DEGRADED);
+  EXPECT_EQ(rec.estimates[1].excluded_winch, 2);
+  EXPECT_EQ(rec.estimates[2].sensor_utime, 4000);
+  EXPECT_EQ(rec.estimates[2].excluded_winch, 0);
+  EXPECT_EQ(rec.estimates[3].sensor_utime, 5000);
+  EXPECT_EQ(counter(rec.beats.back(), "bad_readings"), 2);
   EXPECT_EQ(counter(rec.beats.back(), "decode_errors"), 1);
   EXPECT_FALSE(rec.beats.back().last_error.empty());
   EXPECT_TRUE(est->running());

@@ -9,6 +9,7 @@
 #include <cctype>
 #include <cmath>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -21,6 +22,7 @@
 #include "lcdr/channels.h"
 #include "lcdr/config/config.h"
 #include "lcdr/experiment/sim_clock.h"
+#include "lcdr/contract/messages.h"
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/launch/recorder.h"
 #include "lcdr/lcmio/node.h"
@@ -152,9 +154,17 @@ RunResult runScenario(const RunOptions& options) {
     latest_utime = clock.now();
   });
   std::set<std::string> alive;   // processes heard on HEARTBEAT (a valid one: pid > 0, known state)
+  std::map<std::string, int> local_pids;   // ... their pids on this host, for process faults
+  const std::string own_host = lcmio::hostName();
   node.subscribe<heartbeat_t>(channels::HEARTBEAT, [&](const heartbeat_t& h) {
-    if (h.pid > 0 && h.state >= heartbeat_t::STATE_STARTING && h.state <= heartbeat_t::STATE_STOPPING) alive.insert(h.name);
+    if (!contract::validateHeartbeat(h).empty()) return;
+    alive.insert(h.name);
+    if (h.host == own_host) local_pids[h.name] = h.pid;
   });
+  // Process faults of the scenario: when each is due, and (stop) when it ends.
+  std::vector<int> fault_state(scenario.process_faults.size(), 0);   // 0 due, 1 stopped, 2 done
+  std::vector<double> fault_wall(scenario.process_faults.size(), 0.0);
+  std::vector<int> fault_pid(scenario.process_faults.size(), 0);
   double sent_wall = 0.0;
   run_marker_t marker{};
   marker.scenario = scenario.name;
@@ -176,6 +186,9 @@ RunResult runScenario(const RunOptions& options) {
   std::vector<std::string> argv = {bin + "/lcdr-launch", options.manifest, "--lcm-url", url, "--config", config_path,
                                    "--set", std::string("CABLE_MODEL=") + config::toString(scenario.cable_model),
                                    "--set", "START_POS=" + vec(scenario.start_pos_m), "--set", "SIM_MODE=" + options.sim_mode,
+                                   // Real time runs the loop under SCHED_FIFO (deploy/README.md, "Real-time
+                                   // settings"); lockstep at normal priority, where FIFO only starves the host.
+                                   "--set", std::string("LOOP_POLICY=") + (options.sim_mode == "realtime" ? "fifo" : "other"),
                                    "--set", "DURATION=0", "--set",
                                    "DDS_DOMAIN=" + std::to_string(options.dds_domain >= 0 ? options.dds_domain
                                                                                           : ddsDomainFor(url))};
@@ -314,6 +327,29 @@ RunResult runScenario(const RunOptions& options) {
           node.publish(channels::SIM_DISTURBANCE, *disturbance_msg);
           ++disturbance_sends;
           disturbance_sent_wall = elapsed();
+        }
+        for (std::size_t i = 0; i < scenario.process_faults.size(); ++i) {
+          const ProcessFault& f = scenario.process_faults[i];
+          if (fault_state[i] == 0 && latest_utime >= traj_start + static_cast<std::int64_t>(f.at_s * 1e6)) {
+            const auto pid = local_pids.find(f.process);
+            if (pid == local_pids.end()) {
+              log("lcdr-run: process fault: no '%s' heard on this host\n", f.process.c_str());
+              fault_state[i] = 2;
+              continue;
+            }
+            fault_pid[i] = pid->second;
+            const bool stop = f.action == ProcessFault::Action::kStop;
+            ::kill(fault_pid[i], stop ? SIGSTOP : SIGKILL);
+            log("lcdr-run: process fault: %s '%s' (pid %d) at sim t = %.3f s\n", stop ? "SIGSTOP" : "SIGKILL",
+                f.process.c_str(), fault_pid[i], t_sim);
+            fault_state[i] = stop ? 1 : 2;
+            fault_wall[i] = elapsed();
+          } else if (fault_state[i] == 1 && elapsed() - fault_wall[i] >= f.duration_s) {
+            ::kill(fault_pid[i], SIGCONT);
+            log("lcdr-run: process fault: SIGCONT '%s' (pid %d) after %.3f s, at sim t = %.3f s\n", f.process.c_str(),
+                fault_pid[i], elapsed() - fault_wall[i], t_sim);
+            fault_state[i] = 2;
+          }
         }
         if (latest_utime >= run_end) phase = Phase::kDone;
         break;

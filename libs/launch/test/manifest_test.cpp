@@ -289,7 +289,8 @@ TEST(Deployment, SimManifestWithItsDefaults) {
   for (std::size_t i = 0; i < 4; ++i) {
     const ProcessSpec& p = d.processes[i];
     EXPECT_EQ(p.name, names[i]);
-    EXPECT_TRUE(p.required) << p.name;
+    // The controller is not required: the robot side outlives it (deploy/sim.yaml).
+    EXPECT_EQ(p.required, p.name != "controller") << p.name;
     EXPECT_EQ(p.argv[0], "/opt/lcdr/bin/lcdr-" + p.name);
     EXPECT_EQ(p.env.at(0), "LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0") << p.name;
     // The loop with its memory locked, at normal priority unless LOOP_POLICY=fifo.

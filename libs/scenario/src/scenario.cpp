@@ -68,7 +68,7 @@ Scenario loadScenario(const std::string& path) {
   try {
     if (!root.IsMap()) fail("the top level", "must be a map");
     checkKeys(root, "", {"name", "description", "cable_model", "start_pos_m", "settle_s", "after_s", "mission",
-                         "disturbance", "config"});
+                         "disturbance", "process_faults", "config"});
     Scenario s;
     s.source = path;
     if (!root["name"].IsScalar()) fail("name", "is missing");
@@ -137,6 +137,33 @@ Scenario loadScenario(const std::string& path) {
       dist.duration_s = optionalNumber(d, "duration_s", "disturbance.", 0.0);
       if (dist.duration_s < 0.0) fail("disturbance.duration_s", "must be >= 0");
       s.disturbance = dist;
+    }
+    if (const YAML::Node faults = root["process_faults"]; faults.IsDefined()) {
+      if (!faults.IsSequence()) fail("process_faults", "must be a list");
+      for (std::size_t i = 0; i < faults.size(); ++i) {
+        const std::string key = "process_faults[" + std::to_string(i) + "]";
+        const YAML::Node f = faults[i];
+        if (!f.IsMap()) fail(key, "must be a map");
+        checkKeys(f, key, {"process", "action", "at_s", "duration_s"});
+        ProcessFault pf;
+        if (!f["process"].IsScalar() || f["process"].as<std::string>().empty()) fail(key + ".process", "is missing");
+        pf.process = f["process"].as<std::string>();
+        const std::string action = f["action"].IsScalar() ? f["action"].as<std::string>() : "";
+        if (action == "stop") {
+          pf.action = ProcessFault::Action::kStop;
+        } else if (action == "kill") {
+          pf.action = ProcessFault::Action::kKill;
+        } else {
+          fail(key + ".action", "must be stop or kill, got '" + action + "'");
+        }
+        pf.at_s = number(f["at_s"], key + ".at_s");
+        if (pf.at_s < 0.0) fail(key + ".at_s", "must be >= 0");
+        pf.duration_s = optionalNumber(f, "duration_s", key + ".", 0.0);
+        if (pf.action == ProcessFault::Action::kStop && !(pf.duration_s > 0.0 && pf.duration_s <= 60.0)) {
+          fail(key + ".duration_s", "must be in (0, 60] for stop");
+        }
+        s.process_faults.push_back(pf);
+      }
     }
     if (root["config"].IsDefined()) {
       std::filesystem::path p = root["config"].as<std::string>();

@@ -71,6 +71,7 @@ struct ControlConfig {
   double fallback_max_s = 0.0;        ///< longest stretch on own kinematics before a fault stop
   double extrapolate_max_ms = 0.0;    ///< no usable sample either: extrapolate this long, then a fault stop
   double max_setpoint_jump_m = 0.0;   ///< a trajectory whose setpoint now is further from the current one is refused
+  double actuation_delay_ms = 0.0;    ///< from a sample to the middle of its command's application (compensated)
 };
 
 struct RatesConfig {

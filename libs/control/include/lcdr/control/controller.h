@@ -25,6 +25,9 @@
 // control.max_setpoint_jump_m from the current one (the planner plans from the current
 // estimate, so a fresh path starts where the platform is). See docs/architecture.md.
 //
+// Delay: the actuator layer applies the command for sample k over step k+1 -> k+2; the
+// controller predicts the state control.actuation_delay_ms after the sample (with the last
+// commanded acceleration) and takes the reference at that time.
 // Feedback: each step gets a position and velocity from the node, tagged with where they
 // came from (the estimator, the controller's own kinematics of the sample, or an
 // extrapolation); the control law is the same, the source is reported.
@@ -120,6 +123,7 @@ class Controller {
   config::LcdrConfig config_;
   model::RobotModel model_;
   tension::TensionSolver solver_;
+  std::int64_t delay_us_ = 0;           // control.actuation_delay_ms
   Mode mode_ = Mode::kHold;
   std::string mode_reason_ = "start-up";
   bool fault_latched_ = false;

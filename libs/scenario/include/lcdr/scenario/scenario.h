@@ -53,6 +53,17 @@ struct Disturbance {
   double duration_s = 0.0;             ///< 0 = step until the end
 };
 
+/// A fault done to a process of the deployment while the mission runs (fault-injection tests):
+/// `stop` sends SIGSTOP and, after duration_s of wall time, SIGCONT; `kill` sends SIGKILL.
+/// The process is found by its name on HEARTBEAT, on this host.
+struct ProcessFault {
+  enum class Action { kStop, kKill };
+  std::string process;
+  Action action = Action::kStop;
+  double at_s = 0.0;         ///< after the trajectory start [s of sim time]
+  double duration_s = 0.0;   ///< stop: how long [s of wall time]
+};
+
 struct Scenario {
   std::string name;
   std::string description;
@@ -63,6 +74,7 @@ struct Scenario {
   double after_s = 0.5;
   Mission mission;
   std::optional<Disturbance> disturbance;
+  std::vector<ProcessFault> process_faults;
   std::string config_path;   ///< absolute, or empty for the default
 };
 
