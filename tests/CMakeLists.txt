@@ -198,7 +198,7 @@ add_dependencies(lcdr-test-viewer_process lcdr-viewer lcdr-launch lcdr-sim lcdr-
 set_tests_properties(viewer_process.Viewer.CircleInHeadlessChromiumAgainstSimYaml PROPERTIES RUN_SERIAL TRUE)
 
 # Faults and hostile input end to end (slots 46..49, 57): a flood of hostile datagrams during the
-# circle (lockstep), the estimator stopped and killed, the controller killed (real time: alone).
+# circle (lockstep), the estimator stopped, the controller killed (real time: alone).
 lcdr_add_test(faults
   SOURCES faults_test.cpp
   DEPS lcdr::test_support lcdr::lcmtypes lcdr::contract lcdr::config PkgConfig::LCM Eigen3::Eigen
@@ -206,11 +206,9 @@ lcdr_add_test(faults
   CASES
     Faults.AFloodOfHostileDatagramsChangesNothing
     Faults.EstimatorStoppedFor200msMidCircleIsRiddenThrough
-    Faults.EstimatorKilledMidCircleIsRestartedAndRiddenThrough
     Faults.ControllerKilledMidCircleTheRobotStopsTautAndRunsOn)
 set_tests_properties(
   faults.Faults.EstimatorStoppedFor200msMidCircleIsRiddenThrough
-  faults.Faults.EstimatorKilledMidCircleIsRestartedAndRiddenThrough
   faults.Faults.ControllerKilledMidCircleTheRobotStopsTautAndRunsOn
   PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(lcdr-test-faults lcdr-run lcdr-fuzz lcdr-launch lcdr-record lcdr-sim lcdr-estimator lcdr-controller

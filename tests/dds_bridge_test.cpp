@@ -166,7 +166,8 @@ TEST(DdsBridge, LcmRestart) {
                                 std::to_string(domain)},
                                dir.path() + "/bridge.log");
   auto estimator = std::make_unique<testing::ChildProcess>(
-      std::vector<std::string>{testing::binary("lcdr-estimator"), "--config", kConfig, "--lcm-url", url},
+      std::vector<std::string>{testing::binary("lcdr-estimator"), "--config", kConfig, "--lcm-url", url, "--cable-model",
+                               "ideal"},
       dir.path() + "/estimator.log");
   Result r = watchUntilFresh(domain);
   ASSERT_GT(number(r.out, "state_samples", "estimate_fresh"), 0) << r.out << bridge.log();
@@ -192,7 +193,8 @@ TEST(DdsBridge, LcmRestart) {
 
   // A new estimator (its seq starts at 0 again): fresh state again, from the same bridge.
   estimator = std::make_unique<testing::ChildProcess>(
-      std::vector<std::string>{testing::binary("lcdr-estimator"), "--config", kConfig, "--lcm-url", url},
+      std::vector<std::string>{testing::binary("lcdr-estimator"), "--config", kConfig, "--lcm-url", url, "--cable-model",
+                               "ideal"},
       dir.path() + "/estimator2.log");
   r = watchUntilFresh(domain);
   std::printf("%s", r.out.c_str());

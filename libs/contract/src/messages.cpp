@@ -109,6 +109,8 @@ CableStateCheck checkCableState(const cable_state_t& msg, const Bounds& b) {
       c.bad_winches |= 1u << w;
     }
   }
+  // Not one usable reading: nothing to learn from it, and nothing that should set a clock.
+  if (n > 0 && c.bad_winches == (1u << n) - 1u) return reject("no winch has a usable reading (" + c.winch_problem + ")");
   return c;
 }
 
@@ -125,7 +127,10 @@ std::string validatePoseEstimate(const pose_estimate_t& msg, const Bounds& b) {
   if (msg.excluded_winch < -1 || msg.excluded_winch >= b.num_winches) {
     return p + "excluded_winch = " + std::to_string(msg.excluded_winch) + " is not a winch";
   }
-  if (!finite3(msg.position_m) || !insideBox(msg.position_m, b)) {
+  // A LOST estimate's position only repeats the last good one (zeros before any): finite, but
+  // not necessarily in the box.
+  const bool lost = msg.health == pose_estimate_t::HEALTH_LOST;
+  if (!finite3(msg.position_m) || (!lost && !insideBox(msg.position_m, b))) {
     return p + "position_m = " + vec(msg.position_m) + " m is outside the workspace box (+" + num(kBoxMarginM) + " m)";
   }
   if (!finite3(msg.velocity_mps) || !plausibleSpeed(msg.velocity_mps)) {
@@ -244,6 +249,28 @@ trajectory_t trajectoryToMessage(const trajectory::PiecewisePolynomial& path, st
   return msg;
 }
 
+std::string validateSimTruth(const sim_truth_t& msg) {
+  const std::string p = "SIM_TRUTH rejected: ";
+  if (msg.utime < 0) return p + "utime is negative";
+  if (msg.num_cables < 1 || static_cast<std::size_t>(msg.num_cables) != msg.tension_n.size() || msg.num_cables > 64) {
+    return p + "num_cables = " + std::to_string(msg.num_cables) + " is not usable";
+  }
+  for (double t : msg.tension_n) {
+    if (!(std::isfinite(t) && t >= 0.0 && t <= 1e6)) return p + "tension " + num(t) + " N is not in [0, 1e6]";
+  }
+  const double r2 = msg.position_m[0] * msg.position_m[0] + msg.position_m[1] * msg.position_m[1] +
+                    msg.position_m[2] * msg.position_m[2];
+  if (!finite3(msg.position_m) || !(r2 <= 100.0)) return p + "position " + vec(msg.position_m) + " m is not plausible";
+  if (!finite3(msg.velocity_mps) || !finite3(msg.angular_velocity_radps) || !finite3(msg.external_force_n) ||
+      !finite3(msg.external_torque_nm)) {
+    return p + "non-finite velocity or external wrench";
+  }
+  for (double q : msg.orientation_wxyz) {
+    if (!std::isfinite(q)) return p + "non-finite orientation";
+  }
+  return "";
+}
+
 std::string validateHeartbeat(const heartbeat_t& msg) {
   const std::string p = "HEARTBEAT rejected: ";
   if (msg.name.empty() || msg.name.size() > 64 || printableText(msg.name) != msg.name) {
@@ -303,7 +330,10 @@ SampleClock::Verdict SampleClock::offer(std::int64_t utime, std::int64_t seq) {
   // Out of line: a forgery, a corrupt datagram, or a publisher that restarted. Only a steady
   // stream of its own moves the clock.
   ++rejected_;
-  if (candidate_count_ > 0 && inLine(utime, seq, candidate_last_, candidate_seq_)) {
+  // A re-send (the same time, a newer seq: the lockstep simulator repeats an unanswered sample)
+  // counts as in line too, so a restarted lockstep publisher is followed as well.
+  const bool resend = utime == candidate_last_ && seq > candidate_seq_ && seq - candidate_seq_ <= kMaxSeqGap;
+  if (candidate_count_ > 0 && (resend || inLine(utime, seq, candidate_last_, candidate_seq_))) {
     ++candidate_count_;
   } else {
     candidate_count_ = 1;

@@ -98,6 +98,24 @@ TEST(CableState, BadReadingsExcludeTheirWinchOnly) {
   }
 }
 
+TEST(CableState, ASampleWithNoUsableReadingIsRejected) {
+  cable_state_t m = goodState();
+  for (double& l : m.length_m) l = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(checkCableState(m, boundsFor(cfg())).ok());
+}
+
+TEST(SampleClock, ARestartedLockstepPublisherRepeatingOneSampleIsFollowed) {
+  SampleClock clock(1'000'000, 20);
+  clock.offer(57'000'000, 0);   // a bogus first sample took the clock
+  std::int64_t seq = 0;
+  int rejected = 0;
+  for (int k = 0; k < 30 && clock.now() != 0; ++k) {   // the real sample 0, re-sent every 50 ms
+    if (clock.offer(0, seq++) == SampleClock::Verdict::kRejected) ++rejected;
+  }
+  EXPECT_EQ(clock.now(), 0);
+  EXPECT_EQ(rejected, 19);
+}
+
 TEST(PoseEstimate, AbsurdButWellFormedEstimatesAreRejected) {
   const Bounds b = boundsFor(cfg());
   EXPECT_EQ(validatePoseEstimate(goodEstimate(), b), "");
@@ -122,6 +140,13 @@ TEST(PoseEstimate, AbsurdButWellFormedEstimatesAreRejected) {
   EXPECT_NE(validatePoseEstimate(m, b), "");
   m = goodEstimate();
   m.covariance_m2[1][2] = std::numeric_limits<double>::infinity();
+  EXPECT_NE(validatePoseEstimate(m, b), "");
+  // LOST before any fix: the position is zeros, outside the box, and means nothing: accepted.
+  m = goodEstimate();
+  m.health = pose_estimate_t::HEALTH_LOST;
+  m.position_m[2] = 0.0;
+  EXPECT_EQ(validatePoseEstimate(m, b), "");
+  m.position_m[2] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_NE(validatePoseEstimate(m, b), "");
 }
 

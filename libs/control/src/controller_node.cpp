@@ -118,7 +118,9 @@ void ControllerNode::onEstimate(const pose_estimate_t& msg) {
   const Eigen::Vector3d p(msg.position_m[0], msg.position_m[1], msg.position_m[2]);
   const Eigen::Vector3d v(msg.velocity_mps[0], msg.velocity_mps[1], msg.velocity_mps[2]);
   if (healthy) {
-    if (const Kinematics* k = findKinematics(msg.sensor_utime); k != nullptr && k->ok) {
+    // Learnt only from estimates in use: a returning (restarted) estimator's first estimates
+    // are not trusted until they agree with the kinematics (below).
+    if (const Kinematics* k = findKinematics(msg.sensor_utime); !in_fallback_ && k != nullptr && k->ok) {
       // The estimator's corrections (stretch, tilt) relative to the closed form, low-passed:
       // it changes with the tensions, slowly against the 1 kHz loop.
       // The corrections are a fraction of a millimetre; an offset beyond kMaxBiasM means the two
@@ -133,9 +135,20 @@ void ControllerNode::onEstimate(const pose_estimate_t& msg) {
     }
     have_estimate_ = true;
     if (in_fallback_ && msg.sensor_utime == newest_utime_) {
-      in_fallback_ = false;   // the estimator keeps up again
-      node_.setError("POSE_ESTIMATE back after " +
-                     std::to_string((newest_utime_ - fallback_since_utime_) / 1000) + " ms on own kinematics");
+      // The estimator keeps up again. Back to it only once it agrees with the kinematics that
+      // answered this very sample (a restarted estimator's first velocity is a guess, and a step
+      // in the feedback would be a step in the tensions).
+      constexpr double kAgreeM = 0.5e-3, kAgreeMps = 0.02;
+      constexpr int kAgreeSamples = 20;
+      const bool agrees = last_feedback_utime_ == msg.sensor_utime && (p - last_p_).norm() <= kAgreeM &&
+                          (v - last_v_).norm() <= kAgreeMps;
+      agree_count_ = agrees ? agree_count_ + 1 : 0;
+      if (agree_count_ >= kAgreeSamples) {
+        in_fallback_ = false;
+        agree_count_ = 0;
+        node_.setError("POSE_ESTIMATE back after " +
+                       std::to_string((newest_utime_ - fallback_since_utime_) / 1000) + " ms on own kinematics");
+      }
     }
   }
   if (msg.sensor_utime != newest_utime_ || newest_answered_) return;   // late: that sample is answered or skipped
@@ -169,8 +182,21 @@ void ControllerNode::answerWithoutEstimate(std::int64_t utime, const std::string
   e.sensor_utime = utime;
   const Kinematics* k = findKinematics(utime);
   if (k != nullptr && k->ok) {
-    e.p_OM = k->p_OM + (have_bias_ ? bias_ : Eigen::Vector3d::Zero());
-    e.v_OM = k->v_OM;
+    // Position: the closed form plus the bias. Velocity: an alpha-beta tracker on those
+    // positions, started from the last feedback, rather than the raw drum speeds (torque-driven
+    // drums on elastic cables ring; kd would amplify that into the tensions).
+    const Eigen::Vector3d z = k->p_OM + (have_bias_ ? bias_ : Eigen::Vector3d::Zero());
+    const double dt = last_feedback_utime_ >= 0 ? (utime - last_feedback_utime_) * 1e-6 : 0.0;
+    if (dt > 0.0 && dt <= extrapolate_max_us_ * 1e-6) {
+      constexpr double kAlpha = 0.5, kBeta = 0.05;
+      const Eigen::Vector3d predicted = last_p_ + last_v_ * dt;
+      const Eigen::Vector3d r = z - predicted;
+      e.p_OM = predicted + kAlpha * r;
+      e.v_OM = last_v_ + (kBeta / dt) * r;
+    } else {
+      e.p_OM = z;
+      e.v_OM = k->v_OM;
+    }
     e.source = Feedback::kKinematics;
   } else if (last_feedback_utime_ >= 0 && utime - last_feedback_utime_ <= extrapolate_max_us_) {
     e.p_OM = last_p_ + last_v_ * ((utime - last_feedback_utime_) * 1e-6);

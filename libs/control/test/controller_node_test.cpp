@@ -93,19 +93,18 @@ TEST_F(ControllerNodeTest, ALostEstimateIsReplacedByOwnKinematicsWithTheEstimato
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(st.estimated_position_m[i], home_[i] + offset[i], 2e-6) << i;
 }
 
-TEST_F(ControllerNodeTest, VelocityComesFromTheMeasuredCableSpeeds) {
+// The kinematics' velocity comes from a tracker on the closed-form positions (not the raw drum
+// speeds): on a platform moving at constant velocity it settles onto the true position.
+TEST_F(ControllerNodeTest, OwnKinematicsTrackAMovingPlatform) {
   const Eigen::Vector3d v(0.1, -0.05, 0.02);
-  controller_.onCableState(sample(1000, home_, v));
-  controller_.onCableState(sample(2000, home_ + v * 1e-3, v));   // estimate of 1000 late: 2000 answered
-  collect();
-  EXPECT_EQ(cmds_.back().sensor_utime, 2000);
+  for (int k = 1; k <= 300; ++k) {
+    controller_.onCableState(sample(k * 1000, home_ + v * (k * 1e-3), v));
+    collect();
+  }
+  EXPECT_EQ(status_.back().sensor_utime, 300000);
   EXPECT_EQ(status_.back().feedback, controller_status_t::FEEDBACK_KINEMATICS);
-  // The tracking error's derivative is not in the status; check through the estimated position
-  // one sample later: the closed form moves with v.
-  controller_.onCableState(sample(3000, home_ + v * 2e-3, v));
-  collect();
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(status_.back().estimated_position_m[i], home_[i] + v[i] * 2e-3, 1e-9);
-  EXPECT_EQ(controller_.fallbackSteps(), 2);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(status_.back().estimated_position_m[i], home_[i] + v[i] * 0.3, 1e-6) << i;
+  EXPECT_EQ(controller_.fallbackSteps(), 299);   // 1000 waited for its estimate; 2000 came first
 }
 
 TEST_F(ControllerNodeTest, TooLongOnOwnKinematicsIsAFaultStopStillClosedOnThem) {

@@ -205,8 +205,8 @@ TEST_F(ControllerProcess, RejectsBadInputAndKeepsRunning) {
 // closed; when estimates come back they are used again. No fault HOLD.
 TEST_F(ControllerProcess, ASilentEstimatorIsRiddenThroughOnOwnKinematics) {
   ASSERT_NE(exchange(estimate(0)), nullptr);
-  for (int k = 1; k <= 10; ++k) {   // samples 1..10 ms, 1 mm along -x each, no estimate
-    cable_state_t s = sample(k * 1000, -0.001 * k);
+  for (int k = 1; k <= 10; ++k) {   // samples 1..10 ms, 0.1 mm along -x each, no estimate
+    cable_state_t s = sample(k * 1000, -0.0001 * k);
     node_->publish(channels::CABLE_STATE, s);
     ASSERT_NE(awaitCommand(k * 1000), nullptr) << "sample " << k << " unanswered";
   }
@@ -215,17 +215,18 @@ TEST_F(ControllerProcess, ASilentEstimatorIsRiddenThroughOnOwnKinematics) {
   const controller_status_t& st = rx_.status.back();
   EXPECT_EQ(st.sensor_utime, 10000);
   EXPECT_EQ(st.mode, controller_status_t::MODE_HOLD);
+  EXPECT_EQ(st.feedback, controller_status_t::FEEDBACK_KINEMATICS);
   EXPECT_NE(st.mode_reason.find("own kinematics"), std::string::npos) << st.mode_reason;
-  EXPECT_NEAR(st.estimated_position_m[0], -0.010, 1e-6);   // the closed form of sample 10
-  EXPECT_EQ(st.stale_estimates, 10);                        // once per sample, not twice
+  EXPECT_NEAR(st.estimated_position_m[0], -0.0010, 0.2e-3);   // the closed form of sample 10, tracked
+  EXPECT_EQ(st.stale_estimates, 10);                           // once per sample, not twice
   for (const auto& cmd : rx_.cmds) EXPECT_EQ(cmd.mode, cable_cmd_t::MODE_HOLD);
-  // The estimator is back: the next sample is answered from its estimate.
-  ASSERT_NE(exchange(estimate(11000, -0.011)), nullptr);
-  ASSERT_NE(exchange(estimate(12000, -0.012)), nullptr);
+  // The estimator is back: once its estimates agree with the kinematics for a while, the
+  // controller uses them again.
+  for (int k = 11; k <= 60; ++k) ASSERT_NE(exchange(estimate(k * 1000, -0.0010)), nullptr);
   drain(20);
-  EXPECT_EQ(rx_.status.back().sensor_utime, 12000);
-  EXPECT_EQ(rx_.status.back().mode_reason.find("own kinematics"), std::string::npos) << rx_.status.back().mode_reason;
-  EXPECT_LE(rx_.status.back().stale_estimates, 11);
+  EXPECT_EQ(rx_.status.back().sensor_utime, 60000);
+  EXPECT_EQ(rx_.status.back().feedback, controller_status_t::FEEDBACK_ESTIMATOR) << rx_.status.back().mode_reason;
+  EXPECT_LT(rx_.status.back().stale_estimates, 60);
 }
 
 // Lockstep: the simulator repeats a sample whose command was lost; the controller answers it

@@ -162,6 +162,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
   std::int64_t missed = 0;
   std::int64_t cmd_before_state = 0;   // a CABLE_CMD recorded before the CABLE_STATE it answers
   std::optional<std::int64_t> first_cmd_utime, last_cmd_utime;
+  std::int64_t rejected_states = 0, rejected_cmds = 0;   // what no simulator or controller sends
   Faults faults;
   // Fault tracking state.
   int last_mode = -2;
@@ -195,6 +196,13 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
     const std::string& ch = e.channel;
     if (ch == channels::CABLE_STATE) {
       take(e, accounting, state, [&](const cable_state_t& m) {
+        // Only what a simulator or gateway could have sent (no bounds here: a log has no config).
+        bool usable = m.utime >= 0 && static_cast<int>(m.length_m.size()) == m.num_winches;
+        for (double l : m.length_m) usable = usable && std::isfinite(l) && l > 0.0 && l < 100.0;
+        if (!usable) {
+          ++rejected_states;
+          return;
+        }
         Step& s = steps[m.utime];
         s.utime = m.utime;
         s.has_state = true;
@@ -210,6 +218,14 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
       });
     } else if (ch == channels::CABLE_CMD) {
       take(e, accounting, cmd, [&](const cable_cmd_t& m) {
+        // A command counts only with tensions a controller sends (a starved recorder may log it
+        // before the sample it answers, so the sample need not be known yet).
+        bool usable = m.sensor_utime >= 0 && static_cast<int>(m.cable_tension_n.size()) == m.num_cables;
+        for (double t : m.cable_tension_n) usable = usable && std::isfinite(t) && t >= 0.0;
+        if (!usable) {
+          ++rejected_cmds;
+          return;
+        }
         Step& s = steps[m.sensor_utime];
         s.utime = m.sensor_utime;
         if (!s.has_cmd) {   // the first answer to a sample is the loop's
@@ -228,7 +244,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
     } else if (ch == channels::SIM_TRUTH) {
       take(e, accounting, truth, [&](const sim_truth_t& m) {
         // One truth per step: a second one for the same time is not the simulator's.
-        if (m.num_cables != 9 || static_cast<int>(m.tension_n.size()) != 9 || steps[m.utime].has_truth) {
+        if (m.num_cables != 9 || !contract::validateSimTruth(m).empty() || steps[m.utime].has_truth) {
           ++rejected_truth;
           return;
         }
@@ -643,8 +659,12 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
                       " HEARTBEAT rejected (pid <= 0, unknown state, no name or mismatched counters)");
   if (rejected_truth > 0)
     a.notes.push_back(std::to_string(rejected_truth) +
-                      " SIM_TRUTH rejected (not 9 cables, or a second one for a step already seen)");
-  a.rejected_messages = rejected_markers + rejected_status + rejected_heartbeats + rejected_truth;
+                      " SIM_TRUTH rejected (implausible, or a second one for a step already seen)");
+  if (rejected_states + rejected_cmds > 0)
+    a.notes.push_back(std::to_string(rejected_states) + " CABLE_STATE and " + std::to_string(rejected_cmds) +
+                      " CABLE_CMD rejected (implausible, or a command for a sample never seen)");
+  a.rejected_messages = rejected_markers + rejected_status + rejected_heartbeats + rejected_truth + rejected_states +
+                        rejected_cmds;
   if (faults.total() > static_cast<std::int64_t>(scenario::kMaxFaults))
     a.notes.push_back(std::to_string(faults.total()) + " fault events; the first " +
                       std::to_string(scenario::kMaxFaults) + " are listed");

@@ -23,6 +23,7 @@
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/planner_status_t.hpp"
 #include "lcdr/pose_estimate_t.hpp"
+#include "lcdr/sim_truth_t.hpp"
 #include "lcdr/trajectory/piecewise_polynomial.h"
 #include "lcdr/trajectory_t.hpp"
 
@@ -50,7 +51,8 @@ struct Bounds {
 Bounds boundsFor(const config::LcdrConfig& config);
 
 /// Per-winch readings of a CABLE_STATE that cannot be used (bit w = winch w); the sample itself
-/// is usable (structure, enums and time are right). One policy for every reader: a bad reading
+/// is usable (structure and enums are right, and at least one reading is; a sample with none is
+/// rejected whole). One policy for every reader: a bad reading
 /// excludes its winch (the estimator reports DEGRADED), it never drops the whole sample.
 struct CableStateCheck {
   std::string error;               ///< non-empty: reject the whole message
@@ -75,6 +77,11 @@ std::string trajectoryFromMessage(const trajectory_t& msg, trajectory::Piecewise
 trajectory_t trajectoryToMessage(const trajectory::PiecewisePolynomial& path, std::int64_t trajectory_id,
                                  std::int64_t start_utime, std::int64_t utime);
 
+/// SIM_TRUTH (tools and tests only): utime >= 0, 9 finite tensions in [0, 1e6] N, a finite pose
+/// within 10 m of O, finite velocities and external wrench. (Physically implausible truth is the
+/// simulator's business; this rejects what no simulator sends.)
+std::string validateSimTruth(const sim_truth_t& msg);
+
 /// Name non-empty and printable, pid > 0, state one of STATE_*, counters consistent.
 std::string validateHeartbeat(const heartbeat_t& msg);
 
@@ -95,7 +102,7 @@ std::string printableText(const std::string& text);
 ///   - A repeat (the same utime with a newer seq: a re-send) is kRepeat.
 ///   - A publisher that really restarted (its clock and seq went back to 0) sends a steady
 ///     stream: `resync_after` consecutive rejected samples that are themselves in line (time
-///     and seq) re-seat the clock on them.
+///     and seq, or re-sends of one sample) re-seat the clock on them.
 class SampleClock {
  public:
   enum class Verdict { kAccepted, kRepeat, kRejected };

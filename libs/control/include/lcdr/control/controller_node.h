@@ -9,9 +9,9 @@
 //      of wall time passed), or LOST: the controller answers from its own closed-form forward
 //      kinematics of sample k (Eq. 10-11, the upper winches) plus the bias (which carries the
 //      estimator's stretch and tilt corrections), and the velocity from the measured cable
-//      speeds (least squares through the winch-length Jacobian). Reported as degraded
-//      ("own kinematics"); while it lasts, each sample is answered as it arrives. A healthy
-//      estimate of the newest sample ends it. Only the newest sample is answered: a backlog
+//      speeds, tracked (alpha-beta) on those positions. Reported as degraded ("own
+//      kinematics"); while it lasts, each sample is answered as it arrives. It ends once 20
+//      healthy estimates in a row, each of the newest sample, agree with the kinematics. Only the newest sample is answered: a backlog
 //      after a stall is skipped, never replayed.
 //   3. No usable kinematics either (a bad upper winch): the last feedback is extrapolated by
 //      its velocity for up to control.extrapolate_max_ms.
@@ -98,6 +98,7 @@ class ControllerNode {
   bool have_estimate_ = false;
   // Fallback state.
   bool in_fallback_ = false;
+  int agree_count_ = 0;   // estimates in a row that agree with the kinematics, to leave the fallback
   std::int64_t fallback_since_utime_ = 0;
   std::string fallback_reason_;
   Eigen::Vector3d bias_ = Eigen::Vector3d::Zero();   // estimate - own kinematics, low-passed
