@@ -1,11 +1,11 @@
 # LCDR cable robot: the one configuration every process reads.
 #
 # Units are SI unless a key says otherwise (_ms, _hz, _us ...).
-# Frame {O}: origin at the centre of the top plate, z up (lcdr-model.md §2).
+# Frame {O}: origin at the centre of the top plate, z up (docs/model.md §2).
 # Frame {m}: the platform centre M, same orientation as {O} (the platform only translates).
 #
 # Geometry derived from Table 1 of the LCDR paper with the documented choices
-# (lcdr-model.md §2):
+# (docs/model.md §2):
 #   vertex i at angle theta_i = 180, 300, 60 deg about z; e_i = (cos, sin, 0),
 #   tangent tau_i = (-sin, cos, 0);
 #   upper pair i: anchors r*e_i +- d*tau_i (z = 0), platform points c*e_i +- d*tau_i,
@@ -64,7 +64,7 @@ limits:
 
 control:
   # Eq. 19: a = Xdd_d + Kd*Ed + Kp*E + Ki*int(E). Triple pole at -omega, omega = 40 rad/s
-  # (lcdr-model.md §6): Kd = 3*omega, Kp = 3*omega^2, Ki = omega^3, per axis x, y, z.
+  # (docs/model.md §6): Kd = 3*omega, Kp = 3*omega^2, Ki = omega^3, per axis x, y, z.
   kp: [4800.0, 4800.0, 4800.0]        # 1/s^2
   kd: [120.0, 120.0, 120.0]           # 1/s
   ki: [64000.0, 64000.0, 64000.0]     # 1/s^3

@@ -1,4 +1,4 @@
-# LCM message types of the LCDR (package lcdr), see architecture.md "The LCM contract".
+# LCM message types of the LCDR (package lcdr), see docs/architecture.md "The LCM contract".
 #
 # Generated at build time by lcm-gen:
 #   C++  ${CMAKE_BINARY_DIR}/generated/lcmtypes/cpp/lcdr/<type>.hpp, through the INTERFACE target

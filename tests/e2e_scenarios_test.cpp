@@ -143,7 +143,7 @@ TEST(EndToEnd, ElasticDisturbanceSettlesWithinPoint3Seconds) {
   EXPECT_GT(metric(m, "min_tension_n"), 0.0);                 // no slack cable
 }
 
-// SIM_TRUTH from someone else on the bus with absurd times (the 9223372036854 s, an
+// SIM_TRUTH from someone else on the bus with absurd times (9223372036854 s, as one hostile sender sent, an
 // hour ahead): lcdr-run keeps the simulator's clock (it sends the mission at the settle
 // time, not never), the analysis keeps the simulator's truth, and the mission completes.
 TEST(EndToEnd, HostileSimTruthDoesNotBecomeTheRunnersClock) {

@@ -1,4 +1,4 @@
-// Hardware in the loop (issue 7): the drive gateway against the simulator as six emulated
+// Hardware in the loop: the drive gateway against the simulator as six emulated
 // CiA 402 drives on a unix-domain test bus (in a per-test TempDir), with the real estimator,
 // controller and planner. LCM slots 80..89.
 //   - the paper's circle on the HIL chain through lcdr-run --deploy deploy/hil.yaml, and the

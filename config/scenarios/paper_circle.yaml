@@ -1,4 +1,4 @@
-# The paper's experiment without disturbance (lcdr-model.md §7, Fig. 7-9): the circle
+# The paper's experiment without disturbance (docs/model.md §7, Fig. 7-9): the circle
 # of Eq. 24-26 with the exact quintic timing of Eq. 23, ideal cables (the paper's ADAMS
 # set-up: each cable a force along its line).
 name: paper_circle

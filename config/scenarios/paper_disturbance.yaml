@@ -1,6 +1,6 @@
 # The paper's disturbance (Fig. 10): a step force after a quarter of the path
 # (beta = pi/2, t = 1.80 s into the circle). The printed 5000 N on 2 kg cannot be
-# reproduced literally (lcdr-model.md §7: the platform would swing ~0.75 m, out of the
+# reproduced literally (docs/model.md §7: the platform would swing ~0.75 m, out of the
 # frame); the claim that can be, the ~0.3 s settling, does not depend on the amplitude
 # while no tension bound is active. So: 20 N along +x, ideal cables.
 name: paper_disturbance

@@ -1,4 +1,4 @@
-// lcdr-estimator: CABLE_STATE in, POSE_ESTIMATE out (architecture.md, estimator).
+// lcdr-estimator: CABLE_STATE in, POSE_ESTIMATE out (docs/architecture.md, estimator).
 // All logic is in libs/estimation (Estimator, EstimatorNode); this file parses the
 // command line, loads the config and runs the node.
 //

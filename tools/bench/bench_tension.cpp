@@ -1,5 +1,5 @@
 // lcdr-bench-tension: time per solve of the optimal tension distribution (Eq. 22 of the
-// LCDR paper, lcdr-model.md §6)
+// LCDR paper, docs/model.md §6)
 //
 //     minimise sum_k t_k^2   subject to   W t = w,   t_min <= t_k <= t_max,
 //
@@ -51,7 +51,7 @@ using lcdr::model::Vector6d;
 using Clock = std::chrono::steady_clock;
 using lcdr::bench::Timing;
 
-constexpr double kAgreementTolN = 1e-5;     // SLSQP vs ours on the circle (the bound)
+constexpr double kAgreementTolN = 1e-5;     // SLSQP vs ours on the circle (the agreement required)
 constexpr double kWarmColdTolN = 1e-8;      // ours warm vs ours cold: same optimum, rounding only
 constexpr double kTargetMedianNs = 1000.0;  // ours: <= 1 us median per solve
 constexpr double kTargetSpeedup = 100.0;    // ours: >= 100x faster than SLSQP

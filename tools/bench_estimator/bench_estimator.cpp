@@ -1,6 +1,6 @@
 // lcdr-bench-estimator: time per pose estimate, on the paper's circle.
 //
-// Samples, precomputed before any timing: the paper's circle (Eq. 23-26, lcdr-model.md §7)
+// Samples, precomputed before any timing: the paper's circle (Eq. 23-26, docs/model.md §7)
 // at 1 kHz over its 5 s (5001 samples, in trajectory order as the estimator meets them at
 // the control rate), winch lengths of the inverse kinematics (Eq. 3-9) quantised to whole
 // encoder counts (robot.winches[*].encoder_counts_per_rev, drum radius). Tensions are 0
@@ -18,7 +18,7 @@
 // Sequence: an accuracy check (estimator vs circle: max error, health counts; exit 2 if the
 // estimate is not OK and within kMaxErrorM everywhere), Google Benchmark (one update per
 // iteration, cycling through the samples), then a summary of medians of individually
-// timed updates (steady_clock, clock overhead subtracted) against the targets
+// timed updates (steady_clock, clock overhead subtracted) against the targets
 // (estimator <= 20 us, closed form <= 0.3 us median). A miss is reported, not an error.
 //
 // Usage: lcdr-bench-estimator [--quick] [--config=PATH] [--benchmark_* flags...]

@@ -4,7 +4,7 @@
 //
 // Every process publishes and subscribes through these constants, never through string
 // literals. One type per channel (the types are generated from lcmtypes/*.lcm into
-// "lcdr/<type>.hpp"; see architecture.md, "The LCM contract"):
+// "lcdr/<type>.hpp"; see docs/architecture.md, "The LCM contract"):
 //
 //   channel            type                        publisher(s)               consumer(s)
 //   CABLE_STATE        lcdr::cable_state_t         simulator | drive gateway  estimator

@@ -105,14 +105,14 @@ TEST(Controller, TracksThePaperCircleWithIdealCables) {
   const double rms_error = rms(r.error_norm_m);
   std::printf("paper circle, ideal cables, perfect estimate: RMS error %.3g m, max %.3g m, min tension %.3f N\n",
               rms_error, *std::max_element(r.error_norm_m.begin(), r.error_norm_m.end()), r.min_tension_n);
-  EXPECT_LE(rms_error, 0.05e-3);           // the bound for the full chain
+  EXPECT_LE(rms_error, 0.05e-3);           // the bound the full chain must meet
   EXPECT_GE(r.min_tension_n, 20.0 - 1e-9);   // Fig. 9: all tensions above t_min
   EXPECT_EQ(r.infeasible, 0);
 }
 
 // The linearised loop of Eq. 21 with the triple pole at -omega: a step force f gives
 // e(t) = -(a/2) t^2 exp(-omega t), a = f/m, peaking at t = 2/omega with |e| = 2 a e^-2 / omega^2
-// (lcdr-model.md §6). The simulated loop must match that analytic response.
+// (docs/model.md §6). The simulated loop must match that analytic response.
 TEST(Controller, StepDisturbanceResponseMatchesTheLinearisedLoop) {
   const double f = 20.0, m = 2.0, omega = 40.0, a = f / m;
   const LoopResult r = runLoop(config::CableModel::kIdeal, 1.0, nullptr, 0.2, Eigen::Vector3d(f, 0, 0));
@@ -132,7 +132,7 @@ TEST(Controller, StepDisturbanceResponseMatchesTheLinearisedLoop) {
   EXPECT_NEAR(peak, peak_expected, 0.05 * peak_expected);
   EXPECT_NEAR(t_peak, 2.0 / omega, 0.003);
   EXPECT_LT(max_model_error, 0.05 * peak_expected);   // 1 kHz sampling vs the continuous model
-  // Settling: |e| stays below 2% of its peak after about 0.22 s (lcdr-model.md §6).
+  // Settling: |e| stays below 2% of its peak after about 0.22 s (docs/model.md §6).
   double settle = 0.0;
   for (std::size_t i = 0; i < r.t_s.size(); ++i) {
     if (r.t_s[i] > 0.2 && std::abs(r.error_x_m[i]) > 0.02 * peak) settle = r.t_s[i] - 0.2;

@@ -2,7 +2,7 @@
 // lengths. All of Ceres (and its automatic differentiation) lives in winch_length_fit.cpp,
 // behind this Ceres-free interface.
 //
-// Problem (lcdr-model.md §4: the redundant lengths refine the closed form):
+// Problem (docs/model.md §4: the redundant lengths refine the closed form):
 //
 //   minimise over p_OM   sum_w  rho( r_w(p_OM)^2 ),   r_w = a_w (L_w(p_OM) - z_w) / sigma_w
 //

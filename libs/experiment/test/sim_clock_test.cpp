@@ -24,7 +24,7 @@ TEST(SimClock, FollowsTheSimulatorAndRejectsJumps) {
   EXPECT_TRUE(clock.offer(truth(1000), 0.0));
   EXPECT_TRUE(clock.offer(truth(2000), 0.001));
   EXPECT_EQ(clock.now(), 2000);
-  // A far jump (the 9223372036854 s), and one 10 s ahead after 10 ms of wall time.
+  // A far jump (9223372036854 s, as one hostile sender sent), and one 10 s ahead after 10 ms of wall time.
   EXPECT_FALSE(clock.offer(truth(9'223'372'036'854'775'000), 0.002));
   EXPECT_FALSE(clock.offer(truth(10'002'000), 0.01));
   EXPECT_EQ(clock.now(), 2000);

@@ -191,7 +191,7 @@ TEST_F(ModelTest, CableWrenchDerivativeMatchesFiniteDifferences) {
 }
 
 TEST_F(ModelTest, GeometricStiffnessAtTheStaticHoldMatchesTheModelDocument) {
-  // lcdr-model.md §5: at (0, 0, -0.4) with 20 N in the upper and 38.461 N in the lower
+  // docs/model.md §5: at (0, 0, -0.4) with 20 N in the upper and 38.461 N in the lower
   // cables, the stiffness -d(wrench)/d(pose) is about 315, 315, 145 N/m and
   // 8.4, 8.4, 19.5 N m/rad, and positive definite.
   Eigen::VectorXd t(9);

@@ -13,7 +13,7 @@ using config::CableModel;
 
 config::LcdrConfig loadDefault() { return config::loadConfig(LCDR_DEFAULT_CONFIG); }
 
-const Eigen::Vector3d kHold(0.0, 0.0, -0.4);   // the circle's start, lcdr-model.md §5
+const Eigen::Vector3d kHold(0.0, 0.0, -0.4);   // the circle's start, docs/model.md §5
 
 double rotationAngle(const Truth& truth) {
   return Eigen::AngleAxisd(truth.q_OM).angle();
@@ -74,7 +74,7 @@ TEST(PlatformSim, ElasticStaticHoldSettlesWithoutRotation) {
 }
 
 // A small torque about x: the ideal cables' geometric stiffness (8.4 N m/rad about x,
-// lcdr-model.md §5) gives an undamped oscillation about tau / K; elastic cables on
+// docs/model.md §5) gives an undamped oscillation about tau / K; elastic cables on
 // shared drums (the parallelograms) are far stiffer.
 TEST(PlatformSim, SmallTorqueGivesASmallRestoringRotation) {
   const double tau = 0.01;   // N m

@@ -52,7 +52,7 @@ TEST(Scenario, BadScenariosNameTheKey) {
 }
 
 TEST(Scenario, BetaQuarterTurnIsAt1Point80Seconds) {
-  // lcdr-model.md §7: beta = pi/2 at t ~ 1.80 s of the 5 s circle.
+  // docs/model.md §7: beta = pi/2 at t ~ 1.80 s of the 5 s circle.
   const double t = circleTimeAtBeta(M_PI / 2, 5.0);
   EXPECT_NEAR(t, 1.80, 0.005);
   EXPECT_NEAR(2 * M_PI * trajectory::quinticScaling(t / 5.0).s, M_PI / 2, 1e-12);

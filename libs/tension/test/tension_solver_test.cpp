@@ -15,7 +15,7 @@ using testing::referenceSolve;
 using Matrix6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
-constexpr double kAgreeTol = 1e-6;      // N: the agreement bound
+constexpr double kAgreeTol = 1e-6;      // N: the agreement required of the two solvers
 constexpr double kBalanceTol = 1e-9;    // |W t - w|, N: rounding of ~1e3 N sums
 
 // Checks one solve against the reference and the invariants of a solution.
@@ -58,7 +58,7 @@ class TensionTest : public ::testing::Test {
 };
 
 TEST_F(TensionTest, StaticHoldAtTheCircleStartMatchesTheModelDocument) {
-  // lcdr-model.md §5: at (0, 0, -0.4) at rest with t_min = 20 N the minimum-norm
+  // docs/model.md §5: at (0, 0, -0.4) at rest with t_min = 20 N the minimum-norm
   // tensions are 20 N in each upper cable and 38.461 N in each lower cable.
   TensionSolver solver(9, 20.0, 2000.0);
   Eigen::VectorXd t;

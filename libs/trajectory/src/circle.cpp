@@ -59,7 +59,7 @@ Sample CircleTrajectory::evaluate(double t_s) const noexcept {
 }
 
 CircleTrajectory paperCircle() {
-  // lcdr-model.md §7: centre (-0.1, 0, -0.4) m, r = 0.1 m, T = 5 s.
+  // docs/model.md §7: centre (-0.1, 0, -0.4) m, r = 0.1 m, T = 5 s.
   return CircleTrajectory(Eigen::Vector3d(-0.1, 0.0, -0.4), 0.1, 5.0);
 }
 

@@ -249,7 +249,7 @@ TEST_F(ModelCliTest, IkAtTheCircleStartMatchesRobotModel) {
   EXPECT_EQ(ik.cable_lengths_m, expected.cable_lengths_m);
   EXPECT_EQ(ik.winch_lengths_m, expected.winch_lengths_m);
   EXPECT_EQ(ik.unit_vectors, expected.unit_vectors);
-  // By hand (lcdr-model.md §3): upper |(0.262, 0.4)|, lower |(0.602, 0.59)|.
+  // By hand (docs/model.md §3): upper |(0.262, 0.4)|, lower |(0.602, 0.59)|.
   constexpr double kTol = 1e-12;   // lengths ~0.5 m, a handful of flops
   for (int k = 0; k < 6; ++k) EXPECT_NEAR(ik.cable_lengths_m[k], std::hypot(0.262, 0.4), kTol);
   for (int k = 6; k < 9; ++k) EXPECT_NEAR(ik.cable_lengths_m[k], std::hypot(0.602, 0.59), kTol);
@@ -343,7 +343,7 @@ TEST_F(ModelCliTest, FkRejectsBadArguments) {
 // ---- tensions ----------------------------------------------------------------------------
 
 TEST_F(ModelCliTest, TensionsAtTheCircleStart) {
-  // lcdr-model.md §5: 20 N in each upper cable, 38.461 N in each lower cable.
+  // docs/model.md §5: 20 N in each upper cable, 38.461 N in each lower cable.
   const TensionsResult r = computeTensions(model_, Eigen::Vector3d(0, 0, -0.4), Eigen::Vector3d::Zero(),
                                            Eigen::Vector3d::Zero(), config_.limits.t_min_n,
                                            config_.limits.t_max_n);

@@ -1,5 +1,5 @@
 // Frame I/O over a file descriptor: one struct can_frame per read/write, the same code for
-// both kinds of bus (issue 7, "The bus"):
+// both kinds of bus:
 //
 //   socketcan:IFNAME   Linux SocketCAN raw socket (PF_CAN, SOCK_RAW, CAN_RAW) bound to IFNAME
 //                      (production: can0; tests: a vcan interface, when the kernel has one).

@@ -7,7 +7,7 @@
 // reading at zero cable length (per-winch calibration, drives.zero_offset_counts).
 // The gear ratio G is motor turns per drum turn: drum torque = G * motor torque.
 //
-// Motor torque from the CABLE_CMD (the drum model of libs/physics, lcdr-model.md Table 1):
+// Motor torque from the CABLE_CMD (the drum model of libs/physics, docs/model.md Table 1):
 //   tau_drum = r T_set - J a_ff / r - C v_ff / r,   tau_motor = tau_drum / G
 // (J th_dd = r sum T - tau_drum - C th_d with th = pay-out angle: the feedforward terms
 // compensate drum inertia J and viscous damping C along the trajectory).

@@ -1,4 +1,4 @@
-// The LCDR controller (lcdr-model.md §6): feedback linearisation with PID (Eq. 19)
+// The LCDR controller (docs/model.md §6): feedback linearisation with PID (Eq. 19)
 // and the optimal positive tension distribution (Eq. 22).
 //
 // Each step, at the sensor time t of a pose estimate (p, v):

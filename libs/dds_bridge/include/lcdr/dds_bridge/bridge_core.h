@@ -5,7 +5,7 @@
 // ones as MISSION_REQUEST / CONTROL_MODE, and answers every command on the sink's ack.
 //
 // It publishes on LCM only MISSION_REQUEST and CONTROL_MODE (and the node's HEARTBEAT): never
-// CABLE_CMD or anything below the planner / controller mode interface (architecture.md, safety
+// CABLE_CMD or anything below the planner / controller mode interface (docs/architecture.md, safety
 // chain).
 //
 // Acks: a mission is REJECTED at once if it fails validateMission(), the rate limit, or reuses a

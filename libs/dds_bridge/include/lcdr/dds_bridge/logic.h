@@ -3,7 +3,7 @@
 // passes before anything is forwarded, the command rate limit and the output decimation.
 //
 // Positions are of the platform centre M, measured from O and expressed in {O} (origin at the
-// centre of the top plate, z up; lcdr-model.md §2) [m]. The enumeration values are those of the
+// centre of the top plate, z up; docs/model.md §2) [m]. The enumeration values are those of the
 // LCM contract (lcmtypes/*.lcm) and of services/dds_bridge/idl/lcdr_dds.idl.
 #pragma once
 

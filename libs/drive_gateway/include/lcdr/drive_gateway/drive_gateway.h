@@ -1,5 +1,5 @@
 // The drive gateway's CANopen side (no LCM here): the CANopen master of the six CiA 402
-// drives of the LCDR winches (issue 7).
+// drives of the LCDR winches.
 //
 // Start-up (startup()): NMT reset communication to all nodes, wait for every drive's boot-up
 // (or heartbeat), then per drive by expedited SDO: modes of operation 0x6060 = 10 (cyclic

@@ -1,8 +1,8 @@
 // lcdr-drive-gateway's loop: the LCM side of the drive gateway (the actuator-layer contract
-// of architecture.md: CABLE_CMD and CONTROL_MODE in, CABLE_STATE and HEARTBEAT out), around
+// of docs/architecture.md: CABLE_CMD and CONTROL_MODE in, CABLE_STATE and HEARTBEAT out), around
 // DriveGateway (the CANopen master).
 //
-// Timing (issue 7): a SYNC cycle every 1 / rates.control_rate_hz in real time. CABLE_STATE of
+// Timing: a SYNC cycle every 1 / rates.control_rate_hz in real time. CABLE_STATE of
 // cycle k is published as soon as all TPDOs of SYNC k are in (utime = k * period); the newest
 // valid CABLE_CMD goes into the RPDOs sent just before SYNC k+1 (synchronous RPDO: the drives
 // apply it at that SYNC), and with event-driven RPDOs also at once when it arrives.

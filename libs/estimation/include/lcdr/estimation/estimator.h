@@ -1,5 +1,5 @@
 // The pose estimator: one CABLE_STATE sample (winch lengths and tensions) in, one
-// platform position estimate out (architecture.md, estimator). No LCM here: the process
+// platform position estimate out (docs/architecture.md, estimator). No LCM here: the process
 // (EstimatorNode), tests, tools and log replay all call this class.
 //
 // Per sample (notation of lcdr/model/robot_model.h):

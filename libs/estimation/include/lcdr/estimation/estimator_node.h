@@ -1,5 +1,5 @@
 // The estimator process's logic (services/estimator/main.cpp only parses arguments):
-// CABLE_STATE in, POSE_ESTIMATE out, one estimate per valid sample (architecture.md).
+// CABLE_STATE in, POSE_ESTIMATE out, one estimate per valid sample (docs/architecture.md).
 //
 //   - Every CABLE_STATE is checked by lcdr::contract (checkCableState, and its utime by a
 //     SampleClock): a malformed one, or one out of line with the sensor clock, is counted

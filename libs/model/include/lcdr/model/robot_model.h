@@ -14,7 +14,7 @@
 //   u_k     = -E_k, the direction in which cable k pulls the platform.
 //   t_k     tension of cable k [N], >= 0.
 //   W(p)    6 x m wrench matrix, column k = [u_k ; b_k x u_k] (forces, then moments
-//           about M), so that the cables' wrench on the platform is W t (lcdr-model.md §5;
+//           about M), so that the cables' wrench on the platform is W t (docs/model.md §5;
 //           the paper's J of Eq. 17 up to sign).
 //
 // RobotModel is immutable after construction. Functions that run in the control loop
@@ -132,11 +132,11 @@ class RobotModel {
 
   /// d(cable wrench)/d(pose) at (p_OM, R_OM = I) with the tensions t held fixed (6 x 6):
   /// columns are d/dp (3) and d/dphi (3), phi a small rotation vector (R = exp([phi]x)).
-  /// Its negative is the cables' geometric stiffness (lcdr-model.md §5).
+  /// Its negative is the cables' geometric stiffness (docs/model.md §5).
   Matrix6d cableWrenchDerivative(const Eigen::Vector3d& p_OM, const Eigen::VectorXd& t) const;
 
   /// Winch tension setpoints from cable tensions: each winch gets the sum of the
-  /// tensions of the cables it winds (architecture.md, CABLE_CMD).
+  /// tensions of the cables it winds (docs/architecture.md, CABLE_CMD).
   void winchTensions(const Eigen::VectorXd& t, Eigen::VectorXd& winch_tensions_n) const;
 
  private:

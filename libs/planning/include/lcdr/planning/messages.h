@@ -1,5 +1,5 @@
 // Conversions between the planner's C++ types and its LCM messages, with the validation every
-// input crossing a process boundary gets (architecture.md: non-finite numbers, wrong sizes,
+// input crossing a process boundary gets (docs/architecture.md: non-finite numbers, wrong sizes,
 // unknown enums, out-of-range values -> rejected with a reason).
 #pragma once
 

@@ -6,7 +6,7 @@
 //
 // Defaults (a zero means "the default", as the message's "send zeros" convention suggests):
 //   CIRCLE   radius_m = 0 -> 0.1 m, duration_s = 0 -> 5 s, center_O = (0, 0, 0) -> (-0.1, 0, -0.4) m:
-//            the paper's circle (lcdr-model.md §7). O lies on the top plate, far outside the
+//            the paper's circle (docs/model.md §7). O lies on the top plate, far outside the
 //            workspace, so (0, 0, 0) can never be a real centre; with all three left at zero the
 //            request is exactly the paper's experiment.
 //   all      max_speed_mps = 0 -> limits.max_speed_mps of the config.
@@ -26,7 +26,7 @@ enum class MissionKind : std::int8_t { kMoveTo = 1, kCircle = 2, kWaypoints = 3,
 /// "MOVE_TO", "CIRCLE", "WAYPOINTS", "STOP", or "unknown".
 const char* toString(MissionKind kind);
 
-/// The paper's circle (lcdr-model.md §7), used for the CIRCLE parameters left at 0.
+/// The paper's circle (docs/model.md §7), used for the CIRCLE parameters left at 0.
 inline constexpr double kPaperCircleCentreX_m = -0.1;
 inline constexpr double kPaperCircleCentreY_m = 0.0;
 inline constexpr double kPaperCircleCentreZ_m = -0.4;

@@ -1,4 +1,4 @@
-// The planner's safety check of a whole path (architecture.md, "Safety chain": the planner
+// The planner's safety check of a whole path (docs/architecture.md, "Safety chain": the planner
 // refuses any mission whose path leaves the tension-feasible workspace).
 //
 // The path p(t), v(t), a(t) of the platform centre M is sampled at t = 0, h, 2h, ... and at its
@@ -13,7 +13,7 @@
 //   4. there are cable tensions t with W(p) t = w(a) and
 //        t_min + margin <= t_k <= t_max - margin      (Eq. 22 of the LCDR paper)
 //      for the wrench the path itself needs, w = requiredWrench(a) (Eq. 16: m (a - g), no
-//      external load; lcdr-model.md §5), solved by lcdr::tension::TensionSolver, warm-started
+//      external load; docs/model.md §5), solved by lcdr::tension::TensionSolver, warm-started
 //      from the previous sample (the samples are close, so the active set rarely changes).
 // The first failing sample is reported with its time and position.
 //

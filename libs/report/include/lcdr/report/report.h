@@ -1,5 +1,5 @@
 // lcdr-report's logic: from the analysis of a run's log (runlog::analyzeLog), the plots in
-// the spirit of the paper's figures (lcdr-model.md §6), drawn by gnuplot into PNGs, the
+// the spirit of the paper's figures (docs/model.md §6), drawn by gnuplot into PNGs, the
 // run's metrics.json (the very file lcdr-run writes, from the same analysis) and a
 // report.md that shows the plots and a metrics table.
 //

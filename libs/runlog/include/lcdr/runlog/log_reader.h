@@ -1,7 +1,7 @@
 // Reading LCM logs (lcm-logger's format) with lcm::LogFile, and accounting for what a
 // recording holds: per channel (and per publisher, for HEARTBEAT) the messages, the
 // undecodable ones, and the ones lost on the way to the recorder, found from the gaps in
-// the publishers' `seq` numbers (every LCDR message carries one; architecture.md).
+// the publishers' `seq` numbers (every LCDR message carries one; docs/architecture.md).
 #pragma once
 
 #include <cstdint>

@@ -91,7 +91,7 @@ constexpr std::size_t kMaxFaults = 200;
 /// from the steps with both the truth and the path (a datagram lost on the way to the
 /// recorder must not read as a 0.4 m error; such steps are counted as incomplete). The
 /// settling time is measured from `disturbance_onset_utime` (when the force acted, from
-/// SIM_TRUTH) until |error| stays below 2 % of its peak after the onset (lcdr-model.md §6).
+/// SIM_TRUTH) until |error| stays below 2 % of its peak after the onset (docs/model.md §6).
 Metrics computeMetrics(const std::vector<StepRecord>& steps, std::int64_t from_utime, std::int64_t to_utime,
                        std::optional<std::int64_t> disturbance_onset_utime);
 

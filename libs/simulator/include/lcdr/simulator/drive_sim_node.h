@@ -2,7 +2,7 @@
 // CiA 402 drives on a CANopen bus (EmulatedDrive), with the elastic cable model of
 // libs/physics behind them, instead of the CABLE_CMD front-end of SimulatorNode.
 //
-// The bus is the clock (issue 7, HIL timing): each SYNC from the master is one control period.
+// The bus is the clock (HIL timing): each SYNC from the master is one control period.
 // On SYNC k the world is advanced from (k-1)T to kT with the torques the drives applied since
 // SYNC k-1 (nothing is stepped on the first SYNC: k = 0 samples the start), every drive
 // transmits its TPDOs with the encoder reading at kT, then actuates the RPDO it received

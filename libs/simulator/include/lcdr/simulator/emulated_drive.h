@@ -1,5 +1,5 @@
 // One emulated CiA 402 servo drive on CANopen, as the simulator presents each winch in
-// `lcdr-sim --drives canopen` (issue 7): NMT slave, SDO server on its object dictionary, PDOs
+// `lcdr-sim --drives canopen`: NMT slave, SDO server on its object dictionary, PDOs
 // on SYNC with the mapping the master wrote (CiA 301 §7.4.8), heartbeat producer (0x1017),
 // EMCY on faults, and the CiA 402 state machine of libs/cia402 with a real drive's behaviour:
 // torque only in operation enabled (no skipping the state sequence), the torque limit 0x6072,

@@ -1,12 +1,12 @@
 // The simulator process's logic (sim/main.cpp only parses arguments): the physics of
-// libs/physics behind the actuator-layer contract of architecture.md. It consumes
+// libs/physics behind the actuator-layer contract of docs/architecture.md. It consumes
 // CABLE_CMD and SIM_DISTURBANCE and publishes CABLE_STATE, SIM_TRUTH and HEARTBEAT.
 //
 // Every CABLE_CMD goes through the actuator contract (libs/actuator, the same one the drive
 // gateway uses): validation, the command timing (the command answering sample k applies over
 // step k+1 -> k+2, as a synchronous RPDO), watchdog, hold and the tension-controlled safe stop.
 //
-// Time (architecture.md, "Time and determinism"):
+// Time (docs/architecture.md, "Time and determinism"):
 //   realtime  paced to the wall clock (actuator::Pacer: an overrun skips to the present, the
 //             missed periods are never replayed as a burst); the contract's clock is sim time.
 //   lockstep  publish step k's CABLE_STATE, wait for the CABLE_CMD whose sensor_utime

@@ -1,6 +1,6 @@
 // The LCDR paper's test trajectory: a horizontal circle timed by the quintic.
 //
-// Eq. 23-26 of the LCDR paper (lcdr-model.md §7), for a centre C = (cx, cy, cz) in {O},
+// Eq. 23-26 of the LCDR paper (docs/model.md §7), for a centre C = (cx, cy, cz) in {O},
 // radius r and duration T:
 //
 //   beta(t) = 2 pi s(t/T),  s the quintic of Eq. 23 (lcdr/trajectory/quintic.h)   (Eq. 23)
@@ -15,7 +15,7 @@
 // The circle starts at beta = 0, i.e. at (cx + r, cy, cz), at rest, and ends there at rest
 // with beta(T) = 2 pi exactly. Before t = 0 and after t = T it holds that point at rest.
 // The paper's circle (paperCircle()) has C = (-0.1, 0, -0.4) m, r = 0.1 m, T = 5 s, so it
-// starts and ends at (0, 0, -0.4) (we follow Eq. 24, not the paper's text; lcdr-model.md §7).
+// starts and ends at (0, 0, -0.4) (we follow Eq. 24, not the paper's text; docs/model.md §7).
 #pragma once
 
 #include <Eigen/Core>
@@ -47,7 +47,7 @@ class CircleTrajectory {
   double duration_s_;
 };
 
-/// The circle of the paper's experiment (lcdr-model.md §7): centre (-0.1, 0, -0.4) m,
+/// The circle of the paper's experiment (docs/model.md §7): centre (-0.1, 0, -0.4) m,
 /// radius 0.1 m, 5 s; starts and ends at (0, 0, -0.4) m.
 CircleTrajectory paperCircle();
 

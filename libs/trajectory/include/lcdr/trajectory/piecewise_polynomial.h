@@ -1,6 +1,6 @@
 // Piecewise-polynomial trajectory of the platform centre M: what the LCM message
 // trajectory_t (channel TRAJECTORY) carries from the planner to the controller, which
-// samples it on its own clock at 1 kHz (architecture.md).
+// samples it on its own clock at 1 kHz (docs/architecture.md).
 //
 // Segment k has a duration h_k > 0 and, per axis j in {x, y, z} of {O}, the coefficients
 // c_j0..c_j5 of the position as a polynomial of the segment's local time tau in [0, h_k]
@@ -117,7 +117,7 @@ class PiecewisePolynomial {
   /// and T is found by bisection on 1/T (the peak is a convex function of 1/T).
   /// T is at least min_duration_s, which keeps the segment well posed when the platform is
   /// (nearly) at rest; the default 0.1 s is ~4 time constants of the default tracking loop
-  /// (triple pole at 40 rad/s, lcdr-model.md §6). (When this floor is what sets T, a platform
+  /// (triple pole at 40 rad/s, docs/model.md §6). (When this floor is what sets T, a platform
   /// that is braking hard at very low speed may move back by up to |a0| T^2 / 12.)
   /// Throws for a non-finite `current`, or a max_accel_mps2 or min_duration_s that is not
   /// finite and > 0.

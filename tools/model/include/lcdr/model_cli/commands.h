@@ -147,7 +147,7 @@ struct Box2 {
   double x_min = 0.0, x_max = 0.0, y_min = 0.0, y_max = 0.0;
 };
 
-/// The paper's circle (lcdr-model.md §7) checked point by point in the slice.
+/// The paper's circle (docs/model.md §7) checked point by point in the slice.
 struct CircleCheck {
   Eigen::Vector3d centre_m = Eigen::Vector3d::Zero();
   double radius_m = 0.0;
