@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "lcdr/canopen/bus.h"
 #include "lcdr/cli/args.h"
@@ -43,7 +44,13 @@ int main(int argc, char** argv) {
     lcmio::Node node(args.name, lcmio::lcmUrl(args.lcm_url));
     drive_gateway::GatewayNode gateway(*config, options, node);
     std::fprintf(stderr, "lcdr-drive-gateway: bus %s, LCM %s\n", options.bus.c_str(), node.url().c_str());
-    gateway.run();
+    // The figures are printed however the run ends (a bus that closes at shutdown included).
+    std::string failure;
+    try {
+      gateway.run();
+    } catch (const std::exception& e) {
+      failure = e.what();
+    }
     const drive_gateway::LatencyFigures l = gateway.latency();
     const auto& c = gateway.gateway()->counters();
     const auto& a = gateway.gateway()->contract();
@@ -66,6 +73,10 @@ int main(int argc, char** argv) {
                  static_cast<long long>(a.safeStops()), static_cast<long long>(l.state_to_cmd.count),
                  static_cast<long long>(l.state_to_cmd.p50_us), static_cast<long long>(l.state_to_cmd.p99_us),
                  static_cast<long long>(l.state_to_cmd.max_us));
+    if (!failure.empty()) {
+      std::cerr << "lcdr-drive-gateway: " << failure << "\n";
+      return cli::kExitRuntime;
+    }
   } catch (const std::exception& e) {
     std::cerr << "lcdr-drive-gateway: " << e.what() << "\n";
     return cli::kExitRuntime;
