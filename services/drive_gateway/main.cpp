@@ -50,6 +50,10 @@ int main(int argc, char** argv) {
       gateway.run();
     } catch (const std::exception& e) {
       failure = e.what();
+      if (gateway.gateway() == nullptr) {   // never connected: no figures
+        std::cerr << "lcdr-drive-gateway: " << failure << "\n";
+        return cli::kExitRuntime;
+      }
     }
     const drive_gateway::LatencyFigures l = gateway.latency();
     const auto& c = gateway.gateway()->counters();
