@@ -25,7 +25,7 @@ processes:
     restart: on-failure      # the controller latches HOLD meanwhile; `lcdr-mission mode track` resumes
     restart_limit: 3
   - name: controller
-    command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
+    command: [lcdr-controller, --config, "${LCDR_CONFIG}", --cable-model, "${CABLE_MODEL}"]
     required: true
     restart: never
   - name: planner

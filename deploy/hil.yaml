@@ -47,7 +47,7 @@ processes:
     realtime: {policy: fifo, priority: 18, cpus: [1], lock_memory: true}
     restart: never
   - name: controller
-    command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
+    command: [lcdr-controller, --config, "${LCDR_CONFIG}", --cable-model, elastic]
     required: true
     realtime: {policy: fifo, priority: 16, cpus: [1], lock_memory: true}
     restart: never

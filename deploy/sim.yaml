@@ -48,7 +48,7 @@ processes:
     restart: on-failure      # the controller rides through on its own kinematics meanwhile
     restart_limit: 3
   - name: controller
-    command: [lcdr-controller, --config, "${LCDR_CONFIG}"]
+    command: [lcdr-controller, --config, "${LCDR_CONFIG}", --cable-model, "${CABLE_MODEL}"]
     realtime: {policy: "${LOOP_POLICY}", priority: 16, cpus: [1], lock_memory: true}
     # Not required: the robot side outlives the controller. If it dies, the actuator layer stops
     # the platform taut by itself and the simulator runs on; a controller started again by hand

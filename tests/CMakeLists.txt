@@ -6,7 +6,7 @@
 #   10..19  estimator process tests (libs/estimation/test/)
 #   20..29  planner process tests (libs/planning/test/: 20, 21; tools/mission/test/: 25, 26)
 #   30..39  controller process tests (libs/control/test/)
-#   40..59  end-to-end tests (tests/; e2e_scenarios_test.cpp: 40..45; faults_test.cpp: 46..49, 57)
+#   40..59  end-to-end tests (tests/; e2e_scenarios_test.cpp: 40..45; faults_test.cpp: 46..49, 57, 99)
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   52, 56  record, replay, report (tests/operations_test.cpp)
 #   53..55  lcdr-launch supervision of a real deployment (tests/supervision_test.cpp)
@@ -16,6 +16,7 @@
 #   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92), systemd units (tests/systemd_units_test.cpp: 93)
 #   95      lcdr-bench-latency smoke test (tools/bench/CMakeLists.txt)
 #   96..98  lcdr-viewer (tests/viewer_test.cpp: 96 circle in chromium, 97 log playback, 98 operator control)
+#   99      faults_test.cpp (the estimator stopped for 50 ms)
 
 add_subdirectory(support)
 
@@ -197,18 +198,22 @@ add_dependencies(lcdr-test-viewer_process lcdr-viewer lcdr-launch lcdr-sim lcdr-
 # A realtime deployment and a browser with a software renderer load both cores: alone.
 set_tests_properties(viewer_process.Viewer.CircleInHeadlessChromiumAgainstSimYaml PROPERTIES RUN_SERIAL TRUE)
 
-# Faults and hostile input end to end (slots 46..49, 57): a flood of hostile datagrams during the
-# circle (lockstep), the estimator stopped, the controller killed (real time: alone).
+# Faults and hostile input end to end (slots 46..49, 57, 99): a flood of hostile datagrams during
+# the circle (lockstep), the estimator stopped or killed, the controller killed (real time: alone).
 lcdr_add_test(faults
   SOURCES faults_test.cpp
   DEPS lcdr::test_support lcdr::lcmtypes lcdr::contract lcdr::config PkgConfig::LCM Eigen3::Eigen
   TIMEOUT 600
   CASES
     Faults.AFloodOfHostileDatagramsChangesNothing
+    Faults.EstimatorStoppedFor50msMidCircleIsRiddenThrough
     Faults.EstimatorStoppedFor200msMidCircleIsRiddenThrough
+    Faults.EstimatorKilledAndRestartedMidCircleIsRiddenThrough
     Faults.ControllerKilledMidCircleTheRobotStopsTautAndRunsOn)
 set_tests_properties(
+  faults.Faults.EstimatorStoppedFor50msMidCircleIsRiddenThrough
   faults.Faults.EstimatorStoppedFor200msMidCircleIsRiddenThrough
+  faults.Faults.EstimatorKilledAndRestartedMidCircleIsRiddenThrough
   faults.Faults.ControllerKilledMidCircleTheRobotStopsTautAndRunsOn
   PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(lcdr-test-faults lcdr-run lcdr-fuzz lcdr-launch lcdr-record lcdr-sim lcdr-estimator lcdr-controller

@@ -2,11 +2,10 @@
 // figures from SIM_TRUTH in the recording.
 //   - a flood of hostile datagrams on every channel (lcdr-fuzz) during the ideal circle, against
 //     the same circle without it (lockstep);
-//   - the estimator stopped for 200 ms mid-circle in real time: the controller rides through on
-//     its own kinematics (config/scenarios/fault_estimator_kill.yaml, a kill and restart of the
-//     estimator, does not ride through yet: a cable goes slack ~0.4 s after the kill);
+//   - the estimator stopped for 50 ms and for 200 ms, and killed and restarted by lcdr-launch,
+//     mid-circle in real time: the controller rides through on its own estimate;
 //   - the controller killed mid-circle in real time: the actuator layer stops the platform taut.
-// LCM slots 46..49 and 57 (tests/CMakeLists.txt).
+// LCM slots 46..49, 57 and 99 (tests/CMakeLists.txt).
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -170,21 +169,61 @@ TEST(Faults, AFloodOfHostileDatagramsChangesNothing) {
   }
 }
 
-TEST(Faults, EstimatorStoppedFor200msMidCircleIsRiddenThrough) {
-  testing::TempDir dir;
-  const RunResult r = runScenario("fault_estimator_stop", 48, {"--mode", "realtime"}, dir);
+// The smallest tension any TRACK or HOLD command asked for after t_s (sim time).
+double minCommandedTension(const std::string& log_path, double t_s) {
+  double lowest = std::numeric_limits<double>::infinity();
+  lcm::LogFile log(log_path, "r");
+  for (const lcm::LogEvent* e = log.good() ? log.readNextEvent() : nullptr; e != nullptr; e = log.readNextEvent()) {
+    if (e->channel != "CABLE_CMD") continue;
+    cable_cmd_t c;
+    if (c.decode(e->data, 0, e->datalen) < 0 || c.mode == cable_cmd_t::MODE_DISABLED || c.sensor_utime * 1e-6 < t_s) continue;
+    for (double t : c.cable_tension_n) lowest = std::min(lowest, t);
+  }
+  return lowest;
+}
+
+// An estimator fault the controller must ride through: the circle completes within the path
+// bound (2 mm wanted, the mission's 0.5 mm bound is what `completed` checks), every command at
+// or above t_min and every true tension near it, and the ride-through reported.
+void expectRiddenThrough(const RunResult& r, const char* what) {
   const double t_fault = faultTime(r.log);
   ASSERT_GT(t_fault, 0.0) << r.log;
-  EXPECT_NE(r.log.find("SIGCONT"), std::string::npos) << r.log;
   const TruthAfter after = truthAfter(r.dir + "/run.lcmlog", t_fault);
-  std::printf("estimator stopped at %.3f s: max error %.3g m, min tension %.2f N (after: %.2f N)\n", t_fault,
-              metric(r.metrics, "max_error_m"), metric(r.metrics, "min_tension_n"), after.min_tension_n);
-  // The policy rides through: the circle completes within the path bound, every cable taut.
+  const double commanded = minCommandedTension(r.dir + "/run.lcmlog", t_fault);
+  const config::LcdrConfig config = config::loadConfig(LCDR_DEFAULT_CONFIG);
+  std::printf("%s at %.3f s: RMS %.3g m, max error %.3g m, min true tension %.2f N (after the fault: %.2f N), min "
+              "commanded %.2f N\n",
+              what, t_fault, metric(r.metrics, "rms_error_m"), metric(r.metrics, "max_error_m"),
+              metric(r.metrics, "min_tension_n"), after.min_tension_n, commanded);
   EXPECT_EQ(r.exit_code, 0) << r.log;
   EXPECT_TRUE(completed(r.metrics)) << r.metrics;
   EXPECT_LE(metric(r.metrics, "max_error_m"), 2e-3);
+  EXPECT_GE(commanded, config.limits.t_min_n - 1e-9);
+  // The true tension of an elastic cable rings about its command by up to ~1 N in a clean run.
   EXPECT_GE(metric(r.metrics, "min_tension_n"), 15.0);
   EXPECT_NE(r.metrics.find("own kinematics"), std::string::npos) << "the ride-through is not in the faults list";
+}
+
+TEST(Faults, EstimatorStoppedFor50msMidCircleIsRiddenThrough) {
+  testing::TempDir dir;
+  const RunResult r = runScenario("fault_estimator_stop_50ms", 99, {"--mode", "realtime"}, dir);
+  EXPECT_NE(r.log.find("SIGCONT"), std::string::npos) << r.log;
+  expectRiddenThrough(r, "estimator stopped for 50 ms");
+}
+
+TEST(Faults, EstimatorStoppedFor200msMidCircleIsRiddenThrough) {
+  testing::TempDir dir;
+  const RunResult r = runScenario("fault_estimator_stop", 48, {"--mode", "realtime"}, dir);
+  EXPECT_NE(r.log.find("SIGCONT"), std::string::npos) << r.log;
+  expectRiddenThrough(r, "estimator stopped for 200 ms");
+}
+
+TEST(Faults, EstimatorKilledAndRestartedMidCircleIsRiddenThrough) {
+  testing::TempDir dir;
+  const RunResult r = runScenario("fault_estimator_kill", 49, {"--mode", "realtime"}, dir);
+  const std::string launch = testing::readFile(r.dir + "/launch.log");
+  EXPECT_NE(launch.find("restarted 'estimator'"), std::string::npos) << launch;
+  expectRiddenThrough(r, "estimator killed and restarted");
 }
 
 TEST(Faults, ControllerKilledMidCircleTheRobotStopsTautAndRunsOn) {

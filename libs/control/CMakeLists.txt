@@ -5,6 +5,7 @@ lcdr_add_library(control
   DEPS
     lcdr::config
     lcdr::contract
+    lcdr::estimation
     lcdr::lcmio
     lcdr::model
     lcdr::tension

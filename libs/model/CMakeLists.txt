@@ -1,5 +1,6 @@
 lcdr_add_library(model
   SOURCES
+    src/elastic.cpp
     src/robot_model.cpp
   DEPS
     lcdr::config

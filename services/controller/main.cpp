@@ -13,14 +13,18 @@ int main(int argc, char** argv) {
   CLI::App app{"lcdr-controller: FL + PID control with optimal tension distribution for the LCDR", "lcdr-controller"};
   cli::ServiceArgs args{LCDR_DEFAULT_CONFIG, "", "controller"};
   cli::addServiceOptions(app, args);
+  std::string cable_model;
+  cli::addCableModelOption(app, cable_model);   // for the controller's own kinematics
   if (const auto code = cli::parse(app, argc, argv, args)) return *code;
-  const auto config = cli::loadConfigOrReport("lcdr-controller", args.config_path);
+  auto config = cli::loadConfigOrReport("lcdr-controller", args.config_path);
   if (!config) return cli::kExitUsage;
+  cli::applyCableModelOption(*config, cable_model);
   try {
     lcmio::installStopSignals();
     lcmio::Node node(args.name, lcmio::lcmUrl(args.lcm_url));
     control::ControllerNode controller(*config, node);
-    std::cerr << "lcdr-controller: running on " << node.url() << "\n";
+    std::cerr << "lcdr-controller: running on " << node.url() << ", stretch compensation "
+              << (config->estimator.compensate_stretch ? "on" : "off") << "\n";
     controller.run();
   } catch (const std::exception& e) {
     std::cerr << "lcdr-controller: " << e.what() << "\n";

@@ -24,19 +24,14 @@ int main(int argc, char** argv) {
   cli::ServiceArgs args{LCDR_DEFAULT_CONFIG, "", "estimator"};
   cli::addServiceOptions(app, args);
   std::string cable_model;
-  app.add_option("--cable-model", cable_model,
-                 "what the encoders measure: ideal (inextensible cables, the geometric length: no stretch "
-                 "compensation) or elastic (the unstretched pay-out: compensate); default: "
-                 "estimator.compensate_stretch of the config")
-      ->check(CLI::IsMember({"ideal", "elastic"}));
+  cli::addCableModelOption(app, cable_model);
   if (const auto code = cli::parse(app, argc, argv, args)) return *code;
   const std::string& config_path = args.config_path;
 
   config::LcdrConfig config;
   try {
     config = config::loadConfig(config_path);
-    if (cable_model == "ideal") estimation::applyCableModel(config, config::CableModel::kIdeal);
-    if (cable_model == "elastic") estimation::applyCableModel(config, config::CableModel::kElastic);
+    cli::applyCableModelOption(config, cable_model);
     estimation::Estimator probe(config);   // refuses unusable estimator settings up front
   } catch (const config::ConfigError& e) {
     std::cerr << "lcdr-estimator: " << e.what() << "\n";

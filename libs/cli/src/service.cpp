@@ -10,6 +10,19 @@ void addServiceOptions(CLI::App& app, ServiceArgs& args) {
   app.add_option("--name", args.name, "process name in HEARTBEAT")->capture_default_str();
 }
 
+void addCableModelOption(CLI::App& app, std::string& value) {
+  app.add_option("--cable-model", value,
+                 "what the encoders measure: ideal (inextensible cables, the geometric length: no stretch "
+                 "compensation) or elastic (the unstretched pay-out: compensate); default: "
+                 "estimator.compensate_stretch of the config")
+      ->check(CLI::IsMember({"ideal", "elastic"}));
+}
+
+void applyCableModelOption(config::LcdrConfig& config, const std::string& value) {
+  if (value == "ideal") config::applyCableModel(config, config::CableModel::kIdeal);
+  if (value == "elastic") config::applyCableModel(config, config::CableModel::kElastic);
+}
+
 std::optional<int> parse(CLI::App& app, int argc, char** argv, const ServiceArgs& args) {
   try {
     app.parse(argc, argv);

@@ -526,6 +526,15 @@ const char* toString(CableModel model) {
   return model == CableModel::kElastic ? "elastic" : "ideal";
 }
 
+void applyCableModel(LcdrConfig& config, CableModel model) {
+  if (model == CableModel::kIdeal) {
+    config.estimator.compensate_stretch = false;
+  } else {
+    config.estimator.compensate_stretch = true;
+    config.estimator.model_sigma_m = config.estimator.elastic_model_sigma_m;
+  }
+}
+
 namespace {
 
 // One required section: parsed by `parse`, then every key it did not read is refused.

@@ -44,8 +44,9 @@ ControllerNode::ControllerNode(const config::LcdrConfig& config, lcmio::Node& no
       fallback_max_us_(static_cast<std::int64_t>(config.control.fallback_max_s * 1e6)),
       extrapolate_max_us_(static_cast<std::int64_t>(config.control.extrapolate_max_ms * 1000.0)),
       period_us_(std::max<std::int64_t>(1, std::llround(1e6 / config.rates.control_rate_hz))),
+      own_estimator_(config),
       lengths_(Eigen::VectorXd::Zero(model_.numWinches())),
-      J_(model_.numWinches(), 3),
+      tensions_(Eigen::VectorXd::Zero(model_.numWinches())),
       rejected_(node.counters()["rejected_msgs"]),
       steps_(node.counters()["steps"]),
       stale_(node.counters()["stale_estimates"]),
@@ -63,36 +64,24 @@ void ControllerNode::reject(const std::string& why) {
   node_.setError(why);
 }
 
-ControllerNode::Kinematics ControllerNode::kinematicsOf(const cable_state_t& msg, std::uint32_t bad_winches) {
-  Kinematics k;
-  k.utime = msg.utime;
-  const int n_w = model_.numWinches();
-  for (int w = 0; w < n_w; ++w) lengths_[w] = msg.length_m[static_cast<std::size_t>(w)];
-  // The mirror solution nearer the last feedback (the paper's rule); before any, the lower one.
-  const model::ForwardKinematics fk =
-      model_.forwardKinematics(lengths_, last_feedback_utime_ >= 0 ? &last_p_ : nullptr);
-  if (fk.status != model::FkStatus::kOk || !fk.p_OM.allFinite()) return k;
-  // The closed form uses the upper winches: any of them bad makes it unusable.
-  const auto& fk_winches = model_.fkWinches();
-  for (int w : fk_winches) {
-    if ((bad_winches >> w) & 1u) return k;
-  }
-  // Velocity: least squares of J v = cable speeds over the good winches.
-  model_.winchLengthJacobian(fk.p_OM, J_);
-  Eigen::Matrix3d JtJ = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d Jts = Eigen::Vector3d::Zero();
-  for (int w = 0; w < n_w; ++w) {
-    if ((bad_winches >> w) & 1u) continue;
-    const Eigen::RowVector3d row = J_.row(w);
-    JtJ.noalias() += row.transpose() * row;
-    Jts.noalias() += row.transpose() * msg.speed_mps[static_cast<std::size_t>(w)];
-  }
-  const Eigen::Vector3d v = JtJ.ldlt().solve(Jts);
-  if (!v.allFinite()) return k;
+void ControllerNode::feedOwnEstimator() {
+  // The controller's own estimator: the estimator process's algorithm (lcdr::estimation, with
+  // the same config and cable model) on every sample, so that the feedback keeps its
+  // character when it takes over. A cheaper closed form on the raw pay-out (with an
+  // alpha-beta velocity) shook the elastic robot to slack cables within 0.4 s: its position
+  // depends on the tensions this controller commands (stretch, tilt: docs/model.md §10-11).
+  // Fed after the sample is answered (off the sample -> command path) unless the answer
+  // needs it; every sample once, in order.
+  if (raw_fed_ || raw_utime_ < 0) return;
+  raw_fed_ = true;
+  Kinematics& k = kinematics_[static_cast<std::size_t>((raw_utime_ / period_us_) % static_cast<std::int64_t>(kinematics_.size()))];
+  k = Kinematics{};
+  k.utime = raw_utime_;
+  const estimation::Estimate& est = own_estimator_.update(raw_utime_, lengths_, tensions_, raw_bad_);
+  if (est.health == estimation::Health::kLost) return;
   k.ok = true;
-  k.p_OM = fk.p_OM;
-  k.v_OM = v;
-  return k;
+  k.p_OM = est.p_OM;
+  k.v_OM = est.v_OM;
 }
 
 const ControllerNode::Kinematics* ControllerNode::findKinematics(std::int64_t utime) const {
@@ -118,21 +107,6 @@ void ControllerNode::onEstimate(const pose_estimate_t& msg) {
   const Eigen::Vector3d p(msg.position_m[0], msg.position_m[1], msg.position_m[2]);
   const Eigen::Vector3d v(msg.velocity_mps[0], msg.velocity_mps[1], msg.velocity_mps[2]);
   if (healthy) {
-    // Learnt only from estimates in use: a returning (restarted) estimator's first estimates
-    // are not trusted until they agree with the kinematics (below).
-    if (const Kinematics* k = findKinematics(msg.sensor_utime); !in_fallback_ && k != nullptr && k->ok) {
-      // The estimator's corrections (stretch, tilt) relative to the closed form, low-passed:
-      // it changes with the tensions, slowly against the 1 kHz loop.
-      // The corrections are a fraction of a millimetre; an offset beyond kMaxBiasM means the two
-      // disagree about the pose itself and is not learnt.
-      constexpr double kBiasGain = 0.05;
-      constexpr double kMaxBiasM = 0.005;
-      const Eigen::Vector3d offset = p - k->p_OM;
-      if (offset.norm() <= kMaxBiasM) {
-        bias_ = have_bias_ ? Eigen::Vector3d(bias_ + kBiasGain * (offset - bias_)) : offset;
-        have_bias_ = true;
-      }
-    }
     have_estimate_ = true;
     if (in_fallback_ && msg.sensor_utime == newest_utime_) {
       // The estimator keeps up again. Back to it only once it agrees with the kinematics that
@@ -166,6 +140,7 @@ void ControllerNode::onEstimate(const pose_estimate_t& msg) {
   last_v_ = v;
   last_feedback_utime_ = msg.sensor_utime;
   publish(controller_.step(e));
+  feedOwnEstimator();
 }
 
 void ControllerNode::answerWithoutEstimate(std::int64_t utime, const std::string& why) {
@@ -180,23 +155,11 @@ void ControllerNode::answerWithoutEstimate(std::int64_t utime, const std::string
   stale_ = fallback_steps_;
   Estimate e;
   e.sensor_utime = utime;
+  if (utime == raw_utime_) feedOwnEstimator();
   const Kinematics* k = findKinematics(utime);
   if (k != nullptr && k->ok) {
-    // Position: the closed form plus the bias. Velocity: an alpha-beta tracker on those
-    // positions, started from the last feedback, rather than the raw drum speeds (torque-driven
-    // drums on elastic cables ring; kd would amplify that into the tensions).
-    const Eigen::Vector3d z = k->p_OM + (have_bias_ ? bias_ : Eigen::Vector3d::Zero());
-    const double dt = last_feedback_utime_ >= 0 ? (utime - last_feedback_utime_) * 1e-6 : 0.0;
-    if (dt > 0.0 && dt <= extrapolate_max_us_ * 1e-6) {
-      constexpr double kAlpha = 0.5, kBeta = 0.05;
-      const Eigen::Vector3d predicted = last_p_ + last_v_ * dt;
-      const Eigen::Vector3d r = z - predicted;
-      e.p_OM = predicted + kAlpha * r;
-      e.v_OM = last_v_ + (kBeta / dt) * r;
-    } else {
-      e.p_OM = z;
-      e.v_OM = k->v_OM;
-    }
+    e.p_OM = k->p_OM;
+    e.v_OM = k->v_OM;
     e.source = Feedback::kKinematics;
   } else if (last_feedback_utime_ >= 0 && utime - last_feedback_utime_ <= extrapolate_max_us_) {
     e.p_OM = last_p_ + last_v_ * ((utime - last_feedback_utime_) * 1e-6);
@@ -250,8 +213,14 @@ void ControllerNode::onCableState(const cable_state_t& msg) {
   newest_utime_ = msg.utime;
   newest_rx_mono_us_ = lcmio::monotonicUtime();
   newest_answered_ = false;
-  Kinematics& slot = kinematics_[static_cast<std::size_t>((msg.utime / period_us_) % static_cast<std::int64_t>(kinematics_.size()))];
-  slot = kinematicsOf(msg, check.bad_winches);
+  feedOwnEstimator();   // the previous sample, if its answer did not need it
+  for (int w = 0; w < model_.numWinches(); ++w) {
+    lengths_[w] = msg.length_m[static_cast<std::size_t>(w)];
+    tensions_[w] = msg.tension_n[static_cast<std::size_t>(w)];
+  }
+  raw_utime_ = msg.utime;
+  raw_bad_ = check.bad_winches;
+  raw_fed_ = false;
   if (previous_unanswered) {
     answerWithoutEstimate(msg.utime, "POSE_ESTIMATE late (a newer sample came first)");
   } else if (in_fallback_) {

@@ -15,8 +15,15 @@ namespace {
 class ControllerNodeTest : public ::testing::Test {
  protected:
   ControllerNodeTest()
-      : config_(config::loadConfig(LCDR_DEFAULT_CONFIG)), model_(config_.robot), node_("controller", "memq://"),
-        controller_(config_, node_) {}
+      : config_(idealCables(config::loadConfig(LCDR_DEFAULT_CONFIG))), model_(config_.robot),
+        node_("controller", "memq://"), controller_(config_, node_) {}
+
+  // The samples below are the geometric lengths (inextensible cables), as an ideal-cable
+  // deployment runs the controller (--cable-model ideal).
+  static config::LcdrConfig idealCables(config::LcdrConfig c) {
+    config::applyCableModel(c, config::CableModel::kIdeal);
+    return c;
+  }
 
   cable_state_t sample(std::int64_t utime, const Eigen::Vector3d& p, const Eigen::Vector3d& v = Eigen::Vector3d::Zero()) {
     Eigen::VectorXd lengths;
@@ -75,35 +82,38 @@ class ControllerNodeTest : public ::testing::Test {
   std::vector<cable_cmd_t> cmds_;
 };
 
-TEST_F(ControllerNodeTest, ALostEstimateIsReplacedByOwnKinematicsWithTheEstimatorsBias) {
-  // The estimator's corrections (e.g. stretch) show as an offset from the closed form: carried on.
+// A LOST estimate is replaced by the controller's own estimate of that sample (the estimator's
+// algorithm on the same lengths), not by the estimator's last word.
+TEST_F(ControllerNodeTest, ALostEstimateIsReplacedByTheControllersOwnEstimate) {
   const Eigen::Vector3d offset(0.0002, -0.0001, 0.0003);
+  const Eigen::Vector3d p = home_ + Eigen::Vector3d(0.001, 0.0, 0.0);
   for (int k = 1; k <= 200; ++k) {
-    controller_.onCableState(sample(k * 1000, home_));
-    controller_.onEstimate(estimate(k * 1000, home_ + offset));
+    controller_.onCableState(sample(k * 1000, p));
+    controller_.onEstimate(estimate(k * 1000, p + offset));   // an estimator that is off
     collect();
   }
-  controller_.onCableState(sample(201000, home_));
-  controller_.onEstimate(estimate(201000, home_ + offset, pose_estimate_t::HEALTH_LOST));
+  controller_.onCableState(sample(201000, p));
+  controller_.onEstimate(estimate(201000, p + offset, pose_estimate_t::HEALTH_LOST));
   collect();
   const controller_status_t& st = status_.back();
   EXPECT_EQ(st.sensor_utime, 201000);
   EXPECT_EQ(st.feedback, controller_status_t::FEEDBACK_KINEMATICS);
   EXPECT_FALSE(st.fault_latched);
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(st.estimated_position_m[i], home_[i] + offset[i], 2e-6) << i;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(st.estimated_position_m[i], p[i], 2e-6) << i;
 }
 
-// The kinematics' velocity comes from a tracker on the closed-form positions (not the raw drum
-// speeds): on a platform moving at constant velocity it settles onto the true position.
-TEST_F(ControllerNodeTest, OwnKinematicsTrackAMovingPlatform) {
+// The own estimate's velocity comes from the estimator's filter on the fitted positions (not
+// the raw drum speeds): on a platform moving at constant velocity it settles onto the truth.
+TEST_F(ControllerNodeTest, OwnEstimateTracksAMovingPlatform) {
   const Eigen::Vector3d v(0.1, -0.05, 0.02);
   for (int k = 1; k <= 300; ++k) {
     controller_.onCableState(sample(k * 1000, home_ + v * (k * 1e-3), v));
     collect();
   }
-  EXPECT_EQ(status_.back().sensor_utime, 300000);
-  EXPECT_EQ(status_.back().feedback, controller_status_t::FEEDBACK_KINEMATICS);
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(status_.back().estimated_position_m[i], home_[i] + v[i] * 0.3, 1e-6) << i;
+  const controller_status_t& st = status_.back();
+  EXPECT_EQ(st.sensor_utime, 300000);
+  EXPECT_EQ(st.feedback, controller_status_t::FEEDBACK_KINEMATICS);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(st.estimated_position_m[i], home_[i] + v[i] * 0.3, 5e-6) << i;
   EXPECT_EQ(controller_.fallbackSteps(), 299);   // 1000 waited for its estimate; 2000 came first
 }
 
@@ -129,7 +139,8 @@ TEST_F(ControllerNodeTest, NoUsableKinematicsExtrapolatesThenStops) {
   std::int64_t t = 1000;
   for (; t <= extrapolate_us + 5000; t += 1000) {
     cable_state_t s = sample(t, home_);
-    s.fault[0] = cable_state_t::FAULT_ENCODER;   // an upper winch: no closed form
+    s.fault[0] = cable_state_t::FAULT_ENCODER;   // two bad encoders: no own estimate either
+    s.fault[1] = cable_state_t::FAULT_ENCODER;
     controller_.onCableState(s);
     controller_.onTimer(lcmio::monotonicUtime() + 1'000'000);   // its estimate never comes
     collect();

@@ -69,7 +69,7 @@ class ControllerProcess : public ::testing::Test {
                                           [this](const controller_status_t& m) { rx_.status.push_back(m); });
     node_->subscribe<heartbeat_t>(channels::HEARTBEAT, [this](const heartbeat_t& m) { rx_.beats.push_back(m); });
     proc_ = std::make_unique<testing::ChildProcess>(
-        std::vector<std::string>{testing::binary("lcdr-controller"), "--lcm-url", url_}, dir_.path() + "/ctl.log");
+        std::vector<std::string>{testing::binary("lcdr-controller"), "--lcm-url", url_, "--cable-model", "ideal"}, dir_.path() + "/ctl.log");
     // Wait for its first heartbeat: it is subscribed.
     for (int i = 0; i < 200 && rx_.beats.empty(); ++i) node_->handle(10);
     ASSERT_FALSE(rx_.beats.empty()) << proc_->log();

@@ -52,7 +52,8 @@ Estimator::Estimator(const config::LcdrConfig& config)
       ea_n_(config.robot.cable_axial_stiffness_n),
       initial_speed_sigma_mps_(initialSpeedSigma(config)),
       workspace_centre_(0.5 * (config.limits.workspace_min_m + config.limits.workspace_max_m)),
-      filter_(config.estimator.accel_noise_mps2, initial_speed_sigma_mps_) {
+      filter_(config.estimator.accel_noise_mps2, initial_speed_sigma_mps_),
+      tilt_(model_, config.robot.cable_axial_stiffness_n) {
   if (!(settings_.encoder_sigma_counts > 0.0) || !std::isfinite(settings_.encoder_sigma_counts)) {
     throw std::invalid_argument("estimator.encoder_sigma_counts must be > 0, got " +
                                 std::to_string(settings_.encoder_sigma_counts));
@@ -97,8 +98,6 @@ Estimator::Estimator(const config::LcdrConfig& config)
   fit_ = std::make_unique<detail::WinchLengthFit>(model_, sigma_m_, settings_.robust_loss_scale,
                                                   settings_.max_iterations);
   z_m_ = Eigen::VectorXd::Zero(n_w_);
-  tilt_e_.resize(3, model_.numCables());
-  tilt_dl_m_ = Eigen::VectorXd::Zero(n_w_);
   active_ = Eigen::VectorXd::Ones(n_w_);
   usable_ = Eigen::VectorXd::Ones(n_w_);
   predicted_m_ = Eigen::VectorXd::Zero(n_w_);
@@ -213,60 +212,6 @@ void Estimator::writeResiduals(const Eigen::Vector3d& p_OM) {
   }
 }
 
-bool Estimator::tiltCorrection(const Eigen::Vector3d& p_OM, const Eigen::Ref<const Eigen::VectorXd>& tension_n) {
-  // With elastic cables on shared drums the two cables of a pair have one free length,
-  // so they can carry the different tensions the moment balance needs only if the
-  // platform tilts by a small rotation phi. Quasi-statically (no external moment, r_g = 0):
-  //   1. split: with t_a,b = T_w / 2 +- d_i for pair i (T_w measured) and the lower
-  //      cables at their measured T_w, the moment rows of W t = 0 give the 3 splits d_i;
-  //   2. tilt: the pair's length difference L_a - L_b = 2 d_i L / EA equals
-  //      E . (phi x (b_a - b_b)) = ((b_a - b_b) x E) . phi, 3 equations for phi;
-  //   3. each winch's mean length then changes by mean_k E_k . (phi x b_k), removed here.
-  const int m = model_.numCables();
-  Eigen::Matrix3d A = Eigen::Matrix3d::Zero(), B = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d moment = Eigen::Vector3d::Zero(), rhs = Eigen::Vector3d::Zero();
-  int pair = 0;
-  for (int k = 0; k < m; ++k) {
-    const Eigen::Vector3d l = p_OM + model_.attachments().col(k) - model_.anchors().col(k);
-    tilt_e_.col(k) = l.normalized();   // E_k, base -> platform; the pull is -E_k
-  }
-  for (int w = 0; w < n_w_; ++w) {
-    const auto& cables = model_.winchCables()[static_cast<std::size_t>(w)];
-    const double t_each = std::max(0.0, tension_n[w]) / static_cast<double>(cables.size());
-    for (int k : cables) moment += model_.attachments().col(k).cross(-t_each * tilt_e_.col(k));
-    if (cables.size() != 2) continue;
-    if (pair == 3) return false;   // the correction is written for three pairs (the LCDR)
-    const int a = cables[0], b = cables[1];
-    A.col(pair) = model_.attachments().col(a).cross(-tilt_e_.col(a)) - model_.attachments().col(b).cross(-tilt_e_.col(b));
-    const Eigen::Vector3d b_ab = model_.attachments().col(a) - model_.attachments().col(b);
-    B.row(pair) = b_ab.cross(tilt_e_.col(a)).transpose();
-    tilt_pair_winch_[pair] = w;
-    ++pair;
-  }
-  if (pair != 3) return false;
-  const Eigen::FullPivLU<Eigen::Matrix3d> lu_a(A);
-  if (!lu_a.isInvertible()) return false;
-  const Eigen::Vector3d split = lu_a.solve(-moment);
-  for (int i = 0; i < 3; ++i) {
-    const int w = tilt_pair_winch_[i];
-    const int a = model_.winchCables()[static_cast<std::size_t>(w)][0];
-    const double L = (p_OM + model_.attachments().col(a) - model_.anchors().col(a)).norm();
-    rhs[i] = 2.0 * split[i] * L / ea_n_;
-  }
-  const Eigen::FullPivLU<Eigen::Matrix3d> lu_b(B);
-  if (!lu_b.isInvertible()) return false;
-  const Eigen::Vector3d phi = lu_b.solve(rhs);
-  if (!phi.allFinite() || phi.norm() > kMaxTiltRad) return false;
-  for (int w = 0; w < n_w_; ++w) {
-    const auto& cables = model_.winchCables()[static_cast<std::size_t>(w)];
-    double dl = 0.0;
-    for (int k : cables) dl += tilt_e_.col(k).dot(phi.cross(model_.attachments().col(k)));
-    tilt_dl_m_[w] = dl / static_cast<double>(cables.size());
-  }
-  out_.tilt_rad = phi;
-  return true;
-}
-
 const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eigen::VectorXd>& length_m,
                                   const Eigen::Ref<const Eigen::VectorXd>& tension_n,
                                   std::uint32_t invalid_winches) {
@@ -288,7 +233,7 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
     double z = sizes_ok ? length_m[w] : std::numeric_limits<double>::quiet_NaN();
     if (sizes_ok && settings_.compensate_stretch) {
       const double t_n = tension_n[w];   // a non-finite tension makes the reading unusable
-      z = std::isfinite(t_n) ? z * (1.0 + std::max(0.0, t_n) / (cables_per_winch_[w] * ea_n_))
+      z = std::isfinite(t_n) ? model::geometricLength(z, t_n, cables_per_winch_[w], ea_n_)
                              : std::numeric_limits<double>::quiet_NaN();
     }
     const bool ok = ((invalid_winches >> w) & 1u) == 0u && std::isfinite(z) && z > 0.0 && z <= max_length_m_;
@@ -319,13 +264,14 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
     if (fk.status == model::FkStatus::kOk) guess = fk.p_OM;
   }
 
-  // 2b. Elastic cables: remove the length change of the platform's tilt (see tiltCorrection).
+  // 2b. Elastic cables: remove the length change of the platform's tilt (docs/model.md §11).
   if (settings_.compensate_stretch && settings_.compensate_tilt && sizes_ok && unusable == 0 && guess.allFinite()) {
-    if (tiltCorrection(guess, tension_n)) {
+    if (tilt_.predict(model_, guess, tension_n)) {
       for (int w = 0; w < n_w_; ++w) {
-        z_m_[w] -= tilt_dl_m_[w];
+        z_m_[w] -= tilt_.lengthChange()[w];
         out_.length_m[w] = z_m_[w];
       }
+      out_.tilt_rad = tilt_.tilt();
     }
   }
 
@@ -400,15 +346,6 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   if (!out_.residual_m.allFinite()) out_.residual_m.setZero();
   out_.solve_time_us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
   return out_;
-}
-
-void applyCableModel(config::LcdrConfig& config, config::CableModel model) {
-  if (model == config::CableModel::kIdeal) {
-    config.estimator.compensate_stretch = false;
-  } else {
-    config.estimator.compensate_stretch = true;
-    config.estimator.model_sigma_m = config.estimator.elastic_model_sigma_m;
-  }
 }
 
 }  // namespace lcdr::estimation

@@ -194,8 +194,16 @@ void Supervisor::spawn(Child& child) {
     ::dup2(w, STDERR_FILENO);
     // Scheduling and affinity on itself, kept across exec. A refusal leaves the child as
     // it was (the fallback); the errnos go to the parent first, then exec's if it fails.
+    // A real-time policy is only tried here (the permission, reported as before); the program
+    // then starts at normal priority and raises itself once loaded and locked (lcmio/realtime.h:
+    // it inherits the same permission, CAP_SYS_NICE or RLIMIT_RTPRIO), so that a (re)starting
+    // process's 40-60 ms of loading never starves the running loop on its CPU.
     int rt_errno[2] = {0, 0};
     if (rt.policy != SchedPolicy::kInherit && ::sched_setscheduler(0, rt_policy, &rt_param) != 0) rt_errno[0] = errno;
+    if (rt.realtimePolicy() && rt_errno[0] == 0) {
+      sched_param normal{};
+      ::sched_setscheduler(0, SCHED_OTHER, &normal);
+    }
     if (!rt.cpus.empty() && ::sched_setaffinity(0, sizeof rt_cpus, &rt_cpus) != 0) rt_errno[1] = errno;
     ssize_t sent = ::write(e, rt_errno, sizeof rt_errno);
     (void)sent;

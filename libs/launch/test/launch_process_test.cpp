@@ -143,7 +143,7 @@ TEST_F(LaunchProcessTest, DryRunSimManifestWithDefaultsEnvironmentAndSet) {
   EXPECT_TRUE(contains(out, "estimator (required, restart on-failure up to 3): " + bin +
                                 "/lcdr-estimator --config " LCDR_DEFAULT_CONFIG " --cable-model ideal\n"))
       << out;
-  EXPECT_TRUE(contains(out, "controller (not required): " + bin + "/lcdr-controller --config " LCDR_DEFAULT_CONFIG "\n"))
+  EXPECT_TRUE(contains(out, "controller (not required): " + bin + "/lcdr-controller --config " LCDR_DEFAULT_CONFIG " --cable-model ideal\n"))
       << out;
   EXPECT_TRUE(contains(out, "planner (required, restart on-failure up to 3): " + bin +
                                 "/lcdr-planner --config " LCDR_DEFAULT_CONFIG "\n"))

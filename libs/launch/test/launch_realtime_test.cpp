@@ -4,6 +4,7 @@
 // `capsh --drop=cap_sys_nice,cap_ipc_lock` with a small RLIMIT_MEMLOCK: the launcher warns,
 // the child runs under SCHED_OTHER without a lock (the documented fallback) and puts what was
 // refused into HEARTBEAT's rt_warning. LCM port slots 68, 69 (tests/CMakeLists.txt).
+// A real-time child starts at normal priority and raises itself once loaded.
 #include <sched.h>
 #include <unistd.h>
 
@@ -91,6 +92,21 @@ TEST_F(LaunchRealtimeTest, ChildGetsFifoAffinityAndLockAndReportsThemInHeartbeat
       << status;
   EXPECT_FALSE(contains(status, "real-time warning")) << status;
   launcher.stop();
+}
+
+// A real-time process starts at normal priority (an LCDR program raises itself once loaded, as
+// the test above shows): its loading never runs at the loop's priority (deploy/README.md,
+// "Real-time settings"). A child that is not an LCDR program shows what it was started with.
+TEST_F(LaunchRealtimeTest, ARealtimeChildStartsAtNormalPriority) {
+  if (!launch::realtimePriorityAllowed(kPriority)) GTEST_SKIP() << "SCHED_FIFO is not permitted here (no CAP_SYS_NICE)";
+  const std::string out = dir_.path() + "/sched.txt";
+  const std::string path = dir_.path() + "/start.yaml";
+  std::ofstream(path) << "lcm_url: \"" << testing::privateLcmUrl(kAllowedUrl) << "\"\nprocesses:\n"
+                      << "  - name: probe\n    command: [/bin/sh, -c, \"chrt -p $$ > " << out << "\"]\n    realtime: {policy: fifo, priority: " << kPriority << "}\n    restart: never\n";
+  std::string log;
+  testing::runCommand({testing::binary("lcdr-launch"), path}, &log);
+  const std::string got = testing::readFile(out);
+  EXPECT_TRUE(contains(got, "SCHED_OTHER")) << got << log;
 }
 
 TEST_F(LaunchRealtimeTest, WithoutCapSysNiceItWarnsAndFallsBackToSchedOther) {

@@ -296,7 +296,7 @@ TEST(Deployment, SimManifestWithItsDefaults) {
     // The loop with its memory locked, at normal priority unless LOOP_POLICY=fifo.
     EXPECT_EQ(p.realtime.policy, SchedPolicy::kOther) << p.name;
     EXPECT_EQ(p.realtime.lock_memory, p.name != "planner") << p.name;
-    if (p.name == "estimator") {
+    if (p.name == "estimator" || p.name == "controller") {
       EXPECT_EQ(p.argv, (std::vector<std::string>{p.argv[0], "--config", "/etc/lcdr.yaml", "--cable-model", "ideal"}));
     } else if (i > 0) {
       EXPECT_EQ(p.argv, (std::vector<std::string>{p.argv[0], "--config", "/etc/lcdr.yaml"}));

@@ -1,5 +1,6 @@
 #include "lcdr/lcmio/realtime.h"
 
+#include <dirent.h>
 #include <sched.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
@@ -118,6 +119,31 @@ std::string lockMemory() {
   return "";
 }
 
+namespace {
+
+// The launcher and the systemd units start a process at normal priority with the right to
+// raise itself (RLIMIT_RTPRIO, deploy/README.md "Real-time settings"): loading and locking
+// 40 MB take 40-60 ms, which at a real-time priority would starve the running loop on the
+// same CPU whenever a process (re)starts. Every thread the process has by now (LCM's) is
+// raised; those it starts later inherit the policy. A refusal is reported by the comparison
+// that follows.
+void raiseAllThreads(int policy, int priority) {
+  sched_param p{};
+  p.sched_priority = priority;
+  DIR* dir = ::opendir("/proc/self/task");
+  if (dir == nullptr) {
+    ::sched_setscheduler(0, policy, &p);
+    return;
+  }
+  while (const dirent* e = ::readdir(dir)) {
+    if (e->d_name[0] < '0' || e->d_name[0] > '9') continue;
+    ::sched_setscheduler(static_cast<pid_t>(std::atoi(e->d_name)), policy, &p);
+  }
+  ::closedir(dir);
+}
+
+}  // namespace
+
 std::string applyRealtimeEnvironment() {
   std::string warning;
   const auto add = [&](const std::string& w) { warning += (warning.empty() ? "" : "; ") + w; };
@@ -136,6 +162,7 @@ std::string applyRealtimeEnvironment() {
     add(e.what());
     return warning;
   }
+  if (asked.policy == SCHED_FIFO || asked.policy == SCHED_RR) raiseAllThreads(asked.policy, asked.priority);
   const SchedulingInfo got = currentScheduling();
   if (asked.policy >= 0) {
     const int want_priority = asked.policy == SCHED_OTHER ? 0 : asked.priority;

@@ -248,10 +248,10 @@ ReplayResult replayLog(const ReplayOptions& options) {
   if (controller_join < 0) controller_join = 0;
   config::LcdrConfig config = options.config;
   if (options.cable_model) {
-    estimation::applyCableModel(config, *options.cable_model);
+    config::applyCableModel(config, *options.cable_model);
     result.cable_model = std::string(config::toString(*options.cable_model)) + " (--cable-model)";
   } else if (run_cable_model == "ideal" || run_cable_model == "elastic") {
-    estimation::applyCableModel(config, run_cable_model == "ideal" ? config::CableModel::kIdeal
+    config::applyCableModel(config, run_cable_model == "ideal" ? config::CableModel::kIdeal
                                                                    : config::CableModel::kElastic);
     result.cable_model = run_cable_model + " (the run's, from RUN_MARKER)";
   } else {

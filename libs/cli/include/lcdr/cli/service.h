@@ -23,6 +23,12 @@ struct ServiceArgs {
 /// Adds --config, --lcm-url and --name to `app`, with `args`' values as defaults.
 void addServiceOptions(CLI::App& app, ServiceArgs& args);
 
+/// Adds --cable-model (ideal | elastic: what the encoders measure) for the readers of cable
+/// lengths; `value` stays empty if it is not given.
+void addCableModelOption(CLI::App& app, std::string& value);
+/// Applies a --cable-model value (config::applyCableModel); empty: the config as it is.
+void applyCableModelOption(config::LcdrConfig& config, const std::string& value);
+
 /// Parses; returns an exit code to return from main() (0 after --help, kExitUsage on an
 /// error, which CLI11 has printed), or nothing to go on. Also refuses an empty --name.
 std::optional<int> parse(CLI::App& app, int argc, char** argv, const ServiceArgs& args);

@@ -195,6 +195,12 @@ LcdrConfig loadConfig(const std::string& path);
 /// whole config file (validated whole). Throws ConfigError.
 DdsConfig loadDdsConfig(const std::string& path);
 
+/// Sets what the encoders of `model` measure, for every reader of cable lengths (the
+/// estimator, the controller's own kinematics, lcdr-replay): ideal cables read the geometric
+/// length (no stretch compensation); elastic cables read the unstretched pay-out (compensate
+/// T L / EA, model::geometricLength, with the elastic model's larger unmodelled error).
+void applyCableModel(LcdrConfig& config, CableModel model);
+
 /// Parses and validates YAML text; `source` names it in error messages.
 LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source = "<string>");
 

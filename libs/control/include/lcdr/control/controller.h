@@ -56,7 +56,7 @@ const char* toString(Mode mode);
 /// Where the feedback of a step comes from.
 enum class Feedback : std::int8_t {
   kEstimator = 0,     ///< POSE_ESTIMATE of this sample
-  kKinematics = 1,    ///< the controller's own closed-form kinematics of the sample (degraded)
+  kKinematics = 1,    ///< the controller's own estimate of the sample (degraded; ControllerNode)
   kExtrapolated = 2,  ///< the last feedback moved on by its velocity (no usable sample)
 };
 const char* toString(Feedback feedback);

@@ -3,17 +3,17 @@
 // exactly one CABLE_CMD, and never a sample the actuator layer did not produce.
 //
 // Feedback, per sample k (docs/architecture.md, "Safety chain"):
-//   1. POSE_ESTIMATE of k arrives in time and is healthy: the control step uses it. Its
-//      offset from the controller's own kinematics of k (below) updates the bias estimate.
+//   1. POSE_ESTIMATE of k arrives in time and is healthy: the control step uses it.
 //   2. The estimate of k is late (CABLE_STATE k+1 arrived first, or control.estimate_wait_ms
-//      of wall time passed), or LOST: the controller answers from its own closed-form forward
-//      kinematics of sample k (Eq. 10-11, the upper winches) plus the bias (which carries the
-//      estimator's stretch and tilt corrections), and the velocity from the measured cable
-//      speeds, tracked (alpha-beta) on those positions. Reported as degraded ("own
+//      of wall time passed), or LOST: the controller answers from its own estimate of sample
+//      k. It runs the estimator's algorithm (lcdr::estimation: stretch and tilt corrections,
+//      the fit over all winches, the Kalman velocity) on every sample it receives, so that
+//      the feedback keeps its character when it takes over. Reported as degraded ("own
 //      kinematics"); while it lasts, each sample is answered as it arrives. It ends once 20
-//      healthy estimates in a row, each of the newest sample, agree with the kinematics. Only the newest sample is answered: a backlog
-//      after a stall is skipped, never replayed.
-//   3. No usable kinematics either (a bad upper winch): the last feedback is extrapolated by
+//      healthy estimates in a row, each of the newest sample, agree with the controller's
+//      own. Only the newest sample is answered: a backlog after a stall is skipped, never
+//      replayed.
+//   3. No usable own estimate either (LOST too): the last feedback is extrapolated by
 //      its velocity for up to control.extrapolate_max_ms.
 //   Longer than control.fallback_max_s on 2, or past 3: a fault stop (Controller::stop),
 //   still closed on the best feedback there is.
@@ -37,6 +37,7 @@
 #include "lcdr/control_mode_t.hpp"
 #include "lcdr/controller_status_t.hpp"
 #include "lcdr/lcmio/node.h"
+#include "lcdr/estimation/estimator.h"
 #include "lcdr/pose_estimate_t.hpp"
 #include "lcdr/trajectory_t.hpp"
 
@@ -75,7 +76,7 @@ class ControllerNode {
   void publish(const Output& out);
   void republish();
   void reject(const std::string& why);
-  Kinematics kinematicsOf(const cable_state_t& msg, std::uint32_t bad_winches);
+  void feedOwnEstimator();
   const Kinematics* findKinematics(std::int64_t utime) const;
   void answerWithoutEstimate(std::int64_t utime, const std::string& why);
   void checkFallbackLimit(std::int64_t utime);
@@ -101,16 +102,18 @@ class ControllerNode {
   int agree_count_ = 0;   // estimates in a row that agree with the kinematics, to leave the fallback
   std::int64_t fallback_since_utime_ = 0;
   std::string fallback_reason_;
-  Eigen::Vector3d bias_ = Eigen::Vector3d::Zero();   // estimate - own kinematics, low-passed
-  bool have_bias_ = false;
   Eigen::Vector3d last_p_ = Eigen::Vector3d::Zero(), last_v_ = Eigen::Vector3d::Zero();
   std::int64_t last_feedback_utime_ = -1;
   std::array<Kinematics, 64> kinematics_{};   // the last samples' own kinematics, by utime
   std::int64_t last_trajectory_id_ = 0;        // the trajectory already handed to the controller
   std::int64_t fallback_steps_ = 0;
   // Workspace.
-  Eigen::VectorXd lengths_;
-  Eigen::MatrixX3d J_;
+  estimation::Estimator own_estimator_;   // every sample, for the fallback (kinematicsOf)
+  Eigen::VectorXd lengths_;     // the newest sample, for the own estimator
+  Eigen::VectorXd tensions_;
+  std::int64_t raw_utime_ = -1;
+  std::uint32_t raw_bad_ = 0;
+  bool raw_fed_ = true;
   std::int64_t& rejected_;
   std::int64_t& steps_;
   std::int64_t& stale_;

@@ -62,6 +62,7 @@
 
 #include "lcdr/config/config.h"
 #include "lcdr/estimation/position_filter.h"
+#include "lcdr/model/elastic.h"
 #include "lcdr/model/robot_model.h"
 
 namespace lcdr::estimation {
@@ -161,12 +162,8 @@ class Estimator {
 
   // Pre-allocated work space.
   Eigen::VectorXd z_m_;             // compensated lengths
-  // Tilt compensation (elastic cables), see tiltCorrection().
-  bool tiltCorrection(const Eigen::Vector3d& p_OM, const Eigen::Ref<const Eigen::VectorXd>& tension_n);
-  static constexpr double kMaxTiltRad = 0.05;   // a larger predicted tilt is not trusted
-  Eigen::Matrix3Xd tilt_e_;
-  Eigen::VectorXd tilt_dl_m_;
-  int tilt_pair_winch_[3] = {0, 0, 0};
+  // Tilt compensation (elastic cables, docs/model.md §11).
+  model::TiltCorrection tilt_;
   Eigen::VectorXd active_;          // weights of the current fit
   Eigen::VectorXd predicted_m_;     // L_w(p)
   Eigen::MatrixX3d J_;              // dL/dp (m_w x 3)
@@ -183,11 +180,5 @@ class Estimator {
   Eigen::Vector3d last_v_OM_ = Eigen::Vector3d::Zero();
   Estimate out_;
 };
-
-/// Sets the estimator to what the encoders of `model` measure: ideal cables read the
-/// geometric length (no stretch compensation); elastic cables read the unstretched pay-out
-/// (compensate T L / EA, with the elastic model's larger unmodelled error). The estimator
-/// process's --cable-model and lcdr-replay's use this one rule.
-void applyCableModel(config::LcdrConfig& config, config::CableModel model);
 
 }  // namespace lcdr::estimation

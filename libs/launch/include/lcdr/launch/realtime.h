@@ -2,9 +2,11 @@
 // scheduling policy and priority, CPU affinity, memory locking.
 //
 // How they reach the process:
-//   - policy, priority and affinity: the supervisor sets them in the child between fork and
-//     exec (sched_setscheduler / sched_setaffinity on itself; exec keeps them), so the
-//     program runs with them from its first instruction;
+//   - affinity: the supervisor sets it in the child between fork and exec (exec keeps it);
+//   - policy and priority: tried there too (the permission; a refusal is reported), then the
+//     child goes back to normal priority: the program raises itself once loaded and locked
+//     (lcmio/realtime.h; it inherits the permission), so that a restarting process never
+//     starves the running loop on its CPU; policy `other` is applied in the child;
 //   - memory locking needs the program's own mlockall (it cannot be done from outside), so
 //     the child gets LCDR_LOCK_MEMORY=1 in its environment, which lcdr::lcmio honours
 //     (lcmio/realtime.h);

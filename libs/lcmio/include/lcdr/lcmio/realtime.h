@@ -2,7 +2,9 @@
 // LCDR process locks its memory when asked to, and reports what it asked for and did not get.
 //
 // A launcher (lcdr-launch, libs/launch/realtime.h) or a systemd unit (deploy/systemd) sets the
-// scheduling from outside and passes the request in the environment:
+// affinity and grants the priority (RLIMIT_RTPRIO) from outside, and passes the request in the
+// environment; the process raises itself (all its threads) to a real-time policy after locking
+// its memory, so that its loading never runs at the loop's priority:
 //   LCDR_REALTIME="policy=fifo priority=20 cpus=1 lock_memory=1"   (what was asked for)
 //   LCDR_LOCK_MEMORY=1                                              (mlockall here)
 // Memory locking has to be done by the process itself: mlockall(MCL_CURRENT | MCL_FUTURE), so
@@ -31,7 +33,8 @@ RealtimeRequestEnv parseRealtimeRequest(const std::string& text);
 /// mlockall as described above. Returns "" on success, else what went wrong.
 std::string lockMemory();
 
-/// Reads LCDR_REALTIME and LCDR_LOCK_MEMORY, locks memory if asked, and compares the request
+/// Reads LCDR_REALTIME and LCDR_LOCK_MEMORY, locks memory if asked, raises every thread to a
+/// requested fifo/rr policy, and compares the request
 /// with the kernel's (currentScheduling). Returns the warning ("" if all was obtained).
 std::string applyRealtimeEnvironment();
 

@@ -75,7 +75,7 @@ struct ReplayOptions {
   std::string out_log;                    ///< empty: no new log
   Stages stages = Stages::kEstimatorController;
   config::LcdrConfig config;
-  /// What the encoders measured (estimation::applyCableModel). Unset: the run's, from its
+  /// What the encoders measured (config::applyCableModel). Unset: the run's, from its
   /// RUN_MARKER; the config as it is for a log without one.
   std::optional<config::CableModel> cable_model;
   /// Called now and then with the fraction of the log done (0..1).

@@ -1,0 +1,71 @@
+#include "lcdr/model/elastic.h"
+
+#include <algorithm>
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+
+namespace lcdr::model {
+
+TiltCorrection::TiltCorrection(const RobotModel& model, double ea_n)
+    : ea_n_(ea_n), e_(3, model.numCables()), dl_m_(Eigen::VectorXd::Zero(model.numWinches())) {}
+
+bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_OM,
+                             const Eigen::Ref<const Eigen::VectorXd>& winch_tension_n) {
+  // With elastic cables on shared drums the two cables of a pair have one free length,
+  // so they can carry the different tensions the moment balance needs only if the
+  // platform tilts by a small rotation phi. Quasi-statically (no external moment, r_g = 0):
+  //   1. split: with t_a,b = T_w / 2 +- d_i for pair i (T_w measured) and the lower
+  //      cables at their measured T_w, the moment rows of W t = 0 give the 3 splits d_i;
+  //   2. tilt: the pair's length difference L_a - L_b = 2 d_i L / EA equals
+  //      E . (phi x (b_a - b_b)) = ((b_a - b_b) x E) . phi, 3 equations for phi;
+  //   3. each winch's mean length then changes by mean_k E_k . (phi x b_k).
+  if (model.numCables() != e_.cols() || model.numWinches() != dl_m_.size()) return false;
+  const int m = model.numCables();
+  const int n_w = model.numWinches();
+  if (winch_tension_n.size() != n_w) return false;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero(), B = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero(), rhs = Eigen::Vector3d::Zero();
+  int pair = 0;
+  for (int k = 0; k < m; ++k) {
+    const Eigen::Vector3d l = p_OM + model.attachments().col(k) - model.anchors().col(k);
+    e_.col(k) = l.normalized();   // E_k, base -> platform; the pull is -E_k
+  }
+  for (int w = 0; w < n_w; ++w) {
+    const auto& cables = model.winchCables()[static_cast<std::size_t>(w)];
+    const double t_each = std::max(0.0, winch_tension_n[w]) / static_cast<double>(cables.size());
+    for (int k : cables) moment += model.attachments().col(k).cross(-t_each * e_.col(k));
+    if (cables.size() != 2) continue;
+    if (pair == 3) return false;   // the correction is written for three pairs (the LCDR)
+    const int a = cables[0], b = cables[1];
+    A.col(pair) = model.attachments().col(a).cross(-e_.col(a)) - model.attachments().col(b).cross(-e_.col(b));
+    const Eigen::Vector3d b_ab = model.attachments().col(a) - model.attachments().col(b);
+    B.row(pair) = b_ab.cross(e_.col(a)).transpose();
+    pair_winch_[pair] = w;
+    ++pair;
+  }
+  if (pair != 3) return false;
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu_a(A);
+  if (!lu_a.isInvertible()) return false;
+  const Eigen::Vector3d split = lu_a.solve(-moment);
+  for (int i = 0; i < 3; ++i) {
+    const int w = pair_winch_[i];
+    const int a = model.winchCables()[static_cast<std::size_t>(w)][0];
+    const double L = (p_OM + model.attachments().col(a) - model.anchors().col(a)).norm();
+    rhs[i] = 2.0 * split[i] * L / ea_n_;
+  }
+  const Eigen::FullPivLU<Eigen::Matrix3d> lu_b(B);
+  if (!lu_b.isInvertible()) return false;
+  const Eigen::Vector3d phi = lu_b.solve(rhs);
+  if (!phi.allFinite() || phi.norm() > kMaxTiltRad) return false;
+  for (int w = 0; w < n_w; ++w) {
+    const auto& cables = model.winchCables()[static_cast<std::size_t>(w)];
+    double dl = 0.0;
+    for (int k : cables) dl += e_.col(k).dot(phi.cross(model.attachments().col(k)));
+    dl_m_[w] = dl / static_cast<double>(cables.size());
+  }
+  phi_ = phi;
+  return true;
+}
+
+}  // namespace lcdr::model
