@@ -295,9 +295,9 @@ Plan Planner::planStop(const MissionRequest& r) {
                        : "nothing to stop: no trajectory is running";
     return p;
   }
-  // The stop starts now; its first kStartLead_us copy the active trajectory (see planner.h).
+  // The stop starts now; its first kStopLead_us copy the active trajectory (see planner.h).
   const double t0_s = active_->elapsed_s(now_utime_);
-  const double lead_s = static_cast<double>(kStartLead_us) * 1e-6;
+  const double lead_s = static_cast<double>(kStopLead_us) * 1e-6;
   PiecewisePolynomial path = slice(active_->path, t0_s, t0_s + lead_s);
   const Sample from = path.evaluate(path.duration_s());
   const PiecewisePolynomial stop = PiecewisePolynomial::stopFrom(from, config_.limits.max_accel_mps2);

@@ -109,13 +109,13 @@ TEST_F(PlannerNodeTest, ReportsActiveAtTenHertzCompletedOnceAndRepublishesAtOneH
   spin(planner);
   ASSERT_EQ(trajectories_.size(), 1u);
   const std::int64_t id = trajectories_[0].trajectory_id;
-  // 6.5 s of sensor time in 10 ms steps; the circle runs from T0 + 20 ms to T0 + 5.02 s.
+  // 6.5 s of sensor time in 10 ms steps; the circle runs from T0 + 0.2 s to T0 + 5.2 s.
   for (std::int64_t t = kT0_us + 10000; t <= kT0_us + 6500000; t += 10000) {
     pose(t);
     spin(planner);
   }
   const auto active = withStatus(planner_status_t::STATUS_ACTIVE);
-  EXPECT_NEAR(static_cast<double>(active.size()), 50.0, 1.0);   // 5.02 s at 10 Hz
+  EXPECT_NEAR(static_cast<double>(active.size()), 52.0, 1.0);   // 5.2 s at 10 Hz
   double last = 0.0;
   for (const auto& a : active) {
     EXPECT_EQ(a.request_id, 7);

@@ -459,7 +459,7 @@ TEST_F(PlannerTest, StopOfARunningCircleIsContinuousWithItAndEndsAtRest) {
   EXPECT_GT(s.trajectory_id, circle_traj.trajectory_id);
   // Continuous with the circle over the lead, wherever in it the controller switches; the
   // Taylor shift rounds at ~1e-15 relative to c_i tau^i ~ 1e2 (accelerations).
-  const double lead_s = kStartLead_us * 1e-6;
+  const double lead_s = kStopLead_us * 1e-6;
   for (double t = 0.0; t <= lead_s; t += lead_s / 97) {
     EXPECT_LE(maxDiff(s.path.evaluate(t), circle_traj.path.evaluate(2.0 + t)), 1e-11) << t;
   }

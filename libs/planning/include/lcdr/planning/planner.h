@@ -16,8 +16,8 @@
 //   WAYPOINTS  rest-to-rest quintics from the current reference through the waypoints in order
 //              (PiecewisePolynomial::waypoints), each timed like MOVE_TO.
 //   STOP       a smooth stop (PiecewisePolynomial::stopFrom, limits.max_accel_mps2) from the state
-//              of the active trajectory kStartLead_us from now. The stop trajectory starts now:
-//              its first kStartLead_us are an exact copy of the active trajectory (slice()), so it
+//              of the active trajectory kStopLead_us from now. The stop trajectory starts now:
+//              its first kStopLead_us are an exact copy of the active trajectory (slice()), so it
 //              is continuous in p, v, a with what the controller is tracking, whenever within that
 //              lead it receives it. With nothing running, STOP is accepted and does nothing.
 // A MOVE_TO or WAYPOINTS of less than kMinMoveDistance_m is accepted and does nothing.
@@ -59,9 +59,16 @@
 
 namespace lcdr::planning {
 
-/// A new trajectory starts this long after the planner's clock [us]: 20 control periods at
-/// 1 kHz, time for the TRAJECTORY message to reach the controller.
-inline constexpr std::int64_t kStartLead_us = 20000;
+/// A new motion starts this long after the planner's clock [us], time for the TRAJECTORY
+/// message to reach the controller before its start. The planner runs at normal priority
+/// beside the loop: with two CPU-bound processes on a 2-core host it fell 158 ms behind the
+/// sensor clock (its "now"), and a 20 ms lead let the controller take the circle up late.
+/// A motion starts at rest, so waiting costs nothing but the wait.
+inline constexpr std::int64_t kStartLead_us = 200000;
+/// A STOP replaces the active trajectory this long after the planner's clock [us] (20 control
+/// periods at 1 kHz): short, since a stop should act at once, and harmless when late, since
+/// its first kStopLead_us copy the active trajectory.
+inline constexpr std::int64_t kStopLead_us = 20000;
 /// CIRCLE: prepend a move to the circle's start if the reference is farther from it than this [m].
 inline constexpr double kCircleStartTolerance_m = 1e-3;
 /// CIRCLE: at least this many Hermite segments per turn (segment_s is shortened for short
