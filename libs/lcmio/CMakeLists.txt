@@ -5,4 +5,4 @@ lcdr_add_library(lcmio
   DEPS
     lcdr::lcmtypes)
 
-lcdr_add_test(lcmio SOURCES test/node_test.cpp test/realtime_test.cpp DEPS lcdr::lcmio)
+lcdr_add_test(lcmio SOURCES test/node_loop_test.cpp test/node_test.cpp test/realtime_test.cpp DEPS lcdr::lcmio)

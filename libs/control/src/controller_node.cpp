@@ -358,22 +358,17 @@ void ControllerNode::publish(const Output& out) {
 
   const bool degraded = controller_.faultLatched() || in_fallback_ || out.solve_status == SolveStatus::kInfeasible;
   node_.setState(degraded ? heartbeat_t::STATE_DEGRADED : heartbeat_t::STATE_RUNNING);
-  node_.heartbeatIfDue(out.sensor_utime, config_.rates.heartbeat_rate_hz);
+  node_.heartbeatIfDue(config_.rates.heartbeat_rate_hz);
 }
 
 void ControllerNode::run() {
   node_.setState(heartbeat_t::STATE_STARTING);
-  node_.publishHeartbeat(0);
-  while (!lcmio::stopRequested()) {
-    std::int64_t timeout_us = 100'000;
+  lcmio::NodeLoop loop(node_, config_.rates.heartbeat_rate_hz, 100'000);
+  loop.spin([this](std::int64_t now_us) {
+    onTimer(now_us);
     const std::int64_t timer = nextTimerUs();
-    if (timer >= 0) timeout_us = std::clamp<std::int64_t>(timer - lcmio::monotonicUtime(), 0, timeout_us);
-    node_.handleFor(timeout_us);
-    onTimer(lcmio::monotonicUtime());
-    node_.heartbeatIfDue(last_answered_utime_ < 0 ? 0 : last_answered_utime_, config_.rates.heartbeat_rate_hz);
-  }
-  node_.setState(heartbeat_t::STATE_STOPPING);
-  node_.publishHeartbeat(last_answered_utime_ < 0 ? 0 : last_answered_utime_);
+    return timer >= 0 ? timer : lcmio::NodeLoop::kNoDeadline;
+  });
 }
 
 }  // namespace lcdr::control

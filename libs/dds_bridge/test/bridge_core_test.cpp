@@ -302,7 +302,7 @@ TEST_F(BridgeCoreTest, PublishesOnlyMissionRequestControlModeAndHeartbeat) {
   stop.request.request_id = 53;
   now_ += 1000000;
   core_.onMission(stop);
-  node_.publishHeartbeat(0);
+  node_.publishHeartbeat();
   for (int i = 0; i < 3000; ++i) advance(1000);
   pump();
   // Everything seen on the bus came from the bridge (the test publishes nothing here).

@@ -1,6 +1,5 @@
 #include "lcdr/drive_gateway/gateway_node.h"
 
-#include <poll.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -129,8 +128,11 @@ LatencyFigures GatewayNode::latency() const {
 }
 
 void GatewayNode::run() {
+  // The loop's parts (lcmio::NodeLoop), paced by the gateway's own cycle, with the bus's
+  // descriptor watched beside LCM's (its frames read first).
+  lcmio::NodeLoop loop(node_, config_.rates.heartbeat_rate_hz);
   node_.setState(heartbeat_t::STATE_STARTING);
-  node_.publishHeartbeat(0);
+  loop.start();
   bus_ = canopen::Bus::open(options_.bus, options_.connect_timeout_ms);
   gateway_ = std::make_unique<DriveGateway>(config_, *bus_);
   const auto log = [](const std::string& line) {
@@ -142,12 +144,20 @@ void GatewayNode::run() {
   node_.setState(heartbeat_t::STATE_RUNNING);
 
   const std::int64_t period = gateway_->controlPeriodUs();
-  const double hb_rate = config_.rates.heartbeat_rate_hz;
   actuator::Pacer pacer(period, lcmio::monotonicUtime() - period);   // the first cycle at once
   std::int64_t last_counters = 0;
-  pollfd fds[2] = {{bus_->fd(), POLLIN, 0}, {node_.lcm().getFileno(), POLLIN, 0}};
   std::int64_t& published = node_.counters()["states_published"];
-  while (!lcmio::stopRequested()) {
+  loop.watch([this] { return bus_->fd(); },
+             [this, &published] {
+               canopen::Frame f;
+               while (bus_->read(f, 0) == canopen::Bus::kFrame) {
+                 if (gateway_->handleFrame(f, lcmio::monotonicUtime())) {
+                   publishState();
+                   ++published;
+                 }
+               }
+             });
+  while (loop.running()) {
     std::int64_t now = lcmio::monotonicUtime();
     if (now >= pacer.next()) {
       if (gateway_->cycleUtime() != published_utime_ && gateway_->counters().cycles > 0) {
@@ -162,25 +172,10 @@ void GatewayNode::run() {
         updateCounters();
         last_counters = now;
       }
-      node_.heartbeatIfDue(gateway_->cycleUtime(), hb_rate);
+      loop.heartbeatIfDue();
       if (options_.duration_s > 0 && gateway_->cycleUtime() * 1e-6 >= options_.duration_s) break;
     }
-    now = lcmio::monotonicUtime();
-    const std::int64_t wait_us = std::max<std::int64_t>(0, pacer.next() - now);
-    timespec ts{static_cast<time_t>(wait_us / 1000000), static_cast<long>((wait_us % 1000000) * 1000)};
-    fds[0].revents = fds[1].revents = 0;
-    const int r = ::ppoll(fds, 2, &ts, nullptr);
-    if (r <= 0) continue;
-    if (fds[0].revents) {
-      canopen::Frame f;
-      while (bus_->read(f, 0) == canopen::Bus::kFrame) {
-        if (gateway_->handleFrame(f, lcmio::monotonicUtime())) {
-          publishState();
-          ++published;
-        }
-      }
-    }
-    if (fds[1].revents) node_.handle(0);
+    loop.waitUntil(pacer.next());
   }
   // Leaving: the drives must not keep a torque with nobody watching. Quick stop, a few cycles.
   gateway_->requestDisable("gateway stopping");
@@ -190,8 +185,7 @@ void GatewayNode::run() {
     while (bus_->read(f, 1000) == canopen::Bus::kFrame) gateway_->handleFrame(f, lcmio::monotonicUtime());
   }
   updateCounters();
-  node_.setState(heartbeat_t::STATE_STOPPING);
-  node_.publishHeartbeat(gateway_->cycleUtime());
+  loop.finish();
 }
 
 }  // namespace lcdr::drive_gateway

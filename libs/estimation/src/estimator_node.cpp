@@ -85,7 +85,6 @@ void EstimatorNode::onCableState(const cable_state_t& msg) {
     node_.publish(channels::POSE_ESTIMATE, msg_);   // a re-sent sample: the same answer
     return;
   }
-  last_utime_ = msg.utime;
   // A bad reading excludes its winch (DEGRADED), never the whole sample.
   const std::uint32_t invalid = check.bad_winches;
   if (invalid != 0) {
@@ -121,15 +120,10 @@ void EstimatorNode::onCableState(const cable_state_t& msg) {
 }
 
 void EstimatorNode::run() {
+  // All the work is in the CABLE_STATE handler; the loop waits at most one heartbeat period.
   const double rate_hz = config_.rates.heartbeat_rate_hz;
-  const int timeout_ms = rate_hz > 0.0 ? std::max(1, static_cast<int>(1000.0 / rate_hz)) : 100;
-  node_.publishHeartbeat(last_utime_);
-  while (!lcmio::stopRequested()) {
-    if (node_.handle(timeout_ms) < 0) node_.setError("LCM handle failed");
-    node_.heartbeatIfDue(last_utime_, rate_hz);
-  }
-  node_.setState(heartbeat_t::STATE_STOPPING);
-  node_.publishHeartbeat(last_utime_);
+  lcmio::NodeLoop loop(node_, rate_hz, static_cast<std::int64_t>(1e6 / rate_hz));
+  loop.spin();
 }
 
 }  // namespace lcdr::estimation

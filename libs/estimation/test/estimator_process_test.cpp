@@ -153,7 +153,9 @@ TEST_F(EstimatorProcessTest, AnswersEveryCableStateWithItsSensorTime) {
   EXPECT_NEAR(rec.estimates.back().velocity_mps[0], 0.5, 0.05);
   ASSERT_TRUE(pump(*node, [&] { return counter(rec.beats.back(), "estimates") == kSamples; })) << est->log();
   EXPECT_EQ(rec.beats.back().state, heartbeat_t::STATE_RUNNING);
-  EXPECT_EQ(rec.beats.back().utime, 5000 + 1000 * (kSamples - 1));   // sensor time
+  // HEARTBEAT is on the wall clock (lcmio::NodeLoop), not the sensor clock of the samples.
+  EXPECT_GT(rec.beats.back().utime, lcmio::wallUtime() - 600'000'000);   // within the test's ten minutes
+  EXPECT_LE(rec.beats.back().utime, lcmio::wallUtime());
   EXPECT_EQ(est->stop(), 0) << est->log();
 }
 

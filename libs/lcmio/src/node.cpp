@@ -5,9 +5,11 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <fstream>
@@ -119,18 +121,20 @@ Node::Node(std::string name, const std::string& url)
   rt_warning_ = realtimeStartup(name_);
 }
 
-Node::Channel& Node::channel_(const std::string& channel) {
+Node::Channel& Node::channel_(std::string_view channel) {
   auto it = channels_.find(channel);
   if (it == channels_.end()) {
-    it = channels_.emplace(channel, Channel{}).first;
-    it->second.tx = &counters_["tx_" + channel];
+    const std::string name(channel);
+    it = channels_.emplace(name, Channel{}).first;
+    it->second.name = name;
+    it->second.tx = &counters_["tx_" + name];
   }
   return it->second;
 }
 
-void Node::publishHeartbeat(std::int64_t utime) {
+void Node::publishHeartbeat() {
   heartbeat_t hb{};
-  hb.utime = utime;
+  hb.utime = wallUtime();   // the one clock rule for HEARTBEAT (node.h)
   hb.name = name_;
   hb.pid = static_cast<std::int32_t>(::getpid());
   hb.state = state_;
@@ -152,9 +156,9 @@ void Node::publishHeartbeat(std::int64_t utime) {
   last_heartbeat_mono_ = monotonicUtime();
 }
 
-void Node::heartbeatIfDue(std::int64_t utime, double rate_hz) {
+void Node::heartbeatIfDue(double rate_hz) {
   const std::int64_t period_us = static_cast<std::int64_t>(1e6 / rate_hz);
-  if (monotonicUtime() - last_heartbeat_mono_ >= period_us) publishHeartbeat(utime);
+  if (monotonicUtime() - last_heartbeat_mono_ >= period_us) publishHeartbeat();
 }
 
 int Node::handle(int timeout_ms) { return handleFor(static_cast<std::int64_t>(timeout_ms) * 1000); }
@@ -171,6 +175,87 @@ int Node::handleFor(std::int64_t timeout_us) {
   if (ready < 0) return errno == EINTR ? 0 : -1;
   if (ready == 0) return 0;
   return lcm_.handle() == 0 ? 1 : -1;
+}
+
+NodeLoop::NodeLoop(Node& node, double heartbeat_rate_hz, std::int64_t idle_wait_us)
+    : node_(node), heartbeat_rate_hz_(heartbeat_rate_hz), idle_wait_us_(idle_wait_us) {
+  if (!std::isfinite(heartbeat_rate_hz) || heartbeat_rate_hz <= 0.0) {
+    throw std::invalid_argument("NodeLoop: heartbeat_rate_hz must be finite and > 0, got " +
+                                std::to_string(heartbeat_rate_hz));
+  }
+  if (idle_wait_us <= 0) {
+    throw std::invalid_argument("NodeLoop: idle_wait_us must be > 0, got " + std::to_string(idle_wait_us));
+  }
+}
+
+void NodeLoop::watch(std::function<int()> fd, std::function<void()> on_ready) {
+  if (!fd || !on_ready) throw std::invalid_argument("NodeLoop::watch: fd and on_ready must be callable");
+  watched_.push_back({std::move(fd), std::move(on_ready)});
+}
+
+int NodeLoop::waitUntil(std::int64_t deadline_mono_us) {
+  ++wakeups_;
+  if (watched_.empty()) {
+    const std::int64_t wait_us =
+        deadline_mono_us == kNoDeadline ? idle_wait_us_ : deadline_mono_us - monotonicUtime();
+    const int r = node_.handleFor(wait_us);
+    if (r < 0) node_.setError("LCM handle failed");
+    return r;
+  }
+  // LCM's descriptor last; a fixed-size array: this runs at 1 kHz and allocates nothing.
+  constexpr std::size_t kMaxFds = 8;
+  pollfd fds[kMaxFds] = {};
+  std::size_t slot[kMaxFds] = {};
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < watched_.size() && n + 1 < kMaxFds; ++i) {
+    const int fd = watched_[i].fd();
+    if (fd < 0) continue;
+    fds[n] = {fd, POLLIN, 0};
+    slot[n++] = i;
+  }
+  const std::size_t lcm_index = n;
+  fds[n++] = {node_.lcm().getFileno(), POLLIN, 0};
+  std::int64_t wait_us = deadline_mono_us == kNoDeadline ? idle_wait_us_ : deadline_mono_us - monotonicUtime();
+  if (wait_us < 0) wait_us = 0;
+  timespec ts{static_cast<time_t>(wait_us / 1000000), static_cast<long>((wait_us % 1000000) * 1000)};
+  const int ready = ::ppoll(fds, static_cast<nfds_t>(n), &ts, nullptr);
+  if (ready < 0) {
+    if (errno == EINTR) return 0;
+    node_.setError("poll failed");
+    return -1;
+  }
+  if (ready == 0) return 0;
+  for (std::size_t k = 0; k < lcm_index; ++k) {
+    if (fds[k].revents != 0) watched_[slot[k]].on_ready();
+  }
+  if (fds[lcm_index].revents == 0) return 0;
+  if (node_.lcm().handle() != 0) {
+    node_.setError("LCM handle failed");
+    return -1;
+  }
+  return 1;
+}
+
+void NodeLoop::drain(int max_messages) {
+  for (int i = 0; i < max_messages && node_.handleFor(0) > 0; ++i) {
+  }
+}
+
+void NodeLoop::finish() {
+  node_.setState(heartbeat_t::STATE_STOPPING);
+  node_.publishHeartbeat();
+}
+
+void NodeLoop::spin(const std::function<std::int64_t(std::int64_t)>& work) {
+  start();
+  std::int64_t due = kNoDeadline;
+  while (running()) {
+    const std::int64_t idle_end = monotonicUtime() + idle_wait_us_;
+    waitUntil(std::min(due, idle_end));
+    if (work) due = work(monotonicUtime());
+    heartbeatIfDue();
+  }
+  finish();
 }
 
 }  // namespace lcdr::lcmio

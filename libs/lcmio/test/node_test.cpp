@@ -81,7 +81,9 @@ TEST(Node, HeartbeatCarriesNameStateAndCounters) {
   node.setError("something");
   std::vector<heartbeat_t> beats;
   node.subscribe<heartbeat_t>(channels::HEARTBEAT, [&](const heartbeat_t& hb) { beats.push_back(hb); });
-  node.publishHeartbeat(123);
+  const std::int64_t before = wallUtime();
+  node.publishHeartbeat();
+  const std::int64_t after = wallUtime();
   while (node.handle(10) > 0) {
   }
   ASSERT_EQ(beats.size(), 1u);
@@ -89,7 +91,9 @@ TEST(Node, HeartbeatCarriesNameStateAndCounters) {
   EXPECT_EQ(beats[0].pid, static_cast<std::int32_t>(::getpid()));
   EXPECT_EQ(beats[0].state, heartbeat_t::STATE_DEGRADED);
   EXPECT_EQ(beats[0].last_error, "something");
-  EXPECT_EQ(beats[0].utime, 123);
+  // The one clock rule: HEARTBEAT is stamped with the wall clock.
+  EXPECT_GE(beats[0].utime, before);
+  EXPECT_LE(beats[0].utime, after);
   bool found = false;
   for (int i = 0; i < beats[0].num_counters; ++i) {
     if (beats[0].counter_names[i] == "rejected_msgs") found = beats[0].counter_values[i] == 4;
@@ -103,7 +107,7 @@ TEST(Node, HeartbeatCarriesIdentityAndScheduling) {
   std::vector<heartbeat_t> beats;
   a.subscribe<heartbeat_t>(channels::HEARTBEAT, [&](const heartbeat_t& hb) { beats.push_back(hb); });
   a.setRtWarning("SCHED_FIFO 20 refused: no CAP_SYS_NICE");
-  a.publishHeartbeat(1);
+  a.publishHeartbeat();
   while (a.handle(10) > 0) {
   }
   ASSERT_EQ(beats.size(), 1u);

@@ -56,6 +56,11 @@ void PlannerNode::onControllerStatus(const controller_status_t& msg) {
 
 void PlannerNode::spinOnce(int timeout_ms) {
   node_.handle(timeout_ms);
+  afterWake();
+  node_.heartbeatIfDue(config_.rates.heartbeat_rate_hz);
+}
+
+void PlannerNode::afterWake() {
   processQueue();
   std::string stale;
   if (last_pose_mono_us_ != 0) {
@@ -66,13 +71,14 @@ void PlannerNode::spinOnce(int timeout_ms) {
       node_.setState(heartbeat_t::STATE_RUNNING);
     }
   }
-  node_.heartbeatIfDue(planner_.now_utime(), config_.rates.heartbeat_rate_hz);
 }
 
 void PlannerNode::run() {
-  while (!lcmio::stopRequested()) spinOnce(100);
-  node_.setState(heartbeat_t::STATE_STOPPING);
-  node_.publishHeartbeat(planner_.now_utime());
+  lcmio::NodeLoop loop(node_, config_.rates.heartbeat_rate_hz, 100'000);
+  loop.spin([this](std::int64_t) {
+    afterWake();
+    return lcmio::NodeLoop::kNoDeadline;
+  });
 }
 
 void PlannerNode::onRequest(const mission_request_t& msg) {

@@ -215,7 +215,7 @@ TEST_F(PlannerNodeTest, BadRequestsAreRejectedWithAReasonAndCounted) {
   EXPECT_EQ(node_.counters().value("decode_errors"), 1);
   // The counters are in HEARTBEAT.
   beats_.clear();
-  node_.publishHeartbeat(0);
+  node_.publishHeartbeat();
   spin(planner);
   ASSERT_FALSE(beats_.empty());
   const heartbeat_t& hb = beats_.back();

@@ -1,6 +1,5 @@
 #include "lcdr/simulator/drive_sim_node.h"
 
-#include <poll.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -195,12 +194,16 @@ SimStats DriveSimulatorNode::run() {
   const canopen::BusSpec spec = canopen::parseBusSpec(options_.bus);
   if (spec.kind == canopen::BusSpec::Kind::kUnix) listener_ = std::make_unique<canopen::UnixBusListener>(spec.target);
   const std::int64_t start_mono = lcmio::monotonicUtime();
+  // The loop's parts (lcmio::NodeLoop) with the bus's descriptor watched beside LCM's: the
+  // bus's frames are read before LCM's traffic of the same wake-up.
+  lcmio::NodeLoop loop(node_, config_.rates.heartbeat_rate_hz);
+  bool bus_closed = false;
+  loop.watch([this] { return bus_ ? bus_->fd() : -1; }, [this, &bus_closed] { bus_closed = readBus(); });
   node_.setState(heartbeat_t::STATE_RUNNING);
-  node_.publishHeartbeat(step_utime_us_);
+  loop.start();
   publishTruth();
-  const double hb_rate = config_.rates.heartbeat_rate_hz;
   const std::int64_t sync_timeout_us = static_cast<std::int64_t>(config_.drives.sync_timeout_ms * 1000.0);
-  while (!lcmio::stopRequested()) {
+  while (loop.running()) {
     if (options_.sim.duration_s > 0.0 && sim_.time() >= options_.sim.duration_s - 1e-9) break;
     if (!bus_) {
       if (listener_) {
@@ -214,11 +217,10 @@ SimStats DriveSimulatorNode::run() {
         flush();
         last_sync_mono_ = lcmio::monotonicUtime();
       }
-      node_.handleFor(0);
-      node_.heartbeatIfDue(step_utime_us_, hb_rate);
+      loop.waitUntil(lcmio::monotonicUtime());
+      loop.heartbeatIfDue();
       continue;
     }
-    pollfd fds[2] = {{bus_->fd(), POLLIN, 0}, {node_.lcm().getFileno(), POLLIN, 0}};
     // Sleep until the next physics sub-step is due (the world runs in real time between
     // SYNCs: sub-step j of the period starts j * 1/physics_rate after the SYNC), at most 1 ms
     // (heartbeat producers, the SYNC watchdog).
@@ -227,35 +229,12 @@ SimStats DriveSimulatorNode::run() {
       const std::int64_t due = last_sync_mono_ + substeps_done_ * fine_us_;
       wait_us = std::clamp<std::int64_t>(due - lcmio::monotonicUtime(), 0, 1000);
     }
-    timespec ts{0, static_cast<long>(wait_us * 1000)};
-    const int r = ::ppoll(fds, 2, &ts, nullptr);
-    if (r > 0 && fds[0].revents) {
-      canopen::Frame f;
-      canopen::Bus::ReadResult rr;
-      while ((rr = bus_->read(f, 0)) == canopen::Bus::kFrame) {
-        ++*counters_.rx_frames;
-        if (canopen::isSync(f)) {
-          last_sync_mono_ = lcmio::monotonicUtime();
-          onSync();
-        } else {
-          for (EmulatedDrive& d : drives_) d.handleFrame(f, out_);
-          flush();
-          if (canopen::functionCode(f) == canopen::cob::kRpdo1) {
-            // An event-driven RPDO may have changed a torque: it acts from the next sub-step.
-            const Applied now_applied = snapshot(0);
-            if (now_applied.enabled != base_.enabled || now_applied.tension_n != base_.tension_n) {
-              base_ = now_applied;
-              apply(base_);
-            }
-          }
-        }
-      }
-      if (rr == canopen::Bus::kClosed) {
-        connectionLost();
-        continue;
-      }
+    bus_closed = false;
+    loop.waitUntil(lcmio::monotonicUtime() + wait_us);
+    if (bus_closed) {
+      connectionLost();
+      continue;
     }
-    if (r > 0 && fds[1].revents) node_.handle(0);
     const std::int64_t now = lcmio::monotonicUtime();
     if (!first_sync_ && bus_) {
       // Sub-steps whose start time has come, with the torques in effect now.
@@ -273,12 +252,35 @@ SimStats DriveSimulatorNode::run() {
     for (EmulatedDrive& d : drives_) d.heartbeatIfDue(now, out_);
     flush();
     if (bus_ && bus_->closed()) connectionLost();
-    node_.heartbeatIfDue(step_utime_us_, hb_rate);
+    loop.heartbeatIfDue();
   }
   stats_.wall_s = (lcmio::monotonicUtime() - start_mono) * 1e-6;
-  node_.setState(heartbeat_t::STATE_STOPPING);
-  node_.publishHeartbeat(step_utime_us_);
+  loop.finish();
   return stats_;
+}
+
+bool DriveSimulatorNode::readBus() {
+  canopen::Frame f;
+  canopen::Bus::ReadResult rr;
+  while ((rr = bus_->read(f, 0)) == canopen::Bus::kFrame) {
+    ++*counters_.rx_frames;
+    if (canopen::isSync(f)) {
+      last_sync_mono_ = lcmio::monotonicUtime();
+      onSync();
+    } else {
+      for (EmulatedDrive& d : drives_) d.handleFrame(f, out_);
+      flush();
+      if (canopen::functionCode(f) == canopen::cob::kRpdo1) {
+        // An event-driven RPDO may have changed a torque: it acts from the next sub-step.
+        const Applied now_applied = snapshot(0);
+        if (now_applied.enabled != base_.enabled || now_applied.tension_n != base_.tension_n) {
+          base_ = now_applied;
+          apply(base_);
+        }
+      }
+    }
+  }
+  return rr == canopen::Bus::kClosed;
 }
 
 }  // namespace lcdr::simulator

@@ -206,7 +206,7 @@ void SimulatorNode::publishStep() {
 
 void SimulatorNode::start() {
   node_.setState(heartbeat_t::STATE_RUNNING);
-  node_.publishHeartbeat(step_utime_us_);
+  node_.publishHeartbeat();
   have_fresh_command_ = false;
   publishStep();
 }
@@ -227,17 +227,19 @@ void SimulatorNode::stepOnce() {
 }
 
 SimStats SimulatorNode::run() {
-  const double hb_rate = config_.rates.heartbeat_rate_hz;
+  // The loop's parts (lcmio::NodeLoop), with the simulator's own pacing: lockstep waits for
+  // the answer to each sample, real time for the next period boundary.
+  lcmio::NodeLoop loop(node_, config_.rates.heartbeat_rate_hz);
   const std::int64_t start_mono = lcmio::monotonicUtime();
   start();
   actuator::Pacer pacer(control_period_us_, lcmio::monotonicUtime());
   const std::int64_t timeout_us = static_cast<std::int64_t>(options_.lockstep_timeout_ms * 1000.0);
 
-  while (!lcmio::stopRequested() && !finished()) {
+  while (loop.running() && !finished()) {
     if (options_.mode == TimeMode::kLockstep) {
       const std::int64_t deadline = lcmio::monotonicUtime() + timeout_us;
       std::int64_t resend = lcmio::monotonicUtime() + kLockstepResendUs;
-      while (!have_fresh_command_ && !lcmio::stopRequested()) {
+      while (!have_fresh_command_ && loop.running()) {
         const std::int64_t now = lcmio::monotonicUtime();
         if (now >= deadline) {
           ++stats_.missed_deadlines;
@@ -250,27 +252,21 @@ SimStats SimulatorNode::run() {
           ++republished_;
           resend = now + kLockstepResendUs;
         }
-        node_.handleFor(std::min(deadline, resend) - now);
-        node_.heartbeatIfDue(step_utime_us_, hb_rate);
+        loop.waitUntil(std::min(deadline, resend));
+        loop.heartbeatIfDue();
       }
     } else {
-      for (;;) {
-        const std::int64_t remaining = pacer.next() - lcmio::monotonicUtime();
-        if (remaining <= 0) break;
-        node_.handleFor(remaining);
-      }
+      while (lcmio::monotonicUtime() < pacer.next()) loop.waitUntil(pacer.next());
       if (pacer.served(lcmio::monotonicUtime())) ++stats_.overruns;
     }
     stepOnce();
-    node_.heartbeatIfDue(step_utime_us_, hb_rate);
+    loop.heartbeatIfDue();
   }
   // Take what is still queued (e.g. the answer to the last step) so counters are final.
-  while (node_.handleFor(0) > 0) {
-  }
+  loop.drain();
   updateCounters();
   stats_.wall_s = (lcmio::monotonicUtime() - start_mono) * 1e-6;
-  node_.setState(heartbeat_t::STATE_STOPPING);
-  node_.publishHeartbeat(step_utime_us_);
+  loop.finish();
   return stats_;
 }
 

@@ -155,22 +155,23 @@ int run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
 
     asio::steady_timer heartbeat_timer(io);
     std::function<void()> arm_heartbeat = [&] {
-      heartbeat_timer.expires_after(std::chrono::milliseconds(100));
+      // The rate every NodeLoop keeps; the viewer's loop is asio's (the web server shares it).
+      heartbeat_timer.expires_after(std::chrono::microseconds(static_cast<std::int64_t>(1e6 / config.rates.heartbeat_rate_hz)));
       heartbeat_timer.async_wait([&](const std::error_code& ec) {
         if (ec) return;
         if (lcmio::stopRequested()) {
           node.setState(heartbeat_t::STATE_STOPPING);
-          node.publishHeartbeat(lcmio::wallUtime());
+          node.publishHeartbeat();
           server.stop();
           io.stop();
           return;
         }
-        node.publishHeartbeat(lcmio::wallUtime());
+        node.publishHeartbeat();
         arm_heartbeat();
       });
     };
     node.setState(heartbeat_t::STATE_RUNNING);
-    node.publishHeartbeat(lcmio::wallUtime());
+    node.publishHeartbeat();
     arm_heartbeat();
 
     out << "lcdr-viewer: serving http://" << o.bind_address << ":" << server.port() << "/ ("

@@ -10,7 +10,7 @@
 
 namespace lcdr::dds_bridge {
 
-/// Runs until a stop is requested; publishes a STOPPING heartbeat at the end.
+/// lcmio::NodeLoop::spin until a stop is requested; a STOPPING heartbeat at the end.
 void runBridge(const config::LcdrConfig& config, lcmio::Node& node, BridgeCore& core, BridgeEndpoint& endpoint);
 
 }  // namespace lcdr::dds_bridge

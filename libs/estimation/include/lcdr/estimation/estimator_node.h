@@ -13,9 +13,9 @@
 //     health), plus the Node's own (rx_/tx_ per channel, decode_errors).
 //   - Heartbeat state: STARTING until the first estimate, then RUNNING (OK), DEGRADED
 //     (one winch excluded) or FAULT (LOST: no valid estimate). The heartbeat's utime is
-//     the last sample's utime.
-//   - Event-driven: run() polls the LCM file descriptor; nothing happens between
-//     messages except the heartbeat at rates.heartbeat_rate_hz.
+//     the wall clock, as in every process (lcmio::NodeLoop).
+//   - Event-driven: run() is lcmio::NodeLoop::spin; nothing happens between messages
+//     except the heartbeat at rates.heartbeat_rate_hz.
 #pragma once
 
 #include <cstdint>
@@ -52,7 +52,6 @@ class EstimatorNode {
   lcmio::Node& node_;
   Estimator estimator_;
   pose_estimate_t msg_;             // reused: its residual array keeps its capacity
-  std::int64_t last_utime_ = 0;     // heartbeat time stamp: the last sample's utime
   std::int64_t& estimates_;
   std::int64_t& rejected_;
   std::int64_t& degraded_;

@@ -1,6 +1,9 @@
 // What every LCDR process needs around LCM: the deployment URL, safe typed
-// subscriptions, per-channel sequence numbers, counters, HEARTBEAT, an event loop
-// that polls the LCM file descriptor, and SIGINT/SIGTERM handling.
+// subscriptions, per-channel sequence numbers, counters, HEARTBEAT, the one event loop
+// of every process (NodeLoop), and SIGINT/SIGTERM handling.
+//
+// The clock rule (docs/architecture.md, "Clocks"): HEARTBEAT.utime is the wall clock
+// (wallUtime) in every process. The HEARTBEAT rate is kept on the monotonic clock.
 //
 // Safety: lcm-gen 1.3.1's decode() can throw (e.g. std::length_error on a negative
 // array count), and an exception escaping an lcm::LCM handler unwinds through LCM's C
@@ -11,10 +14,13 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <utility>
+#include <vector>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -106,12 +112,22 @@ class Node {
   }
 
   /// Publishes `msg` on `channel`, setting msg.seq to this node's next number for the
-  /// channel (0 first). The counter "tx_<channel>" counts them.
+  /// channel (0 first). The counter "tx_<channel>" counts them. The encoding goes into the
+  /// channel's own buffer (lcm::LCM::publish(msg) would allocate one per message), so a
+  /// steady stream of messages allocates nothing here.
+  /// The channel is a string_view so that a channels:: constant needs no temporary string.
   template <class Msg>
-  void publish(const std::string& channel, Msg& msg) {
+  void publish(std::string_view channel, Msg& msg) {
     Channel& c = channel_(channel);
     msg.seq = c.next_seq++;
-    lcm_.publish(channel, &msg);
+    const int size = msg.getEncodedSize();
+    if (c.buffer.size() < static_cast<std::size_t>(size)) c.buffer.resize(static_cast<std::size_t>(size));
+    if (size < 0 || msg.encode(c.buffer.data(), 0, size) != size) {
+      ++counters_["encode_errors"];
+      setError("could not encode a message on " + c.name);
+      return;
+    }
+    lcm_publish(lcm_.getUnderlyingLCM(), c.name.c_str(), c.buffer.data(), static_cast<unsigned>(size));
     ++*c.tx;
   }
 
@@ -124,10 +140,10 @@ class Node {
   void setRtWarning(const std::string& warning) { rt_warning_ = warning; }
   const std::string& instanceId() const { return instance_id_; }
 
-  /// Publishes HEARTBEAT now, with `utime` as its time stamp.
-  void publishHeartbeat(std::int64_t utime);
+  /// Publishes HEARTBEAT now, stamped with the wall clock.
+  void publishHeartbeat();
   /// Publishes HEARTBEAT if 1/rate_hz of monotonic time has passed since the last one.
-  void heartbeatIfDue(std::int64_t utime, double rate_hz);
+  void heartbeatIfDue(double rate_hz);
 
   /// Waits up to timeout_ms for LCM traffic (poll on the file descriptor) and handles
   /// what arrived. Returns >0 if a message was handled, 0 on timeout or signal, <0 on
@@ -142,23 +158,90 @@ class Node {
     void handle(const lcm::ReceiveBuffer* rbuf, const std::string&) { fn(rbuf); }
   };
   struct Channel {
+    std::string name;
     std::int64_t next_seq = 0;
     std::int64_t* tx = nullptr;
+    std::vector<std::uint8_t> buffer;   // the last encoding; keeps its capacity
   };
-  Channel& channel_(const std::string& channel);
+  Channel& channel_(std::string_view channel);
 
   std::string name_;
   std::string url_;
   lcm::LCM lcm_;
   Counters counters_;
   std::deque<std::unique_ptr<RawHandler>> handlers_;
-  std::map<std::string, Channel> channels_;
+  std::map<std::string, Channel, std::less<>> channels_;   // transparent: found by string_view
   std::int8_t state_ = heartbeat_t::STATE_STARTING;
   std::string last_error_;
   std::string rt_warning_;
   std::string host_;
   std::string instance_id_;
   std::int64_t last_heartbeat_mono_ = 0;
+};
+
+/// The loop of every LCDR process: wait for LCM traffic (and other file descriptors, e.g. a
+/// CAN bus) until a deadline, handle it, do the periodic work, publish HEARTBEAT when it is
+/// due, and end on SIGINT/SIGTERM (stopRequested) or stop(), with a last STOPPING HEARTBEAT.
+///
+/// spin() is the whole loop for a node whose work is "after every wake-up". A node whose
+/// pacing is its own (the simulator's lockstep and real-time steps, the drive gateway's
+/// cycle) builds its loop from the same parts: start(), waitUntil(), heartbeatIfDue(),
+/// running(), finish(). Times are on the monotonic clock (monotonicUtime) in microseconds.
+class NodeLoop {
+ public:
+  /// No deadline: wake only on traffic or after the idle wait.
+  static constexpr std::int64_t kNoDeadline = std::numeric_limits<std::int64_t>::max();
+
+  /// heartbeat_rate_hz > 0 and finite; idle_wait_us > 0: the longest spin() sleeps without
+  /// traffic. Throws std::invalid_argument naming the bad argument.
+  NodeLoop(Node& node, double heartbeat_rate_hz, std::int64_t idle_wait_us = 100000);
+
+  Node& node() { return node_; }
+
+  /// Polls the descriptor fd() returns (none when it is < 0) together with LCM's; on_ready()
+  /// is called when it is readable, before LCM's traffic of the same wake-up is handled.
+  void watch(std::function<int()> fd, std::function<void()> on_ready);
+
+  /// Waits until deadline_mono_us at the latest (not at all when it has passed) for traffic
+  /// on LCM or a watched descriptor, and handles it: the watched ones first, then one LCM
+  /// message. Returns >0 if an LCM message was handled, 0 on timeout, a signal or watched
+  /// traffic only, <0 on an error (also set as the node's last error).
+  int waitUntil(std::int64_t deadline_mono_us);
+  /// Handles every LCM message already queued (at most max_messages), without waiting.
+  void drain(int max_messages = 100000);
+
+  /// Publishes HEARTBEAT if it is due at the loop's rate.
+  void heartbeatIfDue() { node_.heartbeatIfDue(heartbeat_rate_hz_); }
+  /// Publishes HEARTBEAT now (the loop starts: the supervisor sees the process at once).
+  void start() { node_.publishHeartbeat(); }
+  /// STOPPING, and its HEARTBEAT.
+  void finish();
+
+  /// Until stop() or a stop signal.
+  bool running() const { return !stop_ && !stopRequested(); }
+  /// Ends spin() after the current wake-up (without touching the process-wide stop flag).
+  void stop() { stop_ = true; }
+
+  /// start(); then, while running(): waitUntil(the earlier of `work`'s deadline and the idle
+  /// wait), work(now), heartbeatIfDue(); then finish(). `work` (may be empty) gets the
+  /// monotonic time and returns when it wants to run next (kNoDeadline: after the next
+  /// traffic or the idle wait).
+  void spin(const std::function<std::int64_t(std::int64_t now_mono_us)>& work = {});
+
+  /// Wake-ups so far (waitUntil calls that returned), for tests and figures.
+  std::int64_t wakeups() const { return wakeups_; }
+
+ private:
+  struct Watched {
+    std::function<int()> fd;
+    std::function<void()> on_ready;
+  };
+  Node& node_;
+  double heartbeat_rate_hz_;
+  std::int64_t idle_wait_us_;
+  std::vector<Watched> watched_;
+  bool stop_ = false;
+  std::int64_t wakeups_ = 0;
 };
 
 }  // namespace lcdr::lcmio

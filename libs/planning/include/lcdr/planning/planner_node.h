@@ -84,7 +84,8 @@ class PlannerNode {
   /// Waits up to timeout_ms for LCM traffic, handles it, plans the queued requests and sends the
   /// heartbeat when due. Never throws for anything a message contains.
   void spinOnce(int timeout_ms);
-  /// spinOnce() until lcmio::stopRequested(); then a STOPPING heartbeat.
+  /// The same through lcmio::NodeLoop::spin (100 ms idle wait) until a stop is requested;
+  /// then a STOPPING heartbeat.
   void run();
 
   const Planner& planner() const { return planner_; }
@@ -98,6 +99,7 @@ class PlannerNode {
   void answer(const mission_request_t& msg);
   void drain();
   void periodic();
+  void afterWake();   // the queued requests planned, the estimate's staleness reported
   void publishStatus(std::int64_t request_id, std::int8_t status, const std::string& reason,
                      std::int64_t trajectory_id, double progress);
   void publishTrajectory();

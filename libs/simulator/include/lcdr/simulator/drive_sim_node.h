@@ -88,6 +88,7 @@ class DriveSimulatorNode {
   void publishTruth();
   void flush();
   void connectionLost();
+  bool readBus();   // the frames waiting on the bus handled; true if the bus closed
 
   config::LcdrConfig config_;
   DriveSimOptions options_;
