@@ -142,6 +142,63 @@ TEST_F(ControllerNodeTest, NoUsableKinematicsExtrapolatesThenStops) {
   EXPECT_EQ(status_.back().mode, controller_status_t::MODE_HOLD);
 }
 
+// A sample answered without its estimate counts once in stale_estimates (CONTROLLER_STATUS and
+// HEARTBEAT), however many times the timer fires for it, its estimate comes late, it is LOST, or
+// the actuator layer repeats it; a sample answered from its estimate never counts.
+TEST_F(ControllerNodeTest, EachSampleAnsweredWithoutItsEstimateCountsExactlyOnce) {
+  const std::int64_t far_future = lcmio::monotonicUtime() + 1'000'000'000;
+  std::int64_t expected = 0;
+  // Late by the timer (fired three times), then its estimate after the answer.
+  controller_.onCableState(sample(1000, home_));
+  for (int i = 0; i < 3; ++i) controller_.onTimer(far_future);
+  controller_.onEstimate(estimate(1000, home_));
+  collect();
+  ++expected;
+  EXPECT_EQ(controller_.fallbackSteps(), expected);
+  // On own kinematics now: each sample answered on arrival; the timer, a LOST estimate, a late
+  // healthy one and a repeat of the sample add nothing.
+  for (std::int64_t t = 2000; t <= 5000; t += 1000) {
+    const cable_state_t s = sample(t, home_);
+    controller_.onCableState(s);
+    controller_.onTimer(far_future);
+    controller_.onEstimate(estimate(t, home_, pose_estimate_t::HEALTH_LOST));
+    controller_.onEstimate(estimate(t, home_));
+    cable_state_t again = s;   // the simulator's re-send: the same sample, a newer seq
+    again.seq = seq_++;
+    controller_.onCableState(again);   // a repeat, answered again
+    collect();
+    ++expected;
+    EXPECT_EQ(controller_.fallbackSteps(), expected) << t;
+  }
+  EXPECT_EQ(node_.counters().value("reanswered_samples"), 4);
+  // Estimates in time again: the controller returns to them once they agree; the samples up to
+  // then are still answered from its kinematics, one count each, and none after.
+  std::int64_t t = 6000;
+  for (; t <= 60000; t += 1000) {
+    controller_.onCableState(sample(t, home_));
+    controller_.onEstimate(estimate(t, home_));
+    collect();
+  }
+  ASSERT_EQ(status_.back().feedback, controller_status_t::FEEDBACK_ESTIMATOR) << status_.back().mode_reason;
+  // Every CONTROLLER_STATUS after the first (set-up) one is the answer to one sample.
+  std::int64_t answered_without = 0;
+  for (const controller_status_t& st : status_) answered_without += st.feedback != controller_status_t::FEEDBACK_ESTIMATOR;
+  EXPECT_EQ(static_cast<std::int64_t>(status_.size()), 1 + (t - 1000) / 1000);
+  EXPECT_GT(answered_without, expected);   // the agreement took some samples
+  EXPECT_LT(answered_without, 40);
+  EXPECT_EQ(controller_.fallbackSteps(), answered_without);
+  EXPECT_EQ(status_.back().stale_estimates, answered_without);
+  EXPECT_EQ(node_.counters().value("stale_estimates"), answered_without);
+  // And stays: estimated samples add nothing.
+  for (; t <= 70000; t += 1000) {
+    controller_.onCableState(sample(t, home_));
+    controller_.onEstimate(estimate(t, home_));
+    collect();
+  }
+  EXPECT_EQ(controller_.fallbackSteps(), answered_without);
+  EXPECT_EQ(status_.back().stale_estimates, answered_without);
+}
+
 TEST_F(ControllerNodeTest, AnEstimateOfASampleNeverSeenIsRejected) {
   controller_.onEstimate(estimate(777000, home_));
   collect();
