@@ -8,5 +8,5 @@ lcdr_add_library(actuator
     lcdr::lcmtypes)
 
 lcdr_add_test(actuator SOURCES test/contract_test.cpp DEPS lcdr::actuator)
-# Global operator new is replaced in this binary (counts allocations): a test of its own.
-lcdr_add_test(actuator_allocation SOURCES test/offer_allocation_test.cpp DEPS lcdr::actuator)
+# lcdr::test_allocations replaces the global operator new of this binary: a test of its own.
+lcdr_add_test(actuator_allocation SOURCES test/offer_allocation_test.cpp DEPS lcdr::actuator lcdr::test_allocations)

@@ -11,6 +11,10 @@ lcdr_add_library(control
     lcdr::trajectory)
 
 lcdr_add_test(control SOURCES test/controller_test.cpp test/controller_node_test.cpp DEPS lcdr::control lcdr::physics)
+# lcdr::test_allocations replaces the global operator new of this binary: a test of its own.
+lcdr_add_test(control_allocation
+  SOURCES test/step_allocation_test.cpp
+  DEPS lcdr::control lcdr::model lcdr::test_allocations)
 lcdr_add_test(controller_process
   SOURCES test/controller_process_test.cpp
   DEPS lcdr::control lcdr::model lcdr::test_support)

@@ -12,3 +12,7 @@ lcdr_add_test(tension
     lcdr::tension
     lcdr::model
   TIMEOUT 600)
+# lcdr::test_allocations replaces the global operator new of this binary: a test of its own.
+lcdr_add_test(tension_allocation
+  SOURCES test/solve_allocation_test.cpp
+  DEPS lcdr::tension lcdr::model lcdr::test_allocations)

@@ -13,4 +13,5 @@ lcdr_add_test(trajectory
     test/piecewise_polynomial_test.cpp
     test/quintic_test.cpp
   DEPS
+    lcdr::test_allocations   # counts allocations for evaluate_allocation_test.cpp (whole binary)
     lcdr::trajectory)

@@ -4,3 +4,10 @@ add_library(lcdr::test_support ALIAS lcdr_test_support)
 target_include_directories(lcdr_test_support PUBLIC include)
 target_compile_definitions(lcdr_test_support PRIVATE LCDR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_compile_options(lcdr_test_support PRIVATE ${LCDR_WARNINGS})
+
+# The allocation counter (replaces the global operator new of the binary that links it): an
+# OBJECT library, so its operator new is always linked in rather than picked from an archive.
+add_library(lcdr_test_allocations OBJECT src/allocation_counter.cpp)
+add_library(lcdr::test_allocations ALIAS lcdr_test_allocations)
+target_include_directories(lcdr_test_allocations PUBLIC include)
+target_compile_options(lcdr_test_allocations PRIVATE ${LCDR_WARNINGS})

@@ -1,31 +1,15 @@
 // ActuatorContract::offer() and latch() run for every CABLE_CMD and every step of the 1 kHz
-// loop: they must allocate nothing (valid, late and out-of-order commands). The global
-// operator new/delete of this test binary are replaced by counting versions; the count is
-// taken only around the loop under test. The time per call is printed, not asserted.
-#include <atomic>
+// loop: they must allocate nothing (valid, late and out-of-order commands). This binary links
+// lcdr::test_allocations (a counting global operator new); the count is taken only around the
+// loop under test. The time per call is printed, not asserted.
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
-#include <new>
 
 #include <gtest/gtest.h>
 
 #include "lcdr/actuator/contract.h"
+#include "lcdr/testing/allocation_counter.h"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace lcdr::actuator {
 namespace {
@@ -48,7 +32,7 @@ TEST(OfferRealTime, AllocatesNothing) {
 
   constexpr int kSteps = 200000;
   std::int64_t late = 0;
-  const long before = g_allocations.load();
+  const std::int64_t before = testing::allocations();
   const auto start = std::chrono::steady_clock::now();
   for (int k = 0; k < kSteps; ++k) {
     const std::int64_t utime = k * 1000LL;
@@ -68,7 +52,7 @@ TEST(OfferRealTime, AllocatesNothing) {
     contract.latch(utime + 1000);
   }
   const auto stop = std::chrono::steady_clock::now();
-  const long after = g_allocations.load();
+  const std::int64_t after = testing::allocations();
   EXPECT_EQ(after - before, 0) << "offer() / latch() allocated";
   EXPECT_EQ(contract.state(), ActuatorContract::State::kActive);
   EXPECT_EQ(late, contract.lateCommands());
@@ -77,11 +61,7 @@ TEST(OfferRealTime, AllocatesNothing) {
   const double ns = std::chrono::duration<double, std::nano>(stop - start).count() / kSteps;
   std::printf("offer + latch + latency bookkeeping: %.0f ns per step (%d steps)\n", ns, kSteps);
 
-  // The counter works at all.
-  const long probe_before = g_allocations.load();
-  void* volatile probe = ::operator new(16);
-  EXPECT_GT(g_allocations.load(), probe_before);
-  ::operator delete(probe);
+  EXPECT_TRUE(testing::counterWorks());
 }
 
 }  // namespace

@@ -115,7 +115,7 @@ CableStateCheck checkCableState(const cable_state_t& msg, const Bounds& b) {
 }
 
 std::string validatePoseEstimate(const pose_estimate_t& msg, const Bounds& b) {
-  const std::string p = "POSE_ESTIMATE rejected: ";
+  static const std::string p = "POSE_ESTIMATE rejected: ";   // static: a valid message allocates nothing here
   if (msg.health != pose_estimate_t::HEALTH_OK && msg.health != pose_estimate_t::HEALTH_DEGRADED &&
       msg.health != pose_estimate_t::HEALTH_LOST) {
     return p + "unknown health " + std::to_string(msg.health);
@@ -147,7 +147,7 @@ std::string validatePoseEstimate(const pose_estimate_t& msg, const Bounds& b) {
 }
 
 std::string validateControllerStatus(const controller_status_t& msg, const Bounds& b) {
-  const std::string p = "CONTROLLER_STATUS rejected: ";
+  static const std::string p = "CONTROLLER_STATUS rejected: ";   // static: a valid message allocates nothing here
   if (msg.mode < controller_status_t::MODE_DISABLED || msg.mode > controller_status_t::MODE_TRACK) {
     return p + "unknown mode " + std::to_string(msg.mode);
   }
@@ -178,7 +178,7 @@ std::string validateControllerStatus(const controller_status_t& msg, const Bound
 }
 
 std::string validatePlannerStatus(const planner_status_t& msg) {
-  const std::string p = "PLANNER_STATUS rejected: ";
+  static const std::string p = "PLANNER_STATUS rejected: ";   // static: a valid message allocates nothing here
   if (msg.status < planner_status_t::STATUS_IDLE || msg.status > planner_status_t::STATUS_COMPLETED) {
     return p + "unknown status " + std::to_string(msg.status);
   }
@@ -191,7 +191,7 @@ std::string validatePlannerStatus(const planner_status_t& msg) {
 }
 
 std::string trajectoryFromMessage(const trajectory_t& msg, trajectory::PiecewisePolynomial& out) {
-  const std::string p = "TRAJECTORY rejected: ";
+  static const std::string p = "TRAJECTORY rejected: ";   // static: a valid message allocates nothing here
   if (msg.trajectory_id <= 0) return p + "trajectory_id must be > 0";
   if (msg.num_segments < 1 || static_cast<std::size_t>(msg.num_segments) > trajectory::PiecewisePolynomial::kMaxSegments ||
       static_cast<std::size_t>(msg.num_segments) != msg.segments.size()) {
@@ -212,7 +212,7 @@ std::string trajectoryFromMessage(const trajectory_t& msg, trajectory::Piecewise
 }
 
 std::string trajectoryFromMessage(const trajectory_t& msg, const Bounds& b, trajectory::PiecewisePolynomial& out) {
-  const std::string p = "TRAJECTORY rejected: ";
+  static const std::string p = "TRAJECTORY rejected: ";   // static: a valid message allocates nothing here
   trajectory::PiecewisePolynomial path;
   if (std::string why = trajectoryFromMessage(msg, path); !why.empty()) return why;
   // The planner checked the path; every receiver still refuses one that leaves the box.
@@ -250,7 +250,7 @@ trajectory_t trajectoryToMessage(const trajectory::PiecewisePolynomial& path, st
 }
 
 std::string validateSimTruth(const sim_truth_t& msg) {
-  const std::string p = "SIM_TRUTH rejected: ";
+  static const std::string p = "SIM_TRUTH rejected: ";   // static: a valid message allocates nothing here
   if (msg.utime < 0) return p + "utime is negative";
   if (msg.num_cables < 1 || static_cast<std::size_t>(msg.num_cables) != msg.tension_n.size() || msg.num_cables > 64) {
     return p + "num_cables = " + std::to_string(msg.num_cables) + " is not usable";
@@ -272,7 +272,7 @@ std::string validateSimTruth(const sim_truth_t& msg) {
 }
 
 std::string validateHeartbeat(const heartbeat_t& msg) {
-  const std::string p = "HEARTBEAT rejected: ";
+  static const std::string p = "HEARTBEAT rejected: ";   // static: a valid message allocates nothing here
   if (msg.name.empty() || msg.name.size() > 64 || printableText(msg.name) != msg.name) {
     return p + "name '" + printableText(msg.name) + "' is empty, too long or not printable";
   }

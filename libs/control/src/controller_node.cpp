@@ -336,8 +336,11 @@ void ControllerNode::publish(const Output& out) {
   if (out.feedback == Feedback::kEstimator) {
     st.mode_reason = out.mode_reason;
   } else {
-    // Rare (a late estimator): the allocation of this string does not matter then.
-    st.mode_reason = out.mode_reason + " [degraded: " + toString(out.feedback) + ", " + fallback_reason_ + "]";
+    // Built in place: the message's string keeps its capacity, so a ride-through on own
+    // kinematics (every sample, for up to control.fallback_max_s) allocates nothing here.
+    std::string& reason = st.mode_reason;
+    reason.assign(out.mode_reason);
+    reason.append(" [degraded: ").append(toString(out.feedback)).append(", ").append(fallback_reason_).append("]");
   }
   st.trajectory_id = out.trajectory_id;
   for (int i = 0; i < 3; ++i) {

@@ -102,12 +102,14 @@ InverseKinematics RobotModel::inverseKinematics(const Eigen::Vector3d& p_OM) con
 
 void RobotModel::winchLengths(const Eigen::Vector3d& p_OM, Eigen::VectorXd& winch_lengths_m) const {
   winch_lengths_m.resize(numWinches());
-  for (int w = 0; w < numWinches(); ++w) {
-    const auto& cables = winch_cables_[static_cast<std::size_t>(w)];
-    double sum = 0.0;
-    for (int k : cables) sum += (p_OM + p_MB_.col(k) - p_OA_.col(k)).norm();
-    winch_lengths_m[w] = sum / static_cast<double>(cables.size());
-  }
+  for (int w = 0; w < numWinches(); ++w) winch_lengths_m[w] = winchLength(p_OM, w);
+}
+
+double RobotModel::winchLength(const Eigen::Vector3d& p_OM, int w) const {
+  const auto& cables = winch_cables_[static_cast<std::size_t>(w)];
+  double sum = 0.0;
+  for (int k : cables) sum += (p_OM + p_MB_.col(k) - p_OA_.col(k)).norm();
+  return sum / static_cast<double>(cables.size());
 }
 
 void RobotModel::cableVectors(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R_OM,
@@ -169,10 +171,13 @@ ForwardKinematics RobotModel::forwardKinematics(const Eigen::VectorXd& winch_len
     fk.p_OM = (p_a.z() <= p_b.z()) ? p_a : p_b;
   }
 
-  Eigen::VectorXd predicted(numWinches());
-  winchLengths(fk.p_OM, predicted);
-  fk.residual_rms_m = std::sqrt((winch_lengths_m - predicted).squaredNorm() /
-                                static_cast<double>(numWinches()));
+  // Winch by winch, with no temporary: the controller runs this in its 1 kHz loop.
+  double residual2 = 0.0;
+  for (int w = 0; w < numWinches(); ++w) {
+    const double r = winch_lengths_m[w] - winchLength(fk.p_OM, w);
+    residual2 += r * r;
+  }
+  fk.residual_rms_m = std::sqrt(residual2 / static_cast<double>(numWinches()));
   fk.status = FkStatus::kOk;
   return fk;
 }

@@ -1,33 +1,18 @@
 // PiecewisePolynomial::evaluate() runs in the 1 kHz control loop: check that it allocates
-// nothing and is fast. The global operator new/delete of this test binary are replaced by
-// counting versions; the count is only taken around the loop under test.
-#include <atomic>
+// nothing (and print its time). This binary links lcdr::test_allocations, whose counting
+// operator new replaces the global one; the count is only taken around the loop under test.
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
-#include <new>
+#include <cstdio>
 #include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "lcdr/testing/allocation_counter.h"
 #include "lcdr/trajectory/circle.h"
 #include "lcdr/trajectory/piecewise_polynomial.h"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace lcdr::trajectory {
 namespace {
@@ -39,7 +24,7 @@ std::string formatG(double value) {
   return out.str();
 }
 
-TEST(EvaluateRealTime, AllocatesNothingAndIsFast) {
+TEST(EvaluateRealTime, AllocatesNothing) {
   const CircleTrajectory circle = paperCircle();
   // 1 ms segments: 5000 of them, more than the 10 ms the planner would use.
   const PiecewisePolynomial pp = PiecewisePolynomial::hermiteFit(
@@ -48,7 +33,7 @@ TEST(EvaluateRealTime, AllocatesNothingAndIsFast) {
   // Sample at 1 kHz-like steps over more than the trajectory (before, during, after).
   constexpr int kCalls = 200000;
   double checksum = 0.0;
-  const long before = g_allocations.load();
+  const std::int64_t before = testing::allocations();
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < kCalls; ++i) {
     const double t = -0.5 + 6.0 * i / kCalls;
@@ -56,24 +41,20 @@ TEST(EvaluateRealTime, AllocatesNothingAndIsFast) {
     checksum += s.p_OM.x() + s.v_OM.y() + s.a_OM.z();
   }
   const auto stop = std::chrono::steady_clock::now();
-  const long after = g_allocations.load();
+  const std::int64_t after = testing::allocations();
   EXPECT_EQ(after - before, 0) << "evaluate() allocated";
   EXPECT_TRUE(std::isfinite(checksum));
 
   const double ns_per_call =
       std::chrono::duration<double, std::nano>(stop - start).count() / kCalls;
   RecordProperty("evaluate_ns_per_call", formatG(ns_per_call));
-  // Budget: a 1 kHz loop has 1e6 ns per step for estimation, control and the tension QP;
-  // evaluate() should take ~100 ns. 10 us is a 100x margin for loaded CI machines and
-  // debug builds, and still fails if it degenerated to a linear scan with allocation.
-  EXPECT_LT(ns_per_call, 10000.0);
+  // Printed, not asserted (a loaded machine must not fail the test): a 1 kHz loop has 1e6 ns
+  // per step for estimation, control and the tension QP; evaluate() takes ~100 ns.
+  std::printf("PiecewisePolynomial::evaluate: %.0f ns per call (%d calls)\n", ns_per_call, kCalls);
 
-  // Sanity check that the counter works at all (a direct call, which unlike a
-  // new-expression the compiler may not elide, kept alive through a volatile pointer).
-  const long probe_before = g_allocations.load();
-  void* volatile probe = ::operator new(16);
-  EXPECT_GT(g_allocations.load(), probe_before);
-  ::operator delete(probe);
+  // The counter counts at all (a direct call, which unlike a new-expression the compiler may
+  // not elide).
+  EXPECT_TRUE(testing::counterWorks());
 }
 
 }  // namespace

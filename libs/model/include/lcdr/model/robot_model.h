@@ -140,6 +140,7 @@ class RobotModel {
   void winchTensions(const Eigen::VectorXd& t, Eigen::VectorXd& winch_tensions_n) const;
 
  private:
+  double winchLength(const Eigen::Vector3d& p_OM, int w) const;   // one winch of winchLengths()
   config::RobotConfig config_;
   double mass_kg_ = 0.0;
   Eigen::Vector3d g_;

@@ -1,0 +1,171 @@
+// The controller's 1 kHz path must allocate nothing after start-up: Controller::step (tracking,
+// and an unusable estimate), and ControllerNode's answer to a sample both from its estimate and
+// from its own closed-form kinematics (the ride-through when the estimate is late or LOST:
+// forward kinematics, velocity fit, the degraded CONTROLLER_STATUS text, the publications).
+// Transitions (entering the ride-through, a fault stop, a new trajectory) may allocate; they
+// are done before the count starts. This binary links lcdr::test_allocations (a counting global
+// operator new). The time per step is printed, not asserted.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "lcdr/channels.h"
+#include "lcdr/control/controller.h"
+#include "lcdr/control/controller_node.h"
+#include "lcdr/model/robot_model.h"
+#include "lcdr/testing/allocation_counter.h"
+#include "lcdr/trajectory/circle.h"
+#include "lcdr/trajectory/piecewise_polynomial.h"
+
+namespace lcdr::control {
+namespace {
+
+TEST(ControllerStepRealTime, AllocatesNothingTrackingTheCircle) {
+  const config::LcdrConfig config = config::loadConfig(LCDR_DEFAULT_CONFIG);
+  const trajectory::CircleTrajectory circle = trajectory::paperCircle();
+  const trajectory::PiecewisePolynomial traj = trajectory::PiecewisePolynomial::hermiteFit(
+      [&](double t) { return circle.evaluate(t); }, circle.duration_s(), 0.01);
+  // Estimates 0.2 mm off the path (the PID acts), every 50th one unusable.
+  constexpr int kSteps = 4000;
+  std::vector<Estimate> estimates(kSteps);
+  for (int k = 0; k < kSteps; ++k) {
+    const trajectory::Sample s = traj.evaluate(k * 1e-3);
+    estimates[k].sensor_utime = k * 1000;
+    estimates[k].p_OM = s.p_OM + Eigen::Vector3d(2e-4, -1e-4, 1e-4);
+    estimates[k].v_OM = s.v_OM;
+    estimates[k].healthy = k % 50 != 49;
+  }
+  Controller controller(config);
+  ASSERT_EQ(controller.setTrajectory(traj, 0, 1), "");
+  controller.step(estimates[0]);   // start-up: the output's vectors get their sizes
+  int tracked = 0, unusable = 0;
+  const std::int64_t before = testing::allocations();
+  const auto start = std::chrono::steady_clock::now();
+  for (int k = 1; k < kSteps; ++k) {
+    const Output& out = controller.step(estimates[k]);
+    tracked += out.mode == Mode::kTrack && out.solve_status != SolveStatus::kInfeasible;
+    unusable += !estimates[k].healthy;
+  }
+  const auto stop = std::chrono::steady_clock::now();
+  EXPECT_EQ(testing::allocations() - before, 0) << "Controller::step allocated";
+  std::printf("Controller::step: %.2f us per step (%d steps)\n",
+              std::chrono::duration<double, std::micro>(stop - start).count() / (kSteps - 1), kSteps - 1);
+  EXPECT_EQ(tracked, kSteps - 1);   // it really tracked, through the unusable estimates too
+  EXPECT_GT(unusable, 0);
+  EXPECT_TRUE(testing::counterWorks());
+}
+
+class ControllerNodeRealTime : public ::testing::Test {
+ protected:
+  ControllerNodeRealTime() : config_(quietConfig()), model_(config_.robot), node_("controller", "memq://"),
+                             controller_(config_, node_) {}
+
+  // HEARTBEAT (10 Hz, not the 1 kHz path; it reads /proc) is kept out of the count: its period
+  // is made far longer than the test, after the one published in SetUp.
+  static config::LcdrConfig quietConfig() {
+    config::LcdrConfig c = config::loadConfig(LCDR_DEFAULT_CONFIG);
+    c.rates.heartbeat_rate_hz = 1e-3;
+    return c;
+  }
+
+  // A sample at rest at p_OM (built before the count: the test's own allocations).
+  cable_state_t sample(std::int64_t utime, const Eigen::Vector3d& p_OM) {
+    Eigen::VectorXd lengths;
+    model_.winchLengths(p_OM, lengths);
+    cable_state_t s{};
+    s.utime = utime;
+    s.seq = seq_++;
+    s.source = cable_state_t::SOURCE_SIMULATOR;
+    s.actuator_mode = cable_state_t::ACT_TRACK;
+    s.num_winches = 6;
+    s.length_m.assign(lengths.data(), lengths.data() + 6);
+    s.speed_mps.assign(6, 0.0);
+    s.tension_n.assign(6, 40.0);
+    s.fault.assign(6, 0);
+    s.drive_state.assign(6, cable_state_t::DRIVE_NONE);
+    return s;
+  }
+  pose_estimate_t estimate(std::int64_t utime, const Eigen::Vector3d& p_OM, std::int8_t health) {
+    pose_estimate_t e{};
+    e.utime = e.sensor_utime = utime;
+    for (int i = 0; i < 3; ++i) e.position_m[i] = p_OM[i];
+    e.health = health;
+    e.excluded_winch = -1;
+    e.num_winches = 6;
+    e.residual_m.assign(6, 0.0);
+    return e;
+  }
+  void drain() {
+    while (node_.handle(0) > 0) {
+    }
+  }
+
+  const Eigen::Vector3d home_{0.0, 0.0, -0.4};
+  std::int64_t seq_ = 0;
+  config::LcdrConfig config_;
+  model::RobotModel model_;
+  lcmio::Node node_;
+  ControllerNode controller_;
+};
+
+TEST_F(ControllerNodeRealTime, AllocatesNothingOnItsEstimateOrOnOwnKinematics) {
+  // Inputs first: samples with a slow drift (the kinematics change), estimates in time, then
+  // LOST ones (the ride-through), fewer than control.fallback_max_s of them (no fault stop).
+  constexpr int kEstimated = 3000;
+  const int own = std::min(1500, static_cast<int>(config_.control.fallback_max_s * 1000.0) - 100);
+  ASSERT_GT(own, 100);
+  const int total = 20 + kEstimated + 20 + own;
+  std::vector<cable_state_t> samples;
+  std::vector<pose_estimate_t> estimates;
+  samples.reserve(static_cast<std::size_t>(total));
+  estimates.reserve(static_cast<std::size_t>(total));
+  for (int k = 0; k < total; ++k) {
+    const Eigen::Vector3d p = home_ + Eigen::Vector3d(1e-6 * k, -0.5e-6 * k, 0.0);
+    samples.push_back(sample(k * 1000, p));
+    estimates.push_back(estimate(k * 1000, p, k < 20 + kEstimated ? pose_estimate_t::HEALTH_OK
+                                                                  : pose_estimate_t::HEALTH_LOST));
+  }
+  node_.publishHeartbeat();
+  // Start-up: messages and buffers get their sizes.
+  int k = 0;
+  for (; k < 20; ++k) {
+    controller_.onCableState(samples[k]);
+    controller_.onEstimate(estimates[k]);
+    drain();
+  }
+  const auto measure = [&](int count, const char* what) {
+    const std::int64_t before = testing::allocations();
+    const auto start = std::chrono::steady_clock::now();
+    for (int i = 0; i < count; ++i, ++k) {
+      controller_.onCableState(samples[k]);
+      controller_.onEstimate(estimates[k]);
+      drain();
+    }
+    const auto stop = std::chrono::steady_clock::now();
+    std::printf("ControllerNode, %s: %.2f us per sample (%d samples)\n", what,
+                std::chrono::duration<double, std::micro>(stop - start).count() / count, count);
+    return testing::allocations() - before;
+  };
+  EXPECT_EQ(measure(kEstimated, "on its estimate"), 0) << "answering from the estimate allocated";
+  EXPECT_EQ(controller_.fallbackSteps(), 0);
+  // The first LOST estimate: the ride-through starts (a transition; it may allocate).
+  for (int i = 0; i < 20; ++i, ++k) {
+    controller_.onCableState(samples[k]);
+    controller_.onEstimate(estimates[k]);
+    drain();
+  }
+  ASSERT_GT(controller_.fallbackSteps(), 0);
+  const std::int64_t fallback_before = controller_.fallbackSteps();
+  EXPECT_EQ(measure(own, "on own kinematics"), 0) << "the ride-through on own kinematics allocated";
+  // Every sample of it was answered from the kinematics, and the loop never stopped.
+  EXPECT_EQ(controller_.fallbackSteps() - fallback_before, own);
+  EXPECT_FALSE(controller_.controller().faultLatched());
+  EXPECT_EQ(controller_.controller().output().feedback, Feedback::kKinematics);
+  EXPECT_TRUE(testing::counterWorks());
+}
+
+}  // namespace
+}  // namespace lcdr::control
