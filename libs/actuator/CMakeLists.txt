@@ -1,8 +1,10 @@
 lcdr_add_library(actuator
   SOURCES
     src/contract.cpp
+    src/counters.cpp
   DEPS
     lcdr::config
+    lcdr::lcmio
     lcdr::model
     lcdr::tension
     lcdr::lcmtypes)

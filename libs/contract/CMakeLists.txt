@@ -6,4 +6,4 @@ lcdr_add_library(contract
     lcdr::lcmtypes
     lcdr::trajectory)
 
-lcdr_add_test(contract SOURCES test/messages_test.cpp DEPS lcdr::contract)
+lcdr_add_test(contract SOURCES test/messages_test.cpp DEPS lcdr::contract lcdr::test_messages)

@@ -54,4 +54,5 @@ lcdr_add_test(dds_bridge
     test/dds_config_test.cpp
     test/logic_test.cpp
   DEPS
-    lcdr::dds_bridge)
+    lcdr::dds_bridge
+    lcdr::test_messages)

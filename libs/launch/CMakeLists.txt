@@ -9,6 +9,7 @@ lcdr_add_library(launch
     src/recorder.cpp
     src/supervisor.cpp
   DEPS
+    lcdr::contract
     lcdr::lcmtypes
   PRIVATE_DEPS
     PkgConfig::LCM
@@ -30,6 +31,7 @@ lcdr_add_test(launch
     test/supervisor_test.cpp
   DEPS
     lcdr::launch
+    lcdr::test_messages
     lcdr::test_support
   TIMEOUT 60)
 target_compile_definitions(lcdr-test-launch PRIVATE

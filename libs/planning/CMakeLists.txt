@@ -26,7 +26,8 @@ lcdr_add_test(planning
     test/planner_test.cpp
     test/trajectory_slice_test.cpp
   DEPS
-    lcdr::planning)
+    lcdr::planning
+    lcdr::test_messages)
 
 # Runs build/bin/lcdr-planner on private LCM ports (slots 20..29, tests/CMakeLists.txt).
 lcdr_add_test(planner_process

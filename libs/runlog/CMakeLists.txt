@@ -13,4 +13,4 @@ lcdr_add_library(runlog
     lcdr::contract
     lcdr::trajectory)
 
-lcdr_add_test(runlog SOURCES test/runlog_test.cpp DEPS lcdr::runlog lcdr::test_support)
+lcdr_add_test(runlog SOURCES test/runlog_test.cpp DEPS lcdr::runlog lcdr::test_messages lcdr::test_support)

@@ -12,6 +12,7 @@ lcdr_add_library(viewer
     src/server.cpp
     src/viewer_app.cpp
   DEPS
+    lcdr::cli
     lcdr::config
     lcdr::dds_bridge
     lcdr::lcmio
@@ -35,4 +36,5 @@ lcdr_add_test(viewer
     test/server_test.cpp
   DEPS
     lcdr::viewer
+    lcdr::test_messages
     lcdr::test_support)

@@ -11,3 +11,10 @@ add_library(lcdr_test_allocations OBJECT src/allocation_counter.cpp)
 add_library(lcdr::test_allocations ALIAS lcdr_test_allocations)
 target_include_directories(lcdr_test_allocations PUBLIC include)
 target_compile_options(lcdr_test_allocations PRIVATE ${LCDR_WARNINGS})
+
+# Valid messages as the stack's publishers send them (lcdr/testing/messages.h).
+add_library(lcdr_test_messages STATIC src/messages.cpp)
+add_library(lcdr::test_messages ALIAS lcdr_test_messages)
+target_include_directories(lcdr_test_messages PUBLIC include)
+target_link_libraries(lcdr_test_messages PUBLIC lcdr::lcmtypes lcdr::model)
+target_compile_options(lcdr_test_messages PRIVATE ${LCDR_WARNINGS})

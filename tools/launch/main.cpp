@@ -28,6 +28,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "lcdr/channels.h"
+#include "lcdr/contract/messages.h"
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/launch/health.h"
 #include "lcdr/launch/hosts.h"
@@ -50,7 +51,7 @@ std::int64_t monotonicUs() {
 }
 
 // Decodes HEARTBEAT safely (lcm-gen's decode may throw on a bad count) and validates it
-// (lcdr::launch::heartbeatProblem): a bad one is counted, never used.
+// (lcdr::contract::validateHeartbeat): a bad one is counted, never used.
 struct HeartbeatSink {
   std::function<void(const lcdr::heartbeat_t&)> fn;
   std::int64_t bad = 0;
@@ -66,7 +67,7 @@ struct HeartbeatSink {
       reject("it does not decode as heartbeat_t");
       return;
     }
-    const std::string problem = lcdr::launch::heartbeatProblem(h);
+    const std::string problem = lcdr::contract::validateHeartbeat(h);
     if (!problem.empty()) {
       reject(problem);
       return;

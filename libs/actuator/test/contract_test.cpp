@@ -1,4 +1,5 @@
 #include "lcdr/actuator/contract.h"
+#include "lcdr/actuator/counters.h"
 
 #include <functional>
 #include <limits>
@@ -226,6 +227,40 @@ TEST_F(ContractTest, OperatorDisableBrakesFromAnyState) {
   contract_.operatorDisable();
   EXPECT_EQ(contract_.state(), State::kDisabled);
   EXPECT_TRUE(contract_.brakesOn());
+}
+
+// The counters the simulator and the drive gateway both report come from one function: the
+// contract's and the meter's figures under the names lcdr-run reads.
+TEST_F(ContractTest, ReportCountersPutsTheContractAndLatencyFiguresInHeartbeat) {
+  contract_.sampleTaken(0);
+  contract_.offer(command(cable_cmd_t::MODE_HOLD, 0), 10);
+  boundary();
+  boundary();
+  contract_.offer(command(cable_cmd_t::MODE_HOLD, 1000, 35.0), now_ + 100);   // late
+  contract_.offer(command(cable_cmd_t::MODE_HOLD, 0, 50.0), now_ + 200);      // out of order
+  LatencyMeter meter;
+  for (std::int64_t k = 0; k < 10; ++k) {
+    meter.published(k * 1000, k * 10000);
+    meter.answered(k * 1000, k * 10000 + 100 * (k + 1));
+  }
+  lcmio::Counters n;
+  n["rx_CABLE_CMD"] = 7;   // a node's own counters stay
+  reportCounters(contract_, meter, n);
+  EXPECT_EQ(n.value("rx_CABLE_CMD"), 7);
+  EXPECT_EQ(n.value("late_commands"), 1);
+  EXPECT_EQ(n.value("out_of_order_cmds"), 1);
+  EXPECT_EQ(n.value("refused_cmds"), contract_.refused());
+  EXPECT_EQ(n.value("watchdog_holds"), contract_.watchdogHolds());
+  EXPECT_EQ(n.value("safe_stops"), contract_.safeStops());
+  const LatencyMeter::Figures all = meter.sinceStart(), win = meter.window();
+  EXPECT_EQ(n.value("latency_samples"), 10);
+  EXPECT_EQ(n.value("latency_max_us"), 1000);
+  EXPECT_EQ(n.value("latency_p50_us"), all.p50_us);
+  EXPECT_EQ(n.value("latency_p99_us"), all.p99_us);
+  EXPECT_EQ(n.value("latency_window_p50_us"), win.p50_us);
+  EXPECT_EQ(n.value("latency_window_p99_us"), win.p99_us);
+  EXPECT_EQ(n.value("latency_window_max_us"), win.max_us);
+  EXPECT_EQ(n.all().size(), 13u);   // 12 of its own, and nothing else
 }
 
 TEST(LatencyMeter, PercentilesOverTheWindowAndSinceStart) {

@@ -1,5 +1,6 @@
 #include "lcdr/cli/service.h"
 
+#include <algorithm>
 #include <iostream>
 
 namespace lcdr::cli {
@@ -22,6 +23,25 @@ std::optional<int> parse(CLI::App& app, int argc, char** argv, const ServiceArgs
     return kExitUsage;
   }
   return std::nullopt;
+}
+
+bool parseArgs(CLI::App& app, const std::vector<std::string>& args, const std::string& program, int* exit_code,
+               std::ostream& out, std::ostream& err) {
+  // CLI11 takes a vector of arguments last first, without the program.
+  std::vector<std::string> reversed(args.begin() + (args.empty() ? 0 : 1), args.end());
+  std::reverse(reversed.begin(), reversed.end());
+  try {
+    app.parse(reversed);
+  } catch (const CLI::CallForHelp&) {
+    out << app.help();
+    *exit_code = 0;
+    return false;
+  } catch (const CLI::ParseError& e) {
+    err << program << ": " << e.what() << "\n";
+    *exit_code = kExitUsage;
+    return false;
+  }
+  return true;
 }
 
 std::optional<config::LcdrConfig> loadConfigOrReport(const std::string& program, const std::string& path) {

@@ -273,19 +273,61 @@ std::string validateSimTruth(const sim_truth_t& msg) {
 
 std::string validateHeartbeat(const heartbeat_t& msg) {
   static const std::string p = "HEARTBEAT rejected: ";   // static: a valid message allocates nothing here
-  if (msg.name.empty() || msg.name.size() > 64 || printableText(msg.name) != msg.name) {
-    return p + "name '" + printableText(msg.name) + "' is empty, too long or not printable";
-  }
-  if (msg.pid <= 0) return p + "pid = " + std::to_string(msg.pid) + " of '" + msg.name + "' must be > 0";
+  // Quoted and cut short for the message: what a peer sent is not trusted.
+  const auto quoted = [](const std::string& text) {
+    return "'" + printableText(text.substr(0, 40)) + (text.size() > 40 ? "...'" : "'");
+  };
   if (msg.state < heartbeat_t::STATE_STARTING || msg.state > heartbeat_t::STATE_STOPPING) {
-    return p + "unknown state " + std::to_string(msg.state) + " of '" + msg.name + "'";
+    return p + "state " + std::to_string(msg.state) + " is not one of 0..4 (STATE_*)";
+  }
+  if (msg.pid <= 0) return p + "pid " + std::to_string(msg.pid) + " is not > 0";
+  if (!processName(msg.name)) {
+    return p + "name " + quoted(msg.name) + " is not [A-Za-z0-9][A-Za-z0-9_.-]* (at most 64)";
+  }
+  if (!printableWord(msg.host, 255)) return p + "host " + quoted(msg.host) + " is empty or not printable ASCII";
+  // "<boot id>:<pid>:<start>" (lcmio::makeInstanceId): the pid inside must be the sender's.
+  const std::string& id = msg.instance_id;
+  const auto a = id.find(':');
+  const auto b = a == std::string::npos ? a : id.find(':', a + 1);
+  if (!printableWord(id, 128) || b == std::string::npos || a == 0 || b + 1 >= id.size() ||
+      id.substr(a + 1, b - a - 1) != std::to_string(msg.pid)) {
+    return p + "instance_id " + quoted(id) + " is not '<boot id>:" + std::to_string(msg.pid) + ":<start>'";
   }
   if (msg.num_counters < 0 || static_cast<std::size_t>(msg.num_counters) > kMaxCounters ||
       !sized(msg.counter_names, msg.num_counters) || !sized(msg.counter_values, msg.num_counters)) {
-    return p + "counters of '" + msg.name + "' are inconsistent";
+    return p + "num_counters " + std::to_string(msg.num_counters) + " does not match its arrays (at most " +
+           std::to_string(kMaxCounters) + ")";
   }
-  if (msg.host.size() > 255 || printableText(msg.host) != msg.host) return p + "host name is not printable";
   return "";
+}
+
+const char* heartbeatStateName(int state) {
+  switch (state) {
+    case heartbeat_t::STATE_STARTING: return "STARTING";
+    case heartbeat_t::STATE_RUNNING: return "RUNNING";
+    case heartbeat_t::STATE_DEGRADED: return "DEGRADED";
+    case heartbeat_t::STATE_FAULT: return "FAULT";
+    case heartbeat_t::STATE_STOPPING: return "STOPPING";
+    default: return "UNKNOWN";
+  }
+}
+
+bool processName(const std::string& name) {
+  if (name.empty() || name.size() > 64) return false;
+  for (std::size_t i = 0; i < name.size(); ++i) {
+    const char c = name[i];
+    const bool alnum = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9');
+    if (!alnum && (i == 0 || (c != '_' && c != '-' && c != '.'))) return false;
+  }
+  return true;
+}
+
+bool printableWord(const std::string& text, std::size_t max_length) {
+  if (text.empty() || text.size() > max_length) return false;
+  for (const char c : text) {
+    if (c <= ' ' || c > '~') return false;
+  }
+  return true;
 }
 
 std::string printableText(const std::string& text) {

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "lcdr/testing/messages.h"
+
 namespace lcdr::contract {
 namespace {
 
@@ -28,16 +30,7 @@ cable_state_t goodState() {
   return m;
 }
 
-pose_estimate_t goodEstimate() {
-  pose_estimate_t m{};
-  m.sensor_utime = 1000;
-  m.position_m[2] = -0.4;
-  m.health = pose_estimate_t::HEALTH_OK;
-  m.excluded_winch = -1;
-  m.num_winches = 6;
-  m.residual_m.assign(6, 0.0);
-  return m;
-}
+pose_estimate_t goodEstimate() { return testing::poseEstimateAt(1000, Eigen::Vector3d(0.0, 0.0, -0.4)); }
 
 TEST(CableState, GoodSampleHasNoBadWinch) {
   const CableStateCheck c = checkCableState(goodState(), boundsFor(cfg()));
@@ -175,24 +168,48 @@ TEST(PlannerAndControllerStatus, EnumsRangesAndProgress) {
   EXPECT_NE(validateControllerStatus(c, b), "");
 }
 
-TEST(Heartbeat, InvalidStatePidOrNameIsRejected) {
-  heartbeat_t h{};
-  h.name = "controller";
-  h.pid = 12;
-  h.state = heartbeat_t::STATE_RUNNING;
+TEST(Heartbeat, StateNames) {
+  EXPECT_STREQ(heartbeatStateName(heartbeat_t::STATE_STARTING), "STARTING");
+  EXPECT_STREQ(heartbeatStateName(heartbeat_t::STATE_RUNNING), "RUNNING");
+  EXPECT_STREQ(heartbeatStateName(heartbeat_t::STATE_DEGRADED), "DEGRADED");
+  EXPECT_STREQ(heartbeatStateName(heartbeat_t::STATE_FAULT), "FAULT");
+  EXPECT_STREQ(heartbeatStateName(heartbeat_t::STATE_STOPPING), "STOPPING");
+  EXPECT_STREQ(heartbeatStateName(9), "UNKNOWN");
+}
+
+// Each rule on its own: the message names the field and the value.
+TEST(Heartbeat, WhatCannotBeTrustedIsRejectedNamingIt) {
+  const heartbeat_t h = testing::heartbeatOf("controller", 12, heartbeat_t::STATE_RUNNING, "robot");
   EXPECT_EQ(validateHeartbeat(h), "");
-  heartbeat_t bad = h;
-  bad.pid = 0;
-  EXPECT_NE(validateHeartbeat(bad), "");
-  bad = h;
-  bad.state = 9;
-  EXPECT_NE(validateHeartbeat(bad), "");
-  bad = h;
-  bad.name = "con\ntroller";
-  EXPECT_NE(validateHeartbeat(bad), "");
-  bad = h;
-  bad.num_counters = 3;
-  EXPECT_NE(validateHeartbeat(bad), "");
+  const auto rejects = [&](auto spoil, const std::string& says) {
+    heartbeat_t bad = h;
+    spoil(bad);
+    const std::string why = validateHeartbeat(bad);
+    EXPECT_NE(why.find(says), std::string::npos) << "'" << why << "' should say '" << says << "'";
+  };
+  rejects([](heartbeat_t& b) { b.state = 9; }, "state 9");
+  rejects([](heartbeat_t& b) { b.pid = 0; }, "pid 0");
+  rejects([](heartbeat_t& b) { b.name = "sim;rm -rf"; }, "name 'sim;rm -rf'");
+  rejects([](heartbeat_t& b) { b.name = "con\ntroller"; }, "name 'con?troller'");
+  rejects([](heartbeat_t& b) { b.name = "-sim"; }, "name '-sim'");
+  rejects([](heartbeat_t& b) { b.name = std::string(65, 'a'); }, "name '");
+  rejects([](heartbeat_t& b) { b.host = ""; }, "host ''");
+  rejects([](heartbeat_t& b) { b.host = "my host"; }, "host 'my host'");
+  rejects([](heartbeat_t& b) { b.instance_id = "boot:4:1"; }, "instance_id 'boot:4:1'");   // not its pid
+  rejects([](heartbeat_t& b) { b.instance_id = "boot:12"; }, "instance_id 'boot:12'");
+  rejects([](heartbeat_t& b) { b.num_counters = 3; }, "num_counters 3");
+  rejects(
+      [](heartbeat_t& b) {
+        b.num_counters = static_cast<std::int16_t>(kMaxCounters + 1);
+        b.counter_names.assign(kMaxCounters + 1, "c");
+        b.counter_values.assign(kMaxCounters + 1, 0);
+      },
+      "num_counters " + std::to_string(kMaxCounters + 1));
+  // What lcmio::Node sends passes: dotted and dashed names, its instance id.
+  heartbeat_t ok = h;
+  ok.name = "replay-estimator.2_b";
+  ok.instance_id = "9f1c-aa:12:1797454206719684";
+  EXPECT_EQ(validateHeartbeat(ok), "");
 }
 
 TEST(PrintableText, NothingThatCarriesMeaningSurvives) {

@@ -8,6 +8,7 @@
 
 #include "lcdr/channels.h"
 #include "lcdr/model/robot_model.h"
+#include "lcdr/testing/messages.h"
 
 namespace lcdr::control {
 namespace {
@@ -19,34 +20,13 @@ class ControllerNodeTest : public ::testing::Test {
         controller_(config_, node_) {}
 
   cable_state_t sample(std::int64_t utime, const Eigen::Vector3d& p, const Eigen::Vector3d& v = Eigen::Vector3d::Zero()) {
-    Eigen::VectorXd lengths;
-    model_.winchLengths(p, lengths);
-    Eigen::MatrixX3d J;
-    model_.winchLengthJacobian(p, J);
-    const Eigen::VectorXd speeds = J * v;
-    cable_state_t s{};
-    s.utime = utime;
+    cable_state_t s = testing::cableStateAt(model_, utime, p, v);
     s.seq = seq_++;   // the simulator's message counter
-    s.source = cable_state_t::SOURCE_SIMULATOR;
-    s.actuator_mode = cable_state_t::ACT_TRACK;
-    s.num_winches = 6;
-    s.length_m.assign(lengths.data(), lengths.data() + 6);
-    s.speed_mps.assign(speeds.data(), speeds.data() + 6);
-    s.tension_n.assign(6, 40.0);
-    s.fault.assign(6, 0);
-    s.drive_state.assign(6, cable_state_t::DRIVE_NONE);
     return s;
   }
 
   pose_estimate_t estimate(std::int64_t utime, const Eigen::Vector3d& p, std::int8_t health = pose_estimate_t::HEALTH_OK) {
-    pose_estimate_t e{};
-    e.utime = e.sensor_utime = utime;
-    for (int i = 0; i < 3; ++i) e.position_m[i] = p[i];
-    e.health = health;
-    e.excluded_winch = -1;
-    e.num_winches = 6;
-    e.residual_m.assign(6, 0.0);
-    return e;
+    return testing::poseEstimateAt(utime, p, health);
   }
 
   // The last CONTROLLER_STATUS the node published (memq delivers on handle()).

@@ -15,6 +15,7 @@
 #include "lcdr/lcmio/node.h"
 #include "lcdr/model/robot_model.h"
 #include "lcdr/pose_estimate_t.hpp"
+#include "lcdr/testing/messages.h"
 #include "lcdr/testing/process.h"
 #include "lcdr/trajectory_t.hpp"
 
@@ -22,35 +23,15 @@ namespace lcdr {
 namespace {
 
 pose_estimate_t estimate(std::int64_t utime, double x = 0.0, double z = -0.4) {
-  pose_estimate_t e{};
-  e.utime = utime;
-  e.sensor_utime = utime;
-  e.position_m[0] = x;
-  e.position_m[2] = z;
-  e.health = pose_estimate_t::HEALTH_OK;
-  e.excluded_winch = -1;
-  e.num_winches = 6;
-  e.residual_m.assign(6, 0.0);
-  return e;
+  return testing::poseEstimateAt(utime, Eigen::Vector3d(x, 0.0, z));
 }
 
-// The CABLE_STATE of the platform at (x, 0, z), at rest, with the static-hold tensions.
+// The CABLE_STATE of the platform at (x, 0, z), at rest, holding.
 cable_state_t sample(std::int64_t utime, double x = 0.0, double z = -0.4) {
   static const config::LcdrConfig config = config::loadConfig(LCDR_DEFAULT_CONFIG);
   static const model::RobotModel model(config.robot);
-  Eigen::VectorXd lengths;
-  model.winchLengths(Eigen::Vector3d(x, 0.0, z), lengths);
-  cable_state_t s{};
-  s.utime = utime;
-  s.source = cable_state_t::SOURCE_SIMULATOR;
-  s.actuator_mode = cable_state_t::ACT_HOLD;
-  s.num_winches = 6;
-  s.length_m.assign(lengths.data(), lengths.data() + 6);
-  s.speed_mps.assign(6, 0.0);
-  s.tension_n.assign(6, 40.0);
-  s.fault.assign(6, 0);
-  s.drive_state.assign(6, cable_state_t::DRIVE_NONE);
-  return s;
+  return testing::cableStateAt(model, utime, Eigen::Vector3d(x, 0.0, z), Eigen::Vector3d::Zero(),
+                               cable_state_t::ACT_HOLD);
 }
 
 struct Rx {

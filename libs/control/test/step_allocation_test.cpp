@@ -17,6 +17,7 @@
 #include "lcdr/control/controller_node.h"
 #include "lcdr/model/robot_model.h"
 #include "lcdr/testing/allocation_counter.h"
+#include "lcdr/testing/messages.h"
 #include "lcdr/trajectory/circle.h"
 #include "lcdr/trajectory/piecewise_polynomial.h"
 
@@ -71,32 +72,14 @@ class ControllerNodeRealTime : public ::testing::Test {
     return c;
   }
 
-  // A sample at rest at p_OM (built before the count: the test's own allocations).
+  // Built before the count (the test's own allocations).
   cable_state_t sample(std::int64_t utime, const Eigen::Vector3d& p_OM) {
-    Eigen::VectorXd lengths;
-    model_.winchLengths(p_OM, lengths);
-    cable_state_t s{};
-    s.utime = utime;
+    cable_state_t s = testing::cableStateAt(model_, utime, p_OM);
     s.seq = seq_++;
-    s.source = cable_state_t::SOURCE_SIMULATOR;
-    s.actuator_mode = cable_state_t::ACT_TRACK;
-    s.num_winches = 6;
-    s.length_m.assign(lengths.data(), lengths.data() + 6);
-    s.speed_mps.assign(6, 0.0);
-    s.tension_n.assign(6, 40.0);
-    s.fault.assign(6, 0);
-    s.drive_state.assign(6, cable_state_t::DRIVE_NONE);
     return s;
   }
   pose_estimate_t estimate(std::int64_t utime, const Eigen::Vector3d& p_OM, std::int8_t health) {
-    pose_estimate_t e{};
-    e.utime = e.sensor_utime = utime;
-    for (int i = 0; i < 3; ++i) e.position_m[i] = p_OM[i];
-    e.health = health;
-    e.excluded_winch = -1;
-    e.num_winches = 6;
-    e.residual_m.assign(6, 0.0);
-    return e;
+    return testing::poseEstimateAt(utime, p_OM, health);
   }
   void drain() {
     while (node_.handle(0) > 0) {

@@ -12,6 +12,7 @@
 #include "lcdr/channels.h"
 #include "lcdr/control_mode_t.hpp"
 #include "lcdr/mission_request_t.hpp"
+#include "lcdr/testing/messages.h"
 
 namespace lcdr::dds_bridge {
 namespace {
@@ -270,11 +271,7 @@ TEST_F(BridgeCoreTest, ModeIsAckedFromControllerStatus) {
 }
 
 TEST_F(BridgeCoreTest, HealthListsProcessesAndMarksSilentOnes) {
-  heartbeat_t hb{};
-  hb.name = "planner";
-  hb.pid = 1234;
-  hb.state = heartbeat_t::STATE_RUNNING;
-  hb.num_counters = 0;
+  heartbeat_t hb = testing::heartbeatOf("planner", 1234);
   node_.lcm().publish(channels::HEARTBEAT, &hb);
   pump();
   HealthSample h = core_.currentHealth();

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "lcdr/actuator/counters.h"
 #include "lcdr/channels.h"
 #include "lcdr/heartbeat_t.hpp"
 
@@ -93,20 +94,8 @@ void GatewayNode::updateCounters() {
   n["emcy"] = c.emcy;
   n["overruns"] = overruns_;
   n["nonzero_torque_while_stopped"] = c.nonzero_torque_while_stopped;
-  const actuator::ActuatorContract& a = gateway_->contract();
-  n["late_commands"] = a.lateCommands();
-  n["out_of_order_cmds"] = a.outOfOrder();
-  n["refused_cmds"] = a.refused();
-  n["watchdog_holds"] = a.watchdogHolds();
-  n["safe_stops"] = a.safeStops();
+  actuator::reportCounters(gateway_->contract(), state_to_cmd_, n);
   const LatencyFigures l = latency();
-  n["latency_p50_us"] = l.state_to_cmd.p50_us;
-  n["latency_p99_us"] = l.state_to_cmd.p99_us;
-  n["latency_max_us"] = l.state_to_cmd.max_us;
-  n["latency_samples"] = l.state_to_cmd.count;
-  n["latency_window_p50_us"] = l.state_to_cmd_window.p50_us;
-  n["latency_window_p99_us"] = l.state_to_cmd_window.p99_us;
-  n["latency_window_max_us"] = l.state_to_cmd_window.max_us;
   n["latency_state_to_rpdo_us_p50"] = static_cast<std::int64_t>(l.state_to_rpdo_p50_us);
   n["latency_state_to_rpdo_us_p99"] = static_cast<std::int64_t>(l.state_to_rpdo_p99_us);
   if (gateway_->latch() != Latch::kNone || gateway_->holding() || gateway_->safeStop()) {

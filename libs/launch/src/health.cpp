@@ -4,24 +4,10 @@
 #include <cstdio>
 #include <tuple>
 
+#include "lcdr/contract/messages.h"
+
 namespace lcdr::launch {
 
-const char* stateName(int state) {
-  switch (state) {
-    case heartbeat_t::STATE_STARTING:
-      return "STARTING";
-    case heartbeat_t::STATE_RUNNING:
-      return "RUNNING";
-    case heartbeat_t::STATE_DEGRADED:
-      return "DEGRADED";
-    case heartbeat_t::STATE_FAULT:
-      return "FAULT";
-    case heartbeat_t::STATE_STOPPING:
-      return "STOPPING";
-    default:
-      return "UNKNOWN";
-  }
-}
 
 std::string describeScheduling(const ProcessHealth& p) {
   std::string out;
@@ -49,55 +35,8 @@ std::string describeScheduling(const ProcessHealth& p) {
   return out;
 }
 
-namespace {
-
-bool saneName(const std::string& name) {
-  if (name.empty() || name.size() > 64) return false;
-  for (std::size_t i = 0; i < name.size(); ++i) {
-    const char c = name[i];
-    const bool alnum = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9');
-    if (!alnum && (i == 0 || (c != '_' && c != '-' && c != '.'))) return false;
-  }
-  return true;
-}
-
-bool printableWord(const std::string& text, std::size_t max) {
-  if (text.empty() || text.size() > max) return false;
-  for (const char c : text)
-    if (c <= ' ' || c > '~') return false;
-  return true;
-}
-
-// What a peer sent, quoted and cut short, for messages.
-std::string quoted(const std::string& text) {
-  std::string out;
-  for (const char c : text.substr(0, 40)) out += (c >= ' ' && c <= '~') ? c : '?';
-  return "'" + out + (text.size() > 40 ? "...'" : "'");
-}
-
-}  // namespace
-
-std::string heartbeatProblem(const heartbeat_t& h) {
-  if (h.state < heartbeat_t::STATE_STARTING || h.state > heartbeat_t::STATE_STOPPING)
-    return "state " + std::to_string(h.state) + " is not one of 0..4 (STATE_*)";
-  if (h.pid <= 0) return "pid " + std::to_string(h.pid) + " is not > 0";
-  if (!saneName(h.name)) return "name " + quoted(h.name) + " is not [A-Za-z0-9][A-Za-z0-9_.-]* (at most 64)";
-  if (!printableWord(h.host, 255)) return "host " + quoted(h.host) + " is empty or not printable ASCII";
-  // "<boot id>:<pid>:<start>": the pid inside must be the sender's.
-  const std::string& id = h.instance_id;
-  const auto a = id.find(':');
-  const auto b = a == std::string::npos ? a : id.find(':', a + 1);
-  if (!printableWord(id, 128) || b == std::string::npos || a == 0 || b + 1 >= id.size() ||
-      id.substr(a + 1, b - a - 1) != std::to_string(h.pid))
-    return "instance_id " + quoted(id) + " is not '<boot id>:" + std::to_string(h.pid) + ":<start>'";
-  if (h.num_counters < 0 || static_cast<std::size_t>(h.num_counters) != h.counter_names.size() ||
-      h.counter_values.size() != h.counter_names.size())
-    return "num_counters " + std::to_string(h.num_counters) + " does not match its arrays";
-  return "";
-}
-
 bool HealthMonitor::add(const heartbeat_t& h, std::int64_t now_us) {
-  const std::string problem = heartbeatProblem(h);
+  const std::string problem = contract::validateHeartbeat(h);
   if (!problem.empty()) {
     ++rejected_;
     last_rejection_ = problem;
@@ -187,7 +126,7 @@ std::string HealthMonitor::table(const std::vector<ProcessHealth>& processes, st
       rates += r;
     }
     std::snprintf(line, sizeof line, "%-16s %-16s %8d %-9s %8.2f %7.1f  %s\n", p.host.c_str(), p.name.c_str(), p.pid,
-                  stateName(p.state), p.age_s, p.heartbeat_hz, rates.c_str());
+                  contract::heartbeatStateName(p.state), p.age_s, p.heartbeat_hz, rates.c_str());
     out += line;
     out += "    sched: " + describeScheduling(p) + "\n";
     if (!p.rt_warning.empty()) out += "    real-time warning: " + p.rt_warning + "\n";

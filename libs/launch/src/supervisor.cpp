@@ -16,6 +16,8 @@
 #include <cstring>
 #include <thread>
 
+#include "lcdr/contract/messages.h"
+
 extern char** environ;
 
 namespace lcdr::launch {
@@ -272,23 +274,6 @@ std::string seconds(milliseconds ms) {
   return buf;
 }
 
-// heartbeat_t::STATE_* (lcmtypes/heartbeat_t.lcm), without depending on the types here.
-const char* heartbeatStateName(int state) {
-  switch (state) {
-    case 0:
-      return "STARTING";
-    case 1:
-      return "RUNNING";
-    case 2:
-      return "DEGRADED";
-    case 3:
-      return "FAULT";
-    case 4:
-      return "STOPPING";
-    default:
-      return "UNKNOWN";
-  }
-}
 
 }  // namespace
 
@@ -382,8 +367,8 @@ bool Supervisor::heartbeat(const HeartbeatSource& source, int state) {
   if (state != child->heartbeat_state) {
     const std::string who = "'" + child->spec.name + "' (pid " + std::to_string(child->pid) + ")";
     if (child->heartbeat_state >= 0 || state != 0)
-      print("lcdr-launch: " + who + " is " + heartbeatStateName(state) +
-            (child->heartbeat_state >= 0 ? std::string(" (was ") + heartbeatStateName(child->heartbeat_state) + ")"
+      print("lcdr-launch: " + who + " is " + contract::heartbeatStateName(state) +
+            (child->heartbeat_state >= 0 ? std::string(" (was ") + contract::heartbeatStateName(child->heartbeat_state) + ")"
                                          : std::string()));
     child->heartbeat_state = state;
   }
@@ -396,7 +381,7 @@ std::string Supervisor::statusLine() const {
     if (!line.empty()) line += " | ";
     line += c.spec.name + " ";
     if (c.running) {
-      line += c.spec.heartbeat_timeout.count() > 0 ? (c.heartbeat_state >= 0 ? heartbeatStateName(c.heartbeat_state)
+      line += c.spec.heartbeat_timeout.count() > 0 ? (c.heartbeat_state >= 0 ? contract::heartbeatStateName(c.heartbeat_state)
                                                                               : "no heartbeat yet")
                                                    : "running";
       line += " pid " + std::to_string(c.pid);

@@ -17,6 +17,7 @@
 #include "lcdr/launch/hosts.h"
 #include "lcdr/launch/manifest.h"
 #include "lcdr/launch/supervisor.h"
+#include "lcdr/testing/messages.h"
 #include "lcdr/testing/process.h"
 
 namespace lcdr::launch {
@@ -217,41 +218,25 @@ TEST(CableModelCheck, TheSimAndTheEstimatorMustAgree) {
 }
 
 heartbeat_t goodHeartbeat(const std::string& host, int pid, const std::string& name) {
-  heartbeat_t h{};
-  h.name = name;
-  h.pid = pid;
-  h.state = heartbeat_t::STATE_RUNNING;
-  h.host = host;
-  h.instance_id = "boot-" + host + ":" + std::to_string(pid) + ":1700000000";
+  heartbeat_t h = testing::heartbeatOf(name, pid, heartbeat_t::STATE_RUNNING, host);
   h.num_counters = 1;
   h.counter_names = {"tx_X"};
   h.counter_values = {1};
   return h;
 }
 
+// The launcher checks a HEARTBEAT by the contract (contract::validateHeartbeat, tested in
+// libs/contract): a bad one is counted and never listed.
 TEST(HeartbeatValidation, RejectsWhatCannotBeTrusted) {
-  EXPECT_EQ(heartbeatProblem(goodHeartbeat("robot", 3, "sim")), "");
   heartbeat_t h = goodHeartbeat("robot", 3, "sim");
-  h.state = 9;
-  EXPECT_NE(heartbeatProblem(h).find("state 9"), std::string::npos);
-  h = goodHeartbeat("robot", 3, "sim");
-  h.pid = 0;
-  EXPECT_NE(heartbeatProblem(h).find("pid 0"), std::string::npos);
-  h = goodHeartbeat("robot", 3, "sim;rm -rf");
-  EXPECT_NE(heartbeatProblem(h).find("name 'sim;rm -rf'"), std::string::npos);
-  h = goodHeartbeat("", 3, "sim");
-  EXPECT_NE(heartbeatProblem(h).find("host ''"), std::string::npos);
-  h = goodHeartbeat("robot", 3, "sim");
   h.instance_id = "boot:4:1";   // another pid than the sender's
-  EXPECT_NE(heartbeatProblem(h).find("instance_id 'boot:4:1'"), std::string::npos);
-  h = goodHeartbeat("robot", 3, "sim");
-  h.num_counters = 2;
-  EXPECT_NE(heartbeatProblem(h).find("num_counters 2"), std::string::npos);
-
   HealthMonitor m;
   EXPECT_FALSE(m.add(h, 0));
   EXPECT_EQ(m.rejected(), 1);
+  EXPECT_NE(m.lastRejection().find("instance_id 'boot:4:1'"), std::string::npos) << m.lastRejection();
   EXPECT_TRUE(m.snapshot(0).empty());
+  EXPECT_TRUE(m.add(goodHeartbeat("robot", 3, "sim"), 0));
+  EXPECT_EQ(m.snapshot(0).size(), 1u);
 }
 
 TEST(HealthAcrossHosts, EqualPidsOnTwoHostsAreTwoProcessesAndNamesConflict) {

@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lcdr/testing/messages.h"
 #include "test_helpers.h"
 
 namespace lcdr::planning {
@@ -30,14 +31,7 @@ mission_request_t waypointsMessage(std::int64_t id, const std::vector<std::vecto
 }
 
 pose_estimate_t pose(std::int64_t sensor_utime) {
-  pose_estimate_t m{};
-  m.sensor_utime = sensor_utime;
-  m.position_m[2] = -0.4;
-  m.health = pose_estimate_t::HEALTH_OK;
-  m.excluded_winch = -1;
-  m.num_winches = 6;
-  m.residual_m.assign(6, 0.0);
-  return m;
+  return testing::poseEstimateAt(sensor_utime, Eigen::Vector3d(0.0, 0.0, -0.4));
 }
 
 TEST(MissionMessages, RoundTripForEveryKind) {

@@ -71,16 +71,6 @@ const char* healthName(int health) {
   }
 }
 
-const char* stateName(int state) {
-  switch (state) {
-    case heartbeat_t::STATE_STARTING: return "STARTING";
-    case heartbeat_t::STATE_RUNNING: return "RUNNING";
-    case heartbeat_t::STATE_DEGRADED: return "DEGRADED";
-    case heartbeat_t::STATE_FAULT: return "FAULT";
-    case heartbeat_t::STATE_STOPPING: return "STOPPING";
-    default: return "?";
-  }
-}
 
 bool plausibleMarker(const run_marker_t& m) {
   if (m.event != run_marker_t::EVENT_START && m.event != run_marker_t::EVENT_WINDOW &&
@@ -345,10 +335,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
       const bool ok = decodeEvent(e, heartbeat);
       accounting.add(e, ok, ok ? heartbeat.seq : 0, ok ? heartbeat.name + "/" + std::to_string(heartbeat.pid) : "");
       if (!ok) return;
-      if (heartbeat.pid <= 0 || heartbeat.state < heartbeat_t::STATE_STARTING ||
-          heartbeat.state > heartbeat_t::STATE_STOPPING || heartbeat.name.empty() ||
-          heartbeat.num_counters < 0 || heartbeat.counter_names.size() != static_cast<std::size_t>(heartbeat.num_counters) ||
-          heartbeat.counter_values.size() != static_cast<std::size_t>(heartbeat.num_counters)) {
+      if (!contract::validateHeartbeat(heartbeat).empty()) {
         ++rejected_heartbeats;
         return;
       }
@@ -358,8 +345,8 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
       if (heartbeat.state != before && (heartbeat.state == heartbeat_t::STATE_DEGRADED ||
                                         heartbeat.state == heartbeat_t::STATE_FAULT)) {
         faults.add(sim_now, cut(heartbeat.name),
-                   std::string("HEARTBEAT ") + stateName(heartbeat.state) +
-                       (before >= 0 ? std::string(" (was ") + stateName(before) + ")" : std::string()) +
+                   std::string("HEARTBEAT ") + contract::heartbeatStateName(heartbeat.state) +
+                       (before >= 0 ? std::string(" (was ") + contract::heartbeatStateName(before) + ")" : std::string()) +
                        (heartbeat.last_error.empty() ? "" : ": " + cut(heartbeat.last_error)));
       }
       last_state[key] = heartbeat.state;
@@ -656,7 +643,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
     a.notes.push_back(std::to_string(rejected_status) + " CONTROLLER_STATUS rejected (unknown mode)");
   if (rejected_heartbeats > 0)
     a.notes.push_back(std::to_string(rejected_heartbeats) +
-                      " HEARTBEAT rejected (pid <= 0, unknown state, no name or mismatched counters)");
+                      " HEARTBEAT rejected (contract::validateHeartbeat: a bad state, pid, name, host, instance id or counters)");
   if (rejected_truth > 0)
     a.notes.push_back(std::to_string(rejected_truth) +
                       " SIM_TRUTH rejected (implausible, or a second one for a step already seen)");

@@ -23,6 +23,7 @@
 #include "lcdr/runlog/analysis.h"
 #include "lcdr/scenario/metrics.h"
 #include "lcdr/sim_truth_t.hpp"
+#include "lcdr/testing/messages.h"
 #include "lcdr/testing/process.h"
 #include "lcdr/trajectory_t.hpp"
 
@@ -495,12 +496,10 @@ TEST(Verdict, TheFaultsListHasEveryHealthStateAndModeChange) {
   };
   run.extra = [](lcm::LogFile& log, std::int64_t ts, std::int64_t u) {
     if (u % 100'000 != 0 && u != 230'000) return;
-    heartbeat_t hb{};
+    heartbeat_t hb = testing::heartbeatOf("estimator", 42,
+                                          u == 230'000 ? heartbeat_t::STATE_DEGRADED : heartbeat_t::STATE_RUNNING);
     hb.utime = 1'797'454'206'719'684;   // a wall clock: the event's time is the sim time of its recording
     hb.seq = u / 1000;
-    hb.name = "estimator";
-    hb.pid = 42;
-    hb.state = u == 230'000 ? heartbeat_t::STATE_DEGRADED : heartbeat_t::STATE_RUNNING;
     hb.last_error = u == 230'000 ? "residual high" : "";
     lcdr::runlog::write(log, channels::HEARTBEAT, ts, hb);
     hb.pid = -1;   // a spoofed one: rejected, not a fault
@@ -569,12 +568,9 @@ TEST(Verdict, ActuatorLatencyComesFromTheLastHeartbeatWithTheCounters) {
   MissionRun run;
   run.extra = [](lcm::LogFile& log, std::int64_t ts, std::int64_t u) {
     if (u % 100'000 != 0) return;
-    heartbeat_t hb{};
+    heartbeat_t hb = testing::heartbeatOf("sim", 7);
     hb.utime = u;
     hb.seq = u / 100'000;
-    hb.name = "sim";
-    hb.pid = 7;
-    hb.state = heartbeat_t::STATE_RUNNING;
     hb.counter_names = {"rx_cable_cmd", "latency_p50_us", "latency_p99_us", "latency_max_us", "late_commands"};
     hb.counter_values = {u, 100 + u / 1000, 200 + u / 1000, 900, u / 100'000};
     hb.num_counters = static_cast<std::int16_t>(hb.counter_names.size());

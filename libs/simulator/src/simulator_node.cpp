@@ -6,6 +6,7 @@
 
 #include "lcdr/cable_state_t.hpp"
 #include "lcdr/channels.h"
+#include "lcdr/actuator/counters.h"
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/sim_truth_t.hpp"
 
@@ -156,20 +157,8 @@ void SimulatorNode::applyInputs() {
 void SimulatorNode::updateCounters() {
   auto& n = node_.counters();
   n["rejected_cmds"] = contract_.rejected();
-  n["late_commands"] = contract_.lateCommands();
-  n["out_of_order_cmds"] = contract_.outOfOrder();
-  n["refused_cmds"] = contract_.refused();
   n["missed_steps"] = contract_.missedSteps();
-  n["watchdog_holds"] = contract_.watchdogHolds();
-  n["safe_stops"] = contract_.safeStops();
-  const actuator::LatencyMeter::Figures all = latency_.sinceStart(), win = latency_.window();
-  n["latency_p50_us"] = all.p50_us;
-  n["latency_p99_us"] = all.p99_us;
-  n["latency_max_us"] = all.max_us;
-  n["latency_samples"] = all.count;
-  n["latency_window_p50_us"] = win.p50_us;
-  n["latency_window_p99_us"] = win.p99_us;
-  n["latency_window_max_us"] = win.max_us;
+  actuator::reportCounters(contract_, latency_, n);
 }
 
 void SimulatorNode::publishStep() {

@@ -15,7 +15,6 @@ namespace {
 
 using nlohmann::json;
 
-constexpr std::size_t kMaxName = 64;       // HEARTBEAT name [characters]
 constexpr std::size_t kMaxText = 512;      // reasons and errors shown [characters]
 constexpr std::size_t kStateRxMemory = 256;   // CABLE_STATE receive times kept for matching
 
@@ -45,16 +44,6 @@ const char* modeName(int mode) {
   return "?";
 }
 
-const char* heartbeatStateName(int state) {
-  switch (state) {
-    case heartbeat_t::STATE_STARTING: return "STARTING";
-    case heartbeat_t::STATE_RUNNING: return "RUNNING";
-    case heartbeat_t::STATE_DEGRADED: return "DEGRADED";
-    case heartbeat_t::STATE_FAULT: return "FAULT";
-    case heartbeat_t::STATE_STOPPING: return "STOPPING";
-  }
-  return "?";
-}
 
 const char* healthName(int health) {
   switch (health) {
@@ -317,20 +306,12 @@ std::string SceneState::onCableCmd(const cable_cmd_t& msg, std::int64_t rx_us) {
 }
 
 std::string SceneState::onHeartbeat(const heartbeat_t& msg, std::int64_t rx_us) {
-  if (msg.name.empty() || msg.name.size() > kMaxName) return "name must be 1.." + std::to_string(kMaxName) + " characters";
-  for (char c : msg.name) {
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.')) {
-      return "name has a character other than letters, digits, '_', '-', '.'";
-    }
-  }
-  if (msg.state < heartbeat_t::STATE_STARTING || msg.state > heartbeat_t::STATE_STOPPING) {
-    return "unknown state " + std::to_string(msg.state);
-  }
+  if (std::string why = contract::validateHeartbeat(msg); !why.empty()) return why;
   auto it = processes_.find(msg.name);
   const int previous = it == processes_.end() ? heartbeat_t::STATE_RUNNING : it->second.last.state;
   if ((msg.state == heartbeat_t::STATE_FAULT || msg.state == heartbeat_t::STATE_DEGRADED) && previous != msg.state) {
     addEvent(msg.state == heartbeat_t::STATE_FAULT ? "FAULT" : "DEGRADED",
-             msg.name + " " + heartbeatStateName(msg.state) + (msg.last_error.empty() ? "" : ": " + msg.last_error));
+             msg.name + " " + contract::heartbeatStateName(msg.state) + (msg.last_error.empty() ? "" : ": " + msg.last_error));
   }
   // Only what is shown is kept (not the counters).
   Process& p = processes_[msg.name];
@@ -454,7 +435,7 @@ std::string SceneState::frameJson(Cursor& cursor, std::int64_t now_us, const std
     const double a = age(p.rx_us);
     procs.push_back({{"name", name},
                      {"pid", p.last.pid},
-                     {"state", a > options_.heartbeat_timeout_s ? "SILENT" : heartbeatStateName(p.last.state)},
+                     {"state", a > options_.heartbeat_timeout_s ? "SILENT" : contract::heartbeatStateName(p.last.state)},
                      {"age_s", a},
                      {"last_error", p.last.last_error}});
   }

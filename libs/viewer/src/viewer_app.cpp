@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lcdr/channels.h"
+#include "lcdr/cli/service.h"
 #include "lcdr/control_mode_t.hpp"
 #include "lcdr/planning/messages.h"
 #include "lcdr/viewer/server.h"
@@ -64,19 +65,7 @@ bool parseCommandLine(const std::vector<std::string>& args, Options& o, int* exi
   app.add_flag("--enable-control", o.enable_control, "offer HOLD and STOP on the page (live only)");
   app.add_option("--web-root", o.web_root, "directory of the page")->check(CLI::ExistingDirectory)->capture_default_str();
   app.add_option("--max-clients", o.max_clients, "pages connected at once")->check(CLI::Range(1, 1000))->capture_default_str();
-  std::vector<std::string> reversed(args.begin() + (args.empty() ? 0 : 1), args.end());
-  std::reverse(reversed.begin(), reversed.end());
-  try {
-    app.parse(reversed);
-  } catch (const CLI::CallForHelp&) {
-    out << app.help();
-    *exit_code = 0;
-    return false;
-  } catch (const CLI::ParseError& e) {
-    err << "lcdr-viewer: " << e.what() << "\n";
-    *exit_code = 2;
-    return false;
-  }
+  if (!cli::parseArgs(app, args, "lcdr-viewer", exit_code, out, err)) return false;
   const auto usage = [&](const std::string& what) {
     err << "lcdr-viewer: " << what << "\n";
     *exit_code = 2;

@@ -11,6 +11,7 @@
 #include "lcdr/control_mode_t.hpp"
 #include "lcdr/mission_request_t.hpp"
 #include "lcdr/planning/messages.h"
+#include "lcdr/testing/messages.h"
 #include "lcdr/trajectory/circle.h"
 #include "lcdr/viewer/scene.h"
 #include "lcdr/viewer/viewer_app.h"
@@ -61,13 +62,7 @@ controller_status_t status(std::int64_t sensor_utime, std::int8_t mode, const st
   return m;
 }
 
-heartbeat_t heartbeat(const std::string& name, std::int8_t state) {
-  heartbeat_t m{};
-  m.name = name;
-  m.pid = 42;
-  m.state = state;
-  return m;
-}
+heartbeat_t heartbeat(const std::string& name, std::int8_t state) { return testing::heartbeatOf(name, 42, state); }
 
 TEST(Scene, FullFrameCarriesTheConfiguredGeometry) {
   SceneState s(cfg());

@@ -14,6 +14,7 @@
 #include "lcdr/controller_status_t.hpp"
 #include "lcdr/dds_bridge/logic.h"
 #include "lcdr/cli/args.h"
+#include "lcdr/cli/service.h"
 #include "lcdr/planning/messages.h"
 
 namespace lcdr::mission_cli {
@@ -100,19 +101,7 @@ bool parseCommandLine(const std::vector<std::string>& args, Options& options, in
   CLI::App* mode = app.add_subcommand("mode", "the controller's mode (CONTROL_MODE): hold, track or disable");
   mode->add_option("mode", mode_name, "hold | track | disable")->required();
 
-  std::vector<std::string> reversed(args.begin() + (args.empty() ? 0 : 1), args.end());
-  std::reverse(reversed.begin(), reversed.end());
-  try {
-    app.parse(reversed);
-  } catch (const CLI::CallForHelp&) {
-    out << app.help();
-    *exit_code = 0;
-    return false;
-  } catch (const CLI::ParseError& e) {
-    err << "lcdr-mission: " << e.what() << "\n";
-    *exit_code = kExitUsage;
-    return false;
-  }
+  if (!cli::parseArgs(app, args, "lcdr-mission", exit_code, out, err)) return false;
 
   try {
     planning::MissionRequest& r = options.request;

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <optional>
+#include <ostream>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -26,6 +28,13 @@ void addServiceOptions(CLI::App& app, ServiceArgs& args);
 /// Parses; returns an exit code to return from main() (0 after --help, kExitUsage on an
 /// error, which CLI11 has printed), or nothing to go on. Also refuses an empty --name.
 std::optional<int> parse(CLI::App& app, int argc, char** argv, const ServiceArgs& args);
+
+/// Parses a tool's command line given as strings (args[0] is the program, as argv[0]; the
+/// tools take args so that tests can call them in process). Returns true to go on; else
+/// false with *exit_code set: 0 after --help (the help printed on `out`), kExitUsage on an
+/// error (printed on `err` as "<program>: <what CLI11 says>").
+bool parseArgs(CLI::App& app, const std::vector<std::string>& args, const std::string& program, int* exit_code,
+               std::ostream& out, std::ostream& err);
 
 /// Loads the config; on a ConfigError prints "<program>: <message>" and returns nothing.
 std::optional<config::LcdrConfig> loadConfigOrReport(const std::string& program, const std::string& path);

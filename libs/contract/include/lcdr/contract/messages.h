@@ -82,8 +82,23 @@ trajectory_t trajectoryToMessage(const trajectory::PiecewisePolynomial& path, st
 /// simulator's business; this rejects what no simulator sends.)
 std::string validateSimTruth(const sim_truth_t& msg);
 
-/// Name non-empty and printable, pid > 0, state one of STATE_*, counters consistent.
+/// HEARTBEAT (every reader: the launcher's supervision and --status, the DDS bridge, lcdr-run,
+/// the run log): state one of STATE_*, pid > 0, a process name (processName), a host that is a
+/// printableWord of at most 255, an instance id "<boot id>:<pid>:<start>" with the sender's pid
+/// (lcmio::makeInstanceId), counter arrays of num_counters (at most kMaxCounters) each. A spoofed
+/// or garbled HEARTBEAT is rejected, never matched to a process.
 std::string validateHeartbeat(const heartbeat_t& msg);
+
+/// heartbeat_t::STATE_* by name: "STARTING", "RUNNING", "DEGRADED", "FAULT", "STOPPING"; else
+/// "UNKNOWN" (a validated HEARTBEAT never has another).
+const char* heartbeatStateName(int state);
+
+/// A process name: [A-Za-z0-9][A-Za-z0-9_.-]*, at most 64 characters (safe in a shell, a file
+/// name and a report).
+bool processName(const std::string& name);
+
+/// Non-empty, at most max_length, printable ASCII without blanks.
+bool printableWord(const std::string& text, std::size_t max_length);
 
 /// `text` with every byte outside printable ASCII replaced by '?', the characters that
 /// carry meaning in JSON, markdown tables, gnuplot strings and shells (" \ ` | $ ' and

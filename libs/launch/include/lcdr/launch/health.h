@@ -36,15 +36,6 @@ struct ProcessHealth {
 /// "FIFO 20 cpus 1 locked", "OTHER cpus 0,1 not locked": one process's scheduling.
 std::string describeScheduling(const ProcessHealth& process);
 
-/// "STARTING", "RUNNING", "DEGRADED", "FAULT", "STOPPING" (or "UNKNOWN").
-const char* stateName(int state);
-
-/// Why a HEARTBEAT may not be used, "" if it may: state outside STATE_*, pid <= 0, a name that
-/// is not [A-Za-z0-9][A-Za-z0-9_.-]* of at most 64 characters, a host that is empty, longer
-/// than 255 or not printable ASCII without spaces, an instance id that is not
-/// "<boot id>:<pid>:<start>" with this pid, counter arrays of different lengths than
-/// num_counters. A spoofed or garbled HEARTBEAT is rejected and counted, never matched.
-std::string heartbeatProblem(const heartbeat_t& heartbeat);
 
 /// Two or more live instances of one process name: on two hosts, or twice on one host.
 struct NameConflict {
@@ -54,7 +45,7 @@ struct NameConflict {
 
 class HealthMonitor {
  public:
-  /// A HEARTBEAT received at `now_us` (monotonic). It is validated first (heartbeatProblem):
+  /// A HEARTBEAT received at `now_us` (monotonic). It is validated first (contract::validateHeartbeat):
   /// a bad one is counted in rejected() and returns false. Processes are told apart by their
   /// instance id (host, boot, pid and start), so equal pids on two hosts stay two processes.
   bool add(const heartbeat_t& heartbeat, std::int64_t now_us);

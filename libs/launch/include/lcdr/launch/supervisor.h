@@ -98,7 +98,7 @@ struct SupervisorOptions {
 };
 
 /// Who sent a HEARTBEAT: heartbeat_t's identity fields (validated by the caller, see
-/// health.h heartbeatProblem()). PIDs repeat across hosts (and pid namespaces), names repeat
+/// contract::validateHeartbeat). PIDs repeat across hosts (and pid namespaces), names repeat
 /// across deployments, so a child is matched by host and pid only until its instance id is
 /// learned, and by the instance id from then on; never by name.
 struct HeartbeatSource {
