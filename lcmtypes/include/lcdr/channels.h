@@ -6,19 +6,29 @@
 // literals. One type per channel (the types are generated from lcmtypes/*.lcm into
 // "lcdr/<type>.hpp"; see docs/architecture.md, "The LCM contract"):
 //
-//   channel            type                        publisher(s)               consumer(s)
-//   CABLE_STATE        lcdr::cable_state_t         simulator | drive gateway  estimator
-//   CABLE_CMD          lcdr::cable_cmd_t           controller                 simulator | drive gateway
-//   POSE_ESTIMATE      lcdr::pose_estimate_t       estimator                  controller, DDS bridge
-//   TRAJECTORY         lcdr::trajectory_t          planner                    controller
-//   MISSION_REQUEST    lcdr::mission_request_t     tools, DDS bridge          planner
-//   PLANNER_STATUS     lcdr::planner_status_t      planner                    tools, DDS bridge
-//   CONTROL_MODE       lcdr::control_mode_t        tools, DDS bridge          controller
-//   CONTROLLER_STATUS  lcdr::controller_status_t   controller                 tools, DDS bridge
-//   SIM_TRUTH          lcdr::sim_truth_t           simulator                  tools and tests only
-//   SIM_DISTURBANCE    lcdr::sim_disturbance_t     tools, tests               simulator
-//   HEARTBEAT          lcdr::heartbeat_t           every process (10 Hz)      tools, DDS bridge
+//   channel            type                        publisher(s)               consumer(s) (subscribe() calls)
+//   CABLE_STATE        lcdr::cable_state_t         simulator | drive gateway  estimator, controller (own kinematics,
+//                                                                             sensor clock), lcdr-viewer
+//   CABLE_CMD          lcdr::cable_cmd_t           controller                 simulator | drive gateway, lcdr-viewer
+//   POSE_ESTIMATE      lcdr::pose_estimate_t       estimator                  controller, planner (its clock, start
+//                                                                             position), DDS bridge, lcdr-viewer
+//   TRAJECTORY         lcdr::trajectory_t          planner                    controller, lcdr-run, lcdr-viewer
+//   MISSION_REQUEST    lcdr::mission_request_t     lcdr-mission, lcdr-run,    planner
+//                                                  DDS bridge, lcdr-viewer
+//   PLANNER_STATUS     lcdr::planner_status_t      planner                    lcdr-mission, lcdr-run, DDS bridge
+//   CONTROL_MODE       lcdr::control_mode_t        lcdr-mission, DDS bridge,  controller, drive gateway
+//                                                  lcdr-viewer
+//   CONTROLLER_STATUS  lcdr::controller_status_t   controller                 planner, lcdr-mission, DDS bridge,
+//                                                                             lcdr-viewer
+//   SIM_TRUTH          lcdr::sim_truth_t           simulator                  lcdr-run, lcdr-viewer (tools only)
+//   SIM_DISTURBANCE    lcdr::sim_disturbance_t     lcdr-run, tests            simulator
+//   HEARTBEAT          lcdr::heartbeat_t           every process (10 Hz)      lcdr-launch, DDS bridge, lcdr-run,
+//                                                                             lcdr-viewer
 //   RUN_MARKER         lcdr::run_marker_t          lcdr-run                   the recording (lcdr-report, lcdr-replay)
+//
+// Every channel is also read by the recorder (lcm-logger, lcdr-record), lcdr-spy and, from a
+// log, by lcdr::runlog (lcdr-run, lcdr-report) and lcdr-replay (which feeds CABLE_STATE,
+// POSE_ESTIMATE, TRAJECTORY and CONTROL_MODE to the estimator's and controller's nodes).
 //
 // lcdr::trajectory_segment_t has no channel: it is the element type of trajectory_t.segments.
 //
