@@ -50,7 +50,7 @@ target_compile_definitions(lcdr-test-record_replay PRIVATE LCDR_LCM_LOGPLAYER="$
 # lcdr-run records, lcdr-replay replays through the libraries, lcdr-report reports (slot 52).
 lcdr_add_test(operations
   SOURCES operations_test.cpp
-  DEPS lcdr::test_support lcdr::lcmtypes PkgConfig::LCM
+  DEPS lcdr::test_messages lcdr::test_support lcdr::lcmtypes PkgConfig::LCM
   LABELS e2e
   TIMEOUT 300)
 add_dependencies(lcdr-test-operations lcdr-run lcdr-replay lcdr-report lcdr-launch lcdr-sim lcdr-estimator

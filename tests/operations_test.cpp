@@ -21,6 +21,7 @@
 #include "lcdr/channels.h"
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/run_marker_t.hpp"
+#include "lcdr/testing/messages.h"
 #include "lcdr/testing/process.h"
 
 namespace lcdr {
@@ -207,7 +208,7 @@ void writeEvent(lcm::LogFile& log, const std::string& channel, std::int64_t time
 
 // The recording with hostile messages mixed in (what a flood of the bus would leave in it):
 // RUN_MARKERs with a gnuplot/JSON/markdown injection as the scenario name and one with a
-// plausible name and a made-up window, and a HEARTBEAT whose name and error carry the same.
+// plausible name and a made-up window, and HEARTBEATs whose error or name carry the same.
 TEST_F(Operations, HostileBusStringsNeverReachTheReportUnescaped) {
   const std::string evil = "x'; system('touch " + dir_->path() + "/pwned'); `touch " + dir_->path() +
                            "/pwned2` \"}, \"scenario\": \"ok\n| ![img](http://example/) <b>";
@@ -229,12 +230,14 @@ TEST_F(Operations, HostileBusStringsNeverReachTheReportUnescaped) {
       m.window_start_utime = 0;
       m.window_end_utime = 10;
       writeEvent(out, channels::RUN_MARKER, e->timestamp, m);
-      heartbeat_t h{};
+      // A HEARTBEAT with a valid identity and the injection as its error (it is used: the fault
+      // list carries the text, escaped), and one with the injection as its name (rejected by
+      // contract::validateHeartbeat, counted, never used).
+      heartbeat_t h = testing::heartbeatOf("intruder", 4242, heartbeat_t::STATE_FAULT);
       h.seq = n;
-      h.name = evil;
-      h.pid = 4242;
-      h.state = heartbeat_t::STATE_FAULT;
       h.last_error = evil;
+      writeEvent(out, channels::HEARTBEAT, e->timestamp, h);
+      h.name = evil;
       writeEvent(out, channels::HEARTBEAT, e->timestamp, h);
     }
   }
@@ -259,6 +262,7 @@ TEST_F(Operations, HostileBusStringsNeverReachTheReportUnescaped) {
   EXPECT_EQ(md.find("![img](http"), std::string::npos) << md;
   EXPECT_EQ(md.find("<b>"), std::string::npos) << md;
   EXPECT_NE(md.find("RUN\\_MARKER rejected"), std::string::npos) << md;
+  EXPECT_NE(md.find("HEARTBEAT rejected"), std::string::npos) << md;   // the one named by the injection
   EXPECT_EQ(gp.find("system("), std::string::npos) << gp;
   EXPECT_EQ(gp.find('`'), std::string::npos) << gp;
   EXPECT_FALSE(std::filesystem::exists(dir_->path() + "/pwned"));
