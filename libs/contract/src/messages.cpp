@@ -115,7 +115,7 @@ CableStateCheck checkCableState(const cable_state_t& msg, const Bounds& b) {
 }
 
 std::string validatePoseEstimate(const pose_estimate_t& msg, const Bounds& b) {
-  const std::string p = "POSE_ESTIMATE rejected: ";
+  static const std::string p = "POSE_ESTIMATE rejected: ";   // static: a valid message allocates nothing here
   if (msg.health != pose_estimate_t::HEALTH_OK && msg.health != pose_estimate_t::HEALTH_DEGRADED &&
       msg.health != pose_estimate_t::HEALTH_LOST) {
     return p + "unknown health " + std::to_string(msg.health);
@@ -147,7 +147,7 @@ std::string validatePoseEstimate(const pose_estimate_t& msg, const Bounds& b) {
 }
 
 std::string validateControllerStatus(const controller_status_t& msg, const Bounds& b) {
-  const std::string p = "CONTROLLER_STATUS rejected: ";
+  static const std::string p = "CONTROLLER_STATUS rejected: ";   // static: a valid message allocates nothing here
   if (msg.mode < controller_status_t::MODE_DISABLED || msg.mode > controller_status_t::MODE_TRACK) {
     return p + "unknown mode " + std::to_string(msg.mode);
   }
@@ -178,7 +178,7 @@ std::string validateControllerStatus(const controller_status_t& msg, const Bound
 }
 
 std::string validatePlannerStatus(const planner_status_t& msg) {
-  const std::string p = "PLANNER_STATUS rejected: ";
+  static const std::string p = "PLANNER_STATUS rejected: ";   // static: a valid message allocates nothing here
   if (msg.status < planner_status_t::STATUS_IDLE || msg.status > planner_status_t::STATUS_COMPLETED) {
     return p + "unknown status " + std::to_string(msg.status);
   }
@@ -191,7 +191,7 @@ std::string validatePlannerStatus(const planner_status_t& msg) {
 }
 
 std::string trajectoryFromMessage(const trajectory_t& msg, trajectory::PiecewisePolynomial& out) {
-  const std::string p = "TRAJECTORY rejected: ";
+  static const std::string p = "TRAJECTORY rejected: ";   // static: a valid message allocates nothing here
   if (msg.trajectory_id <= 0) return p + "trajectory_id must be > 0";
   if (msg.num_segments < 1 || static_cast<std::size_t>(msg.num_segments) > trajectory::PiecewisePolynomial::kMaxSegments ||
       static_cast<std::size_t>(msg.num_segments) != msg.segments.size()) {
@@ -212,7 +212,7 @@ std::string trajectoryFromMessage(const trajectory_t& msg, trajectory::Piecewise
 }
 
 std::string trajectoryFromMessage(const trajectory_t& msg, const Bounds& b, trajectory::PiecewisePolynomial& out) {
-  const std::string p = "TRAJECTORY rejected: ";
+  static const std::string p = "TRAJECTORY rejected: ";   // static: a valid message allocates nothing here
   trajectory::PiecewisePolynomial path;
   if (std::string why = trajectoryFromMessage(msg, path); !why.empty()) return why;
   // The planner checked the path; every receiver still refuses one that leaves the box.
@@ -250,7 +250,7 @@ trajectory_t trajectoryToMessage(const trajectory::PiecewisePolynomial& path, st
 }
 
 std::string validateSimTruth(const sim_truth_t& msg) {
-  const std::string p = "SIM_TRUTH rejected: ";
+  static const std::string p = "SIM_TRUTH rejected: ";   // static: a valid message allocates nothing here
   if (msg.utime < 0) return p + "utime is negative";
   if (msg.num_cables < 1 || static_cast<std::size_t>(msg.num_cables) != msg.tension_n.size() || msg.num_cables > 64) {
     return p + "num_cables = " + std::to_string(msg.num_cables) + " is not usable";
@@ -272,20 +272,62 @@ std::string validateSimTruth(const sim_truth_t& msg) {
 }
 
 std::string validateHeartbeat(const heartbeat_t& msg) {
-  const std::string p = "HEARTBEAT rejected: ";
-  if (msg.name.empty() || msg.name.size() > 64 || printableText(msg.name) != msg.name) {
-    return p + "name '" + printableText(msg.name) + "' is empty, too long or not printable";
-  }
-  if (msg.pid <= 0) return p + "pid = " + std::to_string(msg.pid) + " of '" + msg.name + "' must be > 0";
+  static const std::string p = "HEARTBEAT rejected: ";   // static: a valid message allocates nothing here
+  // Quoted and cut short for the message: what a peer sent is not trusted.
+  const auto quoted = [](const std::string& text) {
+    return "'" + printableText(text.substr(0, 40)) + (text.size() > 40 ? "...'" : "'");
+  };
   if (msg.state < heartbeat_t::STATE_STARTING || msg.state > heartbeat_t::STATE_STOPPING) {
-    return p + "unknown state " + std::to_string(msg.state) + " of '" + msg.name + "'";
+    return p + "state " + std::to_string(msg.state) + " is not one of 0..4 (STATE_*)";
+  }
+  if (msg.pid <= 0) return p + "pid " + std::to_string(msg.pid) + " is not > 0";
+  if (!processName(msg.name)) {
+    return p + "name " + quoted(msg.name) + " is not [A-Za-z0-9][A-Za-z0-9_.-]* (at most 64)";
+  }
+  if (!printableWord(msg.host, 255)) return p + "host " + quoted(msg.host) + " is empty or not printable ASCII";
+  // "<boot id>:<pid>:<start>" (lcmio::makeInstanceId): the pid inside must be the sender's.
+  const std::string& id = msg.instance_id;
+  const auto a = id.find(':');
+  const auto b = a == std::string::npos ? a : id.find(':', a + 1);
+  if (!printableWord(id, 128) || b == std::string::npos || a == 0 || b + 1 >= id.size() ||
+      id.substr(a + 1, b - a - 1) != std::to_string(msg.pid)) {
+    return p + "instance_id " + quoted(id) + " is not '<boot id>:" + std::to_string(msg.pid) + ":<start>'";
   }
   if (msg.num_counters < 0 || static_cast<std::size_t>(msg.num_counters) > kMaxCounters ||
       !sized(msg.counter_names, msg.num_counters) || !sized(msg.counter_values, msg.num_counters)) {
-    return p + "counters of '" + msg.name + "' are inconsistent";
+    return p + "num_counters " + std::to_string(msg.num_counters) + " does not match its arrays (at most " +
+           std::to_string(kMaxCounters) + ")";
   }
-  if (msg.host.size() > 255 || printableText(msg.host) != msg.host) return p + "host name is not printable";
   return "";
+}
+
+const char* heartbeatStateName(int state) {
+  switch (state) {
+    case heartbeat_t::STATE_STARTING: return "STARTING";
+    case heartbeat_t::STATE_RUNNING: return "RUNNING";
+    case heartbeat_t::STATE_DEGRADED: return "DEGRADED";
+    case heartbeat_t::STATE_FAULT: return "FAULT";
+    case heartbeat_t::STATE_STOPPING: return "STOPPING";
+    default: return "UNKNOWN";
+  }
+}
+
+bool processName(const std::string& name) {
+  if (name.empty() || name.size() > 64) return false;
+  for (std::size_t i = 0; i < name.size(); ++i) {
+    const char c = name[i];
+    const bool alnum = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9');
+    if (!alnum && (i == 0 || (c != '_' && c != '-' && c != '.'))) return false;
+  }
+  return true;
+}
+
+bool printableWord(const std::string& text, std::size_t max_length) {
+  if (text.empty() || text.size() > max_length) return false;
+  for (const char c : text) {
+    if (c <= ' ' || c > '~') return false;
+  }
+  return true;
 }
 
 std::string printableText(const std::string& text) {

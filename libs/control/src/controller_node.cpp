@@ -64,14 +64,18 @@ void ControllerNode::reject(const std::string& why) {
   node_.setError(why);
 }
 
+void ControllerNode::catchUp() {
+  if (newest_answered_) feedOwnEstimator();
+}
+
 void ControllerNode::feedOwnEstimator() {
   // The controller's own estimator: the estimator process's algorithm (lcdr::estimation, with
   // the same config and cable model) on every sample, so that the feedback keeps its
   // character when it takes over. A cheaper closed form on the raw pay-out (with an
   // alpha-beta velocity) shook the elastic robot to slack cables within 0.4 s: its position
   // depends on the tensions this controller commands (stretch, tilt: docs/model.md §10-11).
-  // Fed after the sample is answered (off the sample -> command path) unless the answer
-  // needs it; every sample once, in order.
+  // Fed after the sample is answered (catchUp(), off the sample -> command path) unless the
+  // answer needs it; every sample once, in order.
   if (raw_fed_ || raw_utime_ < 0) return;
   raw_fed_ = true;
   Kinematics& k = kinematics_[static_cast<std::size_t>((raw_utime_ / period_us_) % static_cast<std::int64_t>(kinematics_.size()))];
@@ -140,7 +144,6 @@ void ControllerNode::onEstimate(const pose_estimate_t& msg) {
   last_v_ = v;
   last_feedback_utime_ = msg.sensor_utime;
   publish(controller_.step(e));
-  feedOwnEstimator();
 }
 
 void ControllerNode::answerWithoutEstimate(std::int64_t utime, const std::string& why) {
@@ -305,8 +308,11 @@ void ControllerNode::publish(const Output& out) {
   if (out.feedback == Feedback::kEstimator) {
     st.mode_reason = out.mode_reason;
   } else {
-    // Rare (a late estimator): the allocation of this string does not matter then.
-    st.mode_reason = out.mode_reason + " [degraded: " + toString(out.feedback) + ", " + fallback_reason_ + "]";
+    // Built in place: the message's string keeps its capacity, so a ride-through on own
+    // kinematics (every sample, for up to control.fallback_max_s) allocates nothing here.
+    std::string& reason = st.mode_reason;
+    reason.assign(out.mode_reason);
+    reason.append(" [degraded: ").append(toString(out.feedback)).append(", ").append(fallback_reason_).append("]");
   }
   st.trajectory_id = out.trajectory_id;
   for (int i = 0; i < 3; ++i) {
@@ -327,22 +333,18 @@ void ControllerNode::publish(const Output& out) {
 
   const bool degraded = controller_.faultLatched() || in_fallback_ || out.solve_status == SolveStatus::kInfeasible;
   node_.setState(degraded ? heartbeat_t::STATE_DEGRADED : heartbeat_t::STATE_RUNNING);
-  node_.heartbeatIfDue(out.sensor_utime, config_.rates.heartbeat_rate_hz);
+  node_.heartbeatIfDue(config_.rates.heartbeat_rate_hz);
 }
 
 void ControllerNode::run() {
   node_.setState(heartbeat_t::STATE_STARTING);
-  node_.publishHeartbeat(0);
-  while (!lcmio::stopRequested()) {
-    std::int64_t timeout_us = 100'000;
+  lcmio::NodeLoop loop(node_, config_.rates.heartbeat_rate_hz, 100'000);
+  loop.spin([this](std::int64_t now_us) {
+    catchUp();
+    onTimer(now_us);
     const std::int64_t timer = nextTimerUs();
-    if (timer >= 0) timeout_us = std::clamp<std::int64_t>(timer - lcmio::monotonicUtime(), 0, timeout_us);
-    node_.handleFor(timeout_us);
-    onTimer(lcmio::monotonicUtime());
-    node_.heartbeatIfDue(last_answered_utime_ < 0 ? 0 : last_answered_utime_, config_.rates.heartbeat_rate_hz);
-  }
-  node_.setState(heartbeat_t::STATE_STOPPING);
-  node_.publishHeartbeat(last_answered_utime_ < 0 ? 0 : last_answered_utime_);
+    return timer >= 0 ? timer : lcmio::NodeLoop::kNoDeadline;
+  });
 }
 
 }  // namespace lcdr::control

@@ -144,7 +144,20 @@ void raiseAllThreads(int policy, int priority) {
 
 }  // namespace
 
-std::string applyRealtimeEnvironment() {
+void raiseToRequest() {
+  const char* text = std::getenv("LCDR_REALTIME");
+  if (text == nullptr || *text == '\0') return;
+  try {
+    const RealtimeRequestEnv asked = parseRealtimeRequest(text);
+    if (asked.policy == SCHED_FIFO || asked.policy == SCHED_RR) raiseAllThreads(asked.policy, asked.priority);
+  } catch (const std::invalid_argument&) {
+    // reported by applyRealtimeEnvironment
+  }
+}
+
+std::string applyRealtimeEnvironment() { return applyRealtimeEnvironment(nullptr); }
+
+std::string applyRealtimeEnvironment(void (*before_compare)()) {
   std::string warning;
   const auto add = [&](const std::string& w) { warning += (warning.empty() ? "" : "; ") + w; };
   const char* lock = std::getenv("LCDR_LOCK_MEMORY");
@@ -153,6 +166,7 @@ std::string applyRealtimeEnvironment() {
     const std::string w = lockMemory();
     if (!w.empty()) add(w);
   }
+  if (before_compare != nullptr) before_compare();
   const char* text = std::getenv("LCDR_REALTIME");
   if (text == nullptr || *text == '\0') return warning;
   RealtimeRequestEnv asked;
@@ -162,7 +176,6 @@ std::string applyRealtimeEnvironment() {
     add(e.what());
     return warning;
   }
-  if (asked.policy == SCHED_FIFO || asked.policy == SCHED_RR) raiseAllThreads(asked.policy, asked.priority);
   const SchedulingInfo got = currentScheduling();
   if (asked.policy >= 0) {
     const int want_priority = asked.policy == SCHED_OTHER ? 0 : asked.priority;
@@ -181,7 +194,7 @@ const std::string& realtimeStartup(const std::string& name) {
   static std::once_flag once;
   static std::string warning;
   std::call_once(once, [&] {
-    warning = applyRealtimeEnvironment();
+    warning = applyRealtimeEnvironment(&raiseToRequest);   // locked first, then raised
     if (!warning.empty()) std::cerr << name << ": real-time: WARNING: " << warning << std::endl;
   });
   return warning;

@@ -129,8 +129,8 @@ TEST_F(PlannerNodeTest, ReportsActiveAtTenHertzCompletedOnceAndRepublishesAtOneH
   EXPECT_EQ(completed[0].request_id, 7);
   EXPECT_EQ(completed[0].active_trajectory_id, id);
   EXPECT_EQ(completed[0].progress, 1.0);
-  EXPECT_GE(completed[0].utime, kT0_us + 5020000);
-  EXPECT_LE(completed[0].utime, kT0_us + 5030000);
+  EXPECT_GE(completed[0].utime, kT0_us + kStartLead_us + 5000000);
+  EXPECT_LE(completed[0].utime, kT0_us + kStartLead_us + 5010000);
   // The first publication, then one per second of sensor time (also after it has ended).
   EXPECT_EQ(trajectories_.size(), 7u);
   for (const auto& t : trajectories_) EXPECT_EQ(t.trajectory_id, id);
@@ -215,7 +215,7 @@ TEST_F(PlannerNodeTest, BadRequestsAreRejectedWithAReasonAndCounted) {
   EXPECT_EQ(node_.counters().value("decode_errors"), 1);
   // The counters are in HEARTBEAT.
   beats_.clear();
-  node_.publishHeartbeat(0);
+  node_.publishHeartbeat();
   spin(planner);
   ASSERT_FALSE(beats_.empty());
   const heartbeat_t& hb = beats_.back();

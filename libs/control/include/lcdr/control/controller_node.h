@@ -63,6 +63,11 @@ class ControllerNode {
   /// When onTimer next has something to do (monotonic us), or -1.
   std::int64_t nextTimerUs() const;
 
+  /// Feeds the controller's own estimator the newest sample once it is answered (run() calls
+  /// it after every message; replay and tests may, or let the next CABLE_STATE do it). Off
+  /// the sample -> command path; it allocates (the estimator's Ceres solve).
+  void catchUp();
+
   /// Samples answered without their estimate (own kinematics or extrapolation), each once.
   std::int64_t fallbackSteps() const { return fallback_steps_; }
 

@@ -33,12 +33,18 @@ RealtimeRequestEnv parseRealtimeRequest(const std::string& text);
 /// mlockall as described above. Returns "" on success, else what went wrong.
 std::string lockMemory();
 
-/// Reads LCDR_REALTIME and LCDR_LOCK_MEMORY, locks memory if asked, raises every thread to a
-/// requested fifo/rr policy, and compares the request
+/// Raises every thread of this process to the fifo/rr policy LCDR_REALTIME asks for (the
+/// launcher and the units start it at normal priority); a refusal shows in the comparison of
+/// applyRealtimeEnvironment().
+void raiseToRequest();
+
+/// Reads LCDR_REALTIME and LCDR_LOCK_MEMORY, locks memory if asked, and compares the request
 /// with the kernel's (currentScheduling). Returns the warning ("" if all was obtained).
 std::string applyRealtimeEnvironment();
+/// The same, calling `before_compare` (e.g. raiseToRequest) after the lock.
+std::string applyRealtimeEnvironment(void (*before_compare)());
 
-/// applyRealtimeEnvironment() once per process (the first call does it and prints a
+/// raiseToRequest() and applyRealtimeEnvironment() once per process (the first call does it and prints a
 /// non-empty warning to stderr as "<name>: real-time: ..."); later calls return the same.
 /// lcmio::Node's constructor calls it, so every LCDR process honours the request.
 const std::string& realtimeStartup(const std::string& name);
