@@ -85,6 +85,7 @@ sim:
   tension_noise_n: 0.0                # std dev of the winch tension measurement
   seed: 1                             # noise seed: same seed and inputs, same run
   lockstep_timeout_ms: 1000.0         # lockstep: wait this long for step k's CABLE_CMD, then count a miss
+  extra_delay_ms: 0.0                 # actuator delay beyond the chain's: a command applies this much later (whole control periods)
 
 estimator:
   encoder_sigma_counts: 0.2887        # quantisation alone: 1/sqrt(12) count; raise with sim.encoder_noise_counts

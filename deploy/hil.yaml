@@ -16,6 +16,7 @@ defaults:
   SIM_MODE: lockstep        # not used here: the gateway's SYNC is the clock (deploy/README.md)
   CABLE_MODEL: elastic      # not used here: drives turn drums, so the HIL chain is always elastic
   DURATION: "0"             # sim time [s]; 0 = until stopped; otherwise the sim's exit ends the run
+  SIM_CONFIG: ""            # the simulated robot's own config (a robot that differs from the model); "": ${LCDR_CONFIG}
   START_POS: "0,0,-0.4"     # initial platform position X,Y,Z [m] in {O}
   DDS_DOMAIN: "0"           # DDS domain of the bridge (loopback only by default, config dds:)
   BUS: "unix:/tmp/lcdr-hil-bus.sock"   # the test bus (the simulator binds it, the gateway connects)
@@ -25,7 +26,8 @@ processes:
   - name: sim
     command: [lcdr-sim, --drives, canopen, --bus, "${BUS}", --cable-model, elastic,
               --duration, "${DURATION}", "--start-pos=${START_POS}",
-              --inject-drive-fault, "${DRIVE_FAULT}", --config, "${LCDR_CONFIG}"]
+              --inject-drive-fault, "${DRIVE_FAULT}", --config, "${LCDR_CONFIG}",
+              "--sim-config=${SIM_CONFIG}"]
     required: true
     restart: never
   - name: drive_gateway

@@ -17,13 +17,15 @@ defaults:
   SIM_MODE: lockstep        # realtime | lockstep
   CABLE_MODEL: ideal        # ideal | elastic
   DURATION: "0"             # sim time [s]; 0 = until stopped; otherwise the sim's exit ends the run
+  SIM_CONFIG: ""            # the simulated robot's own config (a robot that differs from the model); "": ${LCDR_CONFIG}
   START_POS: "0,0,-0.4"     # initial platform position X,Y,Z [m] in {O}
   DDS_DOMAIN: "0"           # DDS domain of the bridge (loopback only, config dds:)
 
 processes:
   - name: sim
     command: [lcdr-sim, --mode, "${SIM_MODE}", --cable-model, "${CABLE_MODEL}",
-              --duration, "${DURATION}", "--start-pos=${START_POS}", --config, "${LCDR_CONFIG}"]
+              --duration, "${DURATION}", "--start-pos=${START_POS}", --config, "${LCDR_CONFIG}",
+              "--sim-config=${SIM_CONFIG}"]
     required: true
     restart: never
   - name: estimator

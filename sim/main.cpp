@@ -2,7 +2,8 @@
 // Consumes CABLE_CMD and SIM_DISTURBANCE; publishes CABLE_STATE, SIM_TRUTH, HEARTBEAT.
 // With --drives canopen --bus unix:/PATH it is instead six emulated CiA 402 drives on a
 // CANopen bus (libs/simulator/drive_sim_node.h): no CABLE_CMD/CABLE_STATE, the drive gateway
-// is the master. All logic is in libs/physics and libs/simulator; this file parses the
+// is the master. --sim-config FILE gives the simulated robot a config of its own (mass, EA,
+// drum radii, CoM, sensor noise, extra delay ...) while the chain keeps --config. All logic is in libs/physics and libs/simulator; this file parses the
 // command line.
 #include <cstdio>
 #include <exception>
@@ -47,6 +48,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--disturbance-force", dist_force, "its force FX,FY,FZ [N] in {O}");
   app.add_option("--disturbance-torque", dist_torque, "its torque TX,TY,TZ [N m] in {O}");
+  std::string sim_config_path;
+  app.add_option("--sim-config", sim_config_path,
+                 "the simulated robot's own complete config (same schema; empty or absent: the --config file), so the "
+                 "robot can differ from the model the control chain uses")
+      ->expected(0, 1);   // "--sim-config=" (a manifest's empty SIM_CONFIG): the --config file
   std::string drives = "none", bus, drive_fault = "none";
   app.add_option("--drives", drives,
                  "none (CABLE_CMD in, CABLE_STATE out) or canopen (the winches as CiA 402 drives on --bus)")
@@ -78,7 +84,7 @@ int main(int argc, char** argv) {
   simulator::SimOptions options;
   config::LcdrConfig config;
   try {
-    config = config::loadConfig(args.config_path);
+    config = config::loadConfig(sim_config_path.empty() ? args.config_path : sim_config_path);
     options.mode = mode == "lockstep" ? simulator::TimeMode::kLockstep : simulator::TimeMode::kRealtime;
     options.cable_model = config.sim.cable_model;
     if (cable_model == "elastic") options.cable_model = config::CableModel::kElastic;

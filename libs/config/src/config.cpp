@@ -195,6 +195,12 @@ RobotConfig parseRobot(MapReader& r) {
   robot.mass_kg = r.positive("mass_kg");
   robot.inertia_kgm2 = r.positiveVector3("inertia_kgm2");
   robot.p_MG = r.vector3("com_offset_m");
+  // The platform is ~0.2 m across (attachment points within ~0.1 m of M): a centre of mass
+  // further than this from M is a wrong config, not a tool on the platform.
+  constexpr double kMaxComOffsetM = 0.05;
+  if (!(robot.p_MG.norm() <= kMaxComOffsetM)) {
+    fail(r.key("com_offset_m"), "must have a length <= " + fmt(kMaxComOffsetM) + " m, got " + fmt(robot.p_MG.norm()));
+  }
   robot.gravity_mps2 = r.vector3("gravity_mps2");
 
   forEachMap(r.child("winches"), r.key("winches"), [&](MapReader& w) {
@@ -352,6 +358,9 @@ SimConfig parseSim(MapReader& r) {
   sim.tension_noise_n = r.nonNegative("tension_noise_n");
   sim.seed = r.integer("seed", 0);
   sim.lockstep_timeout_ms = r.positive("lockstep_timeout_ms");
+  constexpr double kMaxExtraDelayMs = 100.0;   // far beyond any drive's latency; keeps the delay line small
+  sim.extra_delay_ms = r.number(
+      "extra_delay_ms", [](double v) { return v >= 0.0 && v <= kMaxExtraDelayMs; }, "in [0, 100]");
   return sim;
 }
 

@@ -79,6 +79,19 @@ TEST(Config, NegativeMass) {
   expectError("mass_kg: 2.0", "mass_kg: -2", {"robot.mass_kg must be > 0, got -2"});
 }
 
+TEST(Config, ComOffsetWithinThePlatform) {
+  expectError(R"(com_offset_m: \[0.0, 0.0, 0.0\])", "com_offset_m: [0.06, 0.0, 0.0]",
+              {"robot.com_offset_m must have a length <= 0.05 m, got 0.06"});
+  const std::string text = std::regex_replace(defaultText(), std::regex(R"(com_offset_m: \[0.0, 0.0, 0.0\])"),
+                                              "com_offset_m: [0.01, 0.0, -0.005]");
+  EXPECT_DOUBLE_EQ(parseConfig(text, "test.yaml").robot.p_MG.z(), -0.005);
+}
+
+TEST(Config, ExtraDelayInRange) {
+  expectError("extra_delay_ms: 0.0", "extra_delay_ms: -1", {"sim.extra_delay_ms must be in [0, 100], got -1"});
+  expectError("extra_delay_ms: 0.0", "extra_delay_ms: 101", {"sim.extra_delay_ms must be in [0, 100], got 101"});
+}
+
 TEST(Config, NonNumericValue) {
   expectError("mass_kg: 2.0", "mass_kg: heavy", {"robot.mass_kg must be a number, got 'heavy'"});
 }

@@ -53,6 +53,13 @@ PlatformSim::PlatformSim(const config::LcdrConfig& config, config::CableModel ca
     inertia_[w] = winch.drum_inertia_kgm2;
     damping_[w] = winch.drum_damping_nms;
   }
+  const double delay_steps = config.sim.extra_delay_ms * 1e-3 / control_dt_;
+  delay_steps_ = static_cast<int>(std::lround(delay_steps));
+  if (std::abs(delay_steps - delay_steps_) > 1e-9) {
+    throw std::invalid_argument("sim.extra_delay_ms must be a whole number of control periods (" +
+                                std::to_string(control_dt_ * 1e3) + " ms), got " +
+                                std::to_string(config.sim.extra_delay_ms));
+  }
   ea_n_ = config.robot.cable_axial_stiffness_n;
   zeta_ = config.robot.cable_damping_ratio;
   checkStability(config);
@@ -64,11 +71,10 @@ PlatformSim::PlatformSim(const config::LcdrConfig& config, config::CableModel ca
   ode_->body = dBodyCreate(ode_->world);
   dMass mass;
   const Eigen::Vector3d& I = config.robot.inertia_kgm2;
-  // Inertia about the centre of mass; ODE's body frame origin is the CoM, so a CoM
-  // offset r_g would need a shifted body frame: the LCDR config has r_g = 0.
-  if (config.robot.p_MG.norm() > 0.0) {
-    throw std::invalid_argument("PlatformSim: robot.com_offset_m must be 0 for the simulator");
-  }
+  // Inertia about the centre of mass. ODE's body frame origin is the CoM G, so the body
+  // sits at p_OG = p_OM + R r_g and the cables and the disturbance act at their points
+  // relative to it: gravity at G then has the moment r_g x m g about M (Eq. 16).
+  p_MG_ = config.robot.p_MG;
   dMassSetParameters(&mass, config.robot.mass_kg, 0, 0, 0, I.x(), I.y(), I.z(), 0, 0, 0);
   dBodySetMass(ode_->body, &mass);
 
@@ -139,7 +145,8 @@ void PlatformSim::reset(const Eigen::Vector3d& p_OM, InitialTensions initial) {
     throw std::invalid_argument("PlatformSim::reset: no static tensions within limits at this position");
   }
 
-  dBodySetPosition(ode_->body, p_OM.x(), p_OM.y(), p_OM.z());
+  const Eigen::Vector3d p_OG = p_OM + p_MG_;   // no rotation
+  dBodySetPosition(ode_->body, p_OG.x(), p_OG.y(), p_OG.z());
   const dQuaternion q_identity = {1, 0, 0, 0};
   dBodySetQuaternion(ode_->body, q_identity);
   dBodySetLinearVel(ode_->body, 0, 0, 0);
@@ -168,6 +175,10 @@ void PlatformSim::reset(const Eigen::Vector3d& p_OM, InitialTensions initial) {
   model_.winchTensions(t0, command_.winch_tension_n);
   command_.winch_speed_ff_mps.setZero();
   command_.winch_accel_ff_mps2.setZero();
+  // The delay line starts full of the initial command: it is what the drives held.
+  commanded_ = command_;
+  delay_line_.assign(static_cast<std::size_t>(delay_steps_), command_);
+  delay_next_ = 0;
   braked_ = false;
   ideal_locked_ = false;
   f_ext_.setZero();
@@ -182,10 +193,25 @@ void PlatformSim::setCommand(const ActuatorCommand& command) {
       command.winch_speed_ff_mps.size() != n_w_ || command.winch_accel_ff_mps2.size() != n_w_) {
     throw std::invalid_argument("PlatformSim::setCommand: wrong sizes");
   }
-  command_.cable_tension_n = command.cable_tension_n;
-  command_.winch_tension_n = command.winch_tension_n;
-  command_.winch_speed_ff_mps = command.winch_speed_ff_mps;
-  command_.winch_accel_ff_mps2 = command.winch_accel_ff_mps2;
+  // Without a delay the command applies at once; with one it enters the delay line at the
+  // next step() (assignments between equal sizes: no allocation).
+  ActuatorCommand& target = delay_steps_ == 0 ? command_ : commanded_;
+  target.cable_tension_n = command.cable_tension_n;
+  target.winch_tension_n = command.winch_tension_n;
+  target.winch_speed_ff_mps = command.winch_speed_ff_mps;
+  target.winch_accel_ff_mps2 = command.winch_accel_ff_mps2;
+}
+
+void PlatformSim::shiftDelayLine() {
+  if (delay_steps_ == 0) return;
+  // The command set delay_steps_ steps ago applies now; the latest takes its place.
+  ActuatorCommand& slot = delay_line_[static_cast<std::size_t>(delay_next_)];
+  std::swap(command_, slot);
+  slot.cable_tension_n = commanded_.cable_tension_n;
+  slot.winch_tension_n = commanded_.winch_tension_n;
+  slot.winch_speed_ff_mps = commanded_.winch_speed_ff_mps;
+  slot.winch_accel_ff_mps2 = commanded_.winch_accel_ff_mps2;
+  delay_next_ = (delay_next_ + 1) % delay_steps_;
 }
 
 void PlatformSim::setBraked(bool braked) {
@@ -217,9 +243,12 @@ void PlatformSim::computeCableTensions() {
   const dReal* p = dBodyGetPosition(ode_->body);
   const dReal* v = dBodyGetLinearVel(ode_->body);
   const dReal* w = dBodyGetAngularVel(ode_->body);
-  const Eigen::Vector3d p_OM(p[0], p[1], p[2]);
-  const Eigen::Vector3d v_OM(v[0], v[1], v[2]);
   const Eigen::Vector3d omega(w[0], w[1], w[2]);
+  // The body is at G: p_OM = p_OG - R r_g, v_OM = v_OG - w x (R r_g) (exact for r_g = 0).
+  const Eigen::Vector3d r_GO = R * p_MG_;
+  const Eigen::Vector3d p_OM = Eigen::Vector3d(p[0], p[1], p[2]) - r_GO;
+  const Eigen::Vector3d v_OM = Eigen::Vector3d(v[0], v[1], v[2]) - omega.cross(r_GO);
+  p_OM_ = p_OM;
   const bool springs = cable_model_ == config::CableModel::kElastic || ideal_locked_;
   const double mass = model_.massKg();
   const auto& anchors = model_.anchors();
@@ -252,7 +281,7 @@ void PlatformSim::computeCableTensions() {
 
 void PlatformSim::substep(double h) {
   computeCableTensions();
-  const dReal* p = dBodyGetPosition(ode_->body);
+  const Eigen::Vector3d& p = p_OM_;
   for (int k = 0; k < m_; ++k) {
     if (tension_[k] == 0.0) continue;
     const double s = -tension_[k] / length_[k];   // force towards the anchor: -T l / L
@@ -260,7 +289,11 @@ void PlatformSim::substep(double h) {
     const auto b = b_O_.col(k);
     dBodyAddForceAtPos(ode_->body, s * l.x(), s * l.y(), s * l.z(), p[0] + b.x(), p[1] + b.y(), p[2] + b.z());
   }
-  dBodyAddForce(ode_->body, f_ext_.x(), f_ext_.y(), f_ext_.z());
+  if (p_MG_.isZero(0.0)) {
+    dBodyAddForce(ode_->body, f_ext_.x(), f_ext_.y(), f_ext_.z());
+  } else {   // the disturbance force acts at M, its moment is about M
+    dBodyAddForceAtPos(ode_->body, f_ext_.x(), f_ext_.y(), f_ext_.z(), p.x(), p.y(), p.z());
+  }
   dBodyAddTorque(ode_->body, tau_ext_.x(), tau_ext_.y(), tau_ext_.z());
 
   if (cable_model_ == config::CableModel::kElastic && !braked_) {
@@ -286,6 +319,7 @@ void PlatformSim::substep(double h) {
 void PlatformSim::step() {
   const double h = control_dt_ / substeps_;
   const double t_end = truth_.time_s + control_dt_;
+  shiftDelayLine();
   for (int i = 0; i < substeps_; ++i) substep(h);
   truth_.time_s = t_end;   // no drift from summing h
   computeCableTensions();
@@ -293,11 +327,12 @@ void PlatformSim::step() {
 }
 
 void PlatformSim::updateTruth() {
-  truth_.p_OM = toEigen(dBodyGetPosition(ode_->body));
   const dReal* q = dBodyGetQuaternion(ode_->body);
   truth_.q_OM = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
-  truth_.v_OM = toEigen(dBodyGetLinearVel(ode_->body));
   truth_.w_OM = toEigen(dBodyGetAngularVel(ode_->body));
+  const Eigen::Vector3d r_GO = truth_.q_OM.toRotationMatrix() * p_MG_;   // G from M, in {O}
+  truth_.p_OM = toEigen(dBodyGetPosition(ode_->body)) - r_GO;
+  truth_.v_OM = toEigen(dBodyGetLinearVel(ode_->body)) - truth_.w_OM.cross(r_GO);
   truth_.cable_tension_n = tension_;
   truth_.f_ext_n = f_ext_;
   truth_.tau_ext_nm = tau_ext_;

@@ -221,5 +221,84 @@ TEST(PlatformSim, RefusesASubStepTooLongForTheStiffestCable) {
   EXPECT_NO_THROW(PlatformSim(c, CableModel::kElastic));
 }
 
+
+// A centre of mass off M: gravity at G has the moment r_g x m g about M. Tensions that balance
+// the platform for r_g = 0 (force balance, no cable moment about M) leave, about G, the moment
+// -r_g x sum(f_k) = r_g x m g; from rest the platform starts turning with
+// alpha = I^-1 (r_g x m g) and M moves with -alpha t x r_g. Computed here by hand, not by the model.
+TEST(PlatformSim, ComOffsetGivesTheGravityMomentAboutM) {
+  config::LcdrConfig centred = loadDefault();
+  config::LcdrConfig offset = centred;
+  offset.robot.p_MG = Eigen::Vector3d(0.01, 0.0, 0.0);
+  PlatformSim reference(centred, CableModel::kIdeal);
+  Eigen::VectorXd t0;
+  ASSERT_TRUE(reference.staticTensions(kHold, t0));
+  PlatformSim sim(offset, CableModel::kIdeal);
+  sim.reset(kHold, InitialTensions::kZero);
+  sim.setCommand(staticCommand(sim, t0));
+  EXPECT_LE((sim.truth().p_OM - kHold).norm(), 1e-15);   // truth reports M, not G
+
+  sim.step();   // 1 ms: the rotation (~5e-5 rad) barely turns the cable lines
+  const double t = sim.time();
+  const Eigen::Vector3d mg = offset.robot.mass_kg * offset.robot.gravity_mps2;
+  const Eigen::Vector3d alpha = (offset.robot.p_MG.cross(mg)).cwiseQuotient(offset.robot.inertia_kgm2);
+  const Eigen::Vector3d w_expected = alpha * t;
+  const Eigen::Vector3d v_expected = -w_expected.cross(offset.robot.p_MG);
+  // 1 % of the value: first order in t, the lines turn by ~w t / 2.
+  constexpr double kRel = 1e-2;
+  EXPECT_GT(w_expected.norm(), 0.05);   // the case is not trivial: ~0.1 rad/s
+  EXPECT_LE((sim.truth().w_OM - w_expected).norm(), kRel * w_expected.norm())
+      << sim.truth().w_OM.transpose() << " vs " << w_expected.transpose();
+  EXPECT_LE((sim.truth().v_OM - v_expected).norm(), kRel * v_expected.norm())
+      << sim.truth().v_OM.transpose() << " vs " << v_expected.transpose();
+
+  // The same platform started with its own static tensions (the model's required wrench with
+  // r_g, Eq. 16) holds still: physics and model agree on the moment.
+  PlatformSim held(offset, CableModel::kIdeal);
+  held.reset(kHold, InitialTensions::kStatic);
+  double max_rotation = 0.0;
+  for (int i = 0; i < 1000; ++i) {
+    held.step();
+    max_rotation = std::max(max_rotation, rotationAngle(held.truth()));
+  }
+  EXPECT_LE(max_rotation, 1e-6);
+  EXPECT_LE((held.truth().p_OM - kHold).norm(), 1e-6);
+  // ... and the tensions differ from the centred ones (the moment needs them).
+  EXPECT_GT((held.command().cable_tension_n - t0).cwiseAbs().maxCoeff(), 0.1);
+}
+
+// sim.extra_delay_ms: a command set before step 0 with 3 ms of delay gives exactly the run of
+// an undelayed simulator that holds the initial command for 3 steps and then gets it.
+TEST(PlatformSim, ExtraDelayAppliesACommandWholePeriodsLater) {
+  config::LcdrConfig delayed_config = loadDefault();
+  delayed_config.sim.extra_delay_ms = 3.0;
+  PlatformSim delayed(delayed_config, CableModel::kElastic);
+  PlatformSim direct(loadDefault(), CableModel::kElastic);
+  delayed.reset(kHold, InitialTensions::kStatic);
+  direct.reset(kHold, InitialTensions::kStatic);
+  ActuatorCommand c = delayed.command();
+  c.winch_tension_n *= 1.2;   // pulls up and sideways
+  c.cable_tension_n *= 1.2;
+  delayed.setCommand(c);
+  for (int k = 0; k < 3; ++k) {
+    direct.step();
+    delayed.step();
+    EXPECT_NE(delayed.command().winch_tension_n, c.winch_tension_n) << "step " << k;
+  }
+  direct.setCommand(c);
+  for (int k = 0; k < 200; ++k) {
+    direct.step();
+    delayed.step();
+    ASSERT_EQ(delayed.command().winch_tension_n, c.winch_tension_n);
+    ASSERT_EQ(std::memcmp(direct.truth().p_OM.data(), delayed.truth().p_OM.data(), 3 * sizeof(double)), 0)
+        << "step " << k;
+  }
+  EXPECT_GT((direct.truth().p_OM - kHold).norm(), 1e-4);   // it moved: the comparison saw something
+
+  config::LcdrConfig half = loadDefault();
+  half.sim.extra_delay_ms = 0.5;   // not a whole control period (1 ms)
+  EXPECT_THROW(PlatformSim(half, CableModel::kIdeal), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace lcdr::physics

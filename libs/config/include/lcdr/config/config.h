@@ -87,6 +87,9 @@ struct SimConfig {
   double tension_noise_n = 0.0;         ///< std dev of the winch tension measurement
   int seed = 1;                         ///< noise generator seed
   double lockstep_timeout_ms = 0.0;     ///< lockstep: wait this long for step k's CABLE_CMD
+  /// Actuator delay beyond the chain's own: a command applies this much later (whole control
+  /// periods; physics::PlatformSim checks that against rates.control_rate_hz) [ms].
+  double extra_delay_ms = 0.0;
 };
 
 const char* toString(CableModel model);

@@ -15,6 +15,13 @@
 // Brakes (watchdog, disabled drives): each drum is locked; in the ideal model the cables
 // then become elastic springs with their free lengths locked at the braking instant.
 //
+// Centre of mass (robot.com_offset_m, r_g from M in {m}): the ODE body sits at G, so gravity
+// acting at G has the moment r_g x m g about M that the controller's required wrench
+// (Eq. 16) balances; truth reports M. The external disturbance force acts at M.
+// Extra actuator delay (sim.extra_delay_ms, whole control periods): a command set before
+// step k applies from step k + extra_delay_ms / period on (a delay line, filled with the
+// initial command at reset()); 0 applies it at once.
+//
 // Integration: one step() advances one control period (1 / rates.control_rate_hz) in
 // rates.physics_rate_hz / control_rate_hz sub-steps; cable forces are recomputed at
 // every sub-step and ODE integrates the body (dWorldStep), the drums are integrated
@@ -29,6 +36,7 @@
 #include <cstdint>
 #include <memory>
 #include <random>
+#include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -83,8 +91,10 @@ class PlatformSim {
   /// std::invalid_argument if kStatic is asked where no static tensions exist.
   void reset(const Eigen::Vector3d& p_OM, InitialTensions initial);
 
-  /// The command held (zero-order) until the next one. Sizes must match the model.
+  /// The command held (zero-order) until the next one (after sim.extra_delay_ms). Sizes must
+  /// match the model.
   void setCommand(const ActuatorCommand& command);
+  /// The command that applies now (with a delay: the one set extra_delay_ms ago).
   const ActuatorCommand& command() const { return command_; }
 
   /// Brakes on: drums locked (see the header comment). Off: torque control resumes.
@@ -118,6 +128,7 @@ class PlatformSim {
   void computeCableTensions();
   void lockFreeLengths();
   void updateTruth();
+  void shiftDelayLine();
 
   config::LcdrConfig config_;
   model::RobotModel model_;
@@ -137,7 +148,14 @@ class PlatformSim {
   Eigen::VectorXd enc_ref_m_;            // encoder zero: length read at theta = 0
   double ea_n_ = 0.0, zeta_ = 0.0;
 
-  ActuatorCommand command_;
+  Eigen::Vector3d p_MG_ = Eigen::Vector3d::Zero();   // r_g: CoM from M, in {m}
+  Eigen::Vector3d p_OM_ = Eigen::Vector3d::Zero();   // M at the last computeCableTensions()
+
+  ActuatorCommand command_;                  // what applies now
+  ActuatorCommand commanded_;                // the latest setCommand() (with a delay)
+  std::vector<ActuatorCommand> delay_line_;  // delay_steps_ commands, oldest at delay_next_
+  int delay_steps_ = 0;
+  int delay_next_ = 0;
   bool braked_ = false;
   bool ideal_locked_ = false;   // ideal model braked: springs with locked free lengths
   Eigen::Vector3d f_ext_ = Eigen::Vector3d::Zero(), tau_ext_ = Eigen::Vector3d::Zero();
