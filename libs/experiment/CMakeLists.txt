@@ -2,12 +2,14 @@
 # analyse the recording, write the report).
 lcdr_add_library(experiment
   SOURCES
+    src/inprocess.cpp
     src/runner.cpp
   DEPS
     lcdr::scenario
     lcdr::runlog
     lcdr::report
   PRIVATE_DEPS
+    lcdr::composition
     lcdr::config
     lcdr::launch
     lcdr::lcmio)

@@ -22,7 +22,10 @@ int main(int argc, char** argv) {
   options.manifest = (source_dir / "deploy" / "sim.yaml").string();
   app.add_option("scenario", options.scenario_path, "scenario file (config/scenarios/*.yaml)")->required();
   app.add_option("--out", options.out_dir, "output directory (run.lcmlog, report.md, metrics.json, PNGs, logs)")->required();
-  app.add_option("--deploy", options.manifest, "deployment manifest")->capture_default_str();
+  app.add_option("--deploy", options.manifest, "deployment manifest, or inprocess (libs/composition)")
+      ->capture_default_str();
+  app.add_option("--sim-config", options.sim_config_path,
+                 "the simulated robot's own complete config (default: the chain's; SIM_CONFIG of the manifest)");
   app.add_option("--lcm-url", options.lcm_url, "LCM URL (default: a private loopback port, ttl=0)");
   app.add_option("--dds-domain", options.dds_domain,
                  "DDS domain of the deployment's bridge (default: derived from the LCM port, 100..159)")

@@ -123,6 +123,7 @@ mission_request_t missionMessage(const Mission& m, std::int64_t request_id) {
 }  // namespace
 
 RunResult runScenario(const RunOptions& options) {
+  if (options.manifest == "inprocess") return runInProcess(options);
   RunResult result;
   const Scenario scenario = loadScenario(options.scenario_path);
   std::filesystem::create_directories(options.out_dir);
@@ -165,6 +166,7 @@ RunResult runScenario(const RunOptions& options) {
                                    "--set", "DURATION=0", "--set",
                                    "DDS_DOMAIN=" + std::to_string(options.dds_domain >= 0 ? options.dds_domain
                                                                                           : ddsDomainFor(url))};
+  if (!options.sim_config_path.empty()) argv.insert(argv.end(), {"--set", "SIM_CONFIG=" + options.sim_config_path});
   // Record everything on the bus with the real lcm-logger, started before the deployment
   // so no message is missed, set up to keep up with a lockstep run (launch/recorder.h).
   const std::string log_path = options.out_dir + "/run.lcmlog";

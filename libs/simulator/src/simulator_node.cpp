@@ -174,6 +174,31 @@ void SimulatorNode::publishStep() {
   node_.publish(channels::SIM_TRUTH, truth_msg_);
 }
 
+void SimulatorNode::stepPhysics() {
+  have_fresh_command_ = false;
+  applyInputs();
+  sim_.step();
+  step_utime_us_ += control_period_us_;
+  ++stats_.steps;
+  steps_counter_ = stats_.steps;
+  missed_counter_ = stats_.missed_deadlines;
+  overruns_counter_ = stats_.overruns;
+  publishStep();
+}
+
+void SimulatorNode::begin() {
+  node_.setState(heartbeat_t::STATE_RUNNING);
+  node_.publishHeartbeat(step_utime_us_);
+  have_fresh_command_ = false;
+  publishStep();
+}
+
+void SimulatorNode::advance() {
+  if (!have_fresh_command_) ++stats_.missed_deadlines;
+  stepPhysics();
+  node_.heartbeatIfDue(step_utime_us_, config_.rates.heartbeat_rate_hz);
+}
+
 SimStats SimulatorNode::run() {
   const double hb_rate = config_.rates.heartbeat_rate_hz;
   const std::int64_t start_mono = lcmio::monotonicUtime();
@@ -217,15 +242,7 @@ SimStats SimulatorNode::run() {
       }
       next_tick += control_period_us_;
     }
-    have_fresh_command_ = false;
-    applyInputs();
-    sim_.step();
-    step_utime_us_ += control_period_us_;
-    ++stats_.steps;
-    steps_counter_ = stats_.steps;
-    missed_counter_ = stats_.missed_deadlines;
-    overruns_counter_ = stats_.overruns;
-    publishStep();
+    stepPhysics();
     node_.heartbeatIfDue(step_utime_us_, hb_rate);
   }
   // Take what is still queued (e.g. the answer to the last step) so counters are final.

@@ -19,7 +19,8 @@ namespace lcdr::experiment {
 struct RunOptions {
   std::string scenario_path;
   std::string out_dir;
-  std::string manifest;       ///< deployment manifest (default deploy/sim.yaml)
+  std::string manifest;       ///< deployment manifest (default deploy/sim.yaml), or "inprocess"
+  std::string sim_config_path;   ///< the simulated robot's own config (SIM_CONFIG); empty: the chain's
   std::string lcm_url;        ///< empty: $LCM_DEFAULT_URL, else a private loopback port
   std::string bin_dir;        ///< where lcdr-launch is
   int dds_domain = -1;        ///< DDS domain of the deployment's bridge (DDS_DOMAIN); -1: ddsDomainFor(URL)
@@ -34,6 +35,10 @@ struct RunResult {
 };
 
 RunResult runScenario(const RunOptions& options);
+
+/// manifest "inprocess": the scenario through libs/composition (no processes, no recorder:
+/// the composition writes DIR/run.lcmlog), then the same analysis and report.
+RunResult runInProcess(const RunOptions& options);
 
 /// The DDS domain a run's bridge gets when none is given: 100 + (port - 7700) mod 60 for a
 /// udpm URL (100..159, apart from the tests' own 170..179), so that runs on different LCM

@@ -82,6 +82,21 @@ class SimulatorNode {
   /// Runs until the duration is reached or a stop is requested. Returns the stats.
   SimStats run();
 
+  // Lockstep one step at a time, for an in-process composition that delivers the messages
+  // itself (no waiting, no wall clock); run() is these plus the waiting and the pacing:
+  //   begin();  loop { deliver step k's CABLE_STATE, handle the chain, let the CABLE_CMD
+  //   reach this node's bus and handle it;  advance(); }  until finished().
+  /// Publishes the first step (sim time 0) and a HEARTBEAT.
+  void begin();
+  /// The CABLE_CMD answering the latest published step has been handled.
+  bool commandArrived() const { return have_fresh_command_; }
+  /// Applies the inputs, advances one control period and publishes the new step. Without an
+  /// answer to the previous step, the previous command applies and a missed deadline is
+  /// counted (what run() does on sim.lockstep_timeout_ms).
+  void advance();
+  /// The configured duration has been simulated.
+  bool finished() const;
+
   const physics::PlatformSim& physics() const { return sim_; }
   const actuator::ActuatorGuard& guard() const { return guard_; }
   const SimStats& stats() const { return stats_; }
@@ -95,7 +110,7 @@ class SimulatorNode {
   void applyInputs();
   void publishStep();
   std::int64_t utime() const;
-  bool finished() const;
+  void stepPhysics();
 
   config::LcdrConfig config_;
   SimOptions options_;

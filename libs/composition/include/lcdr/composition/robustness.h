@@ -1,0 +1,85 @@
+// The robustness suite: simulated robots that differ from the model the chain uses, run
+// through the in-process composition, with the figures from SIM_TRUTH against the mission's
+// path and pass/fail against the targets below.
+//
+// A case file (config/robustness/*.yaml) changes the simulated robot only:
+//   name: ea_x0.5
+//   description: cable stiffness EA x 0.5
+//   sim:                          # every key optional; unchanged when absent
+//     ea_scale: 0.5               # robot.cable_axial_stiffness_n x this        (0.1 .. 10)
+//     mass_scale: 1.2             # robot.mass_kg x this                        (0.05 .. 20)
+//     com_offset_m: [0.01, 0, 0]  # robot.com_offset_m                          (|r_g| <= 0.05)
+//     drum_radius_scale: 1.01     # every winch's drum_radius_m x this          (0.9 .. 1.1)
+//     encoder_noise_counts: 1.0   # sim.encoder_noise_counts                    (0 .. 10)
+//     tension_noise_n: 1.0        # sim.tension_noise_n                         (0 .. 10)
+//     extra_delay_ms: 1.0         # sim.extra_delay_ms                          (whole periods)
+//
+// Targets (per case and scenario):
+//   circle (no disturbance)  RMS error <= 0.1 mm, max error <= 0.3 mm
+//   every run                no true cable tension below 10 N; no LOST estimate
+//   disturbance              settling <= 0.3 s from the onset
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "lcdr/config/config.h"
+#include "lcdr/scenario/metrics.h"
+
+namespace lcdr::composition {
+
+struct RobotChange {
+  std::string name;
+  std::string description;
+  std::string source;
+  double ea_scale = 1.0;
+  double mass_scale = 1.0;
+  std::optional<Eigen::Vector3d> com_offset_m;
+  double drum_radius_scale = 1.0;
+  std::optional<double> encoder_noise_counts;
+  std::optional<double> tension_noise_n;
+  std::optional<double> extra_delay_ms;
+};
+
+/// Loads a case file; throws config::ConfigError naming the key, the value and what is valid.
+RobotChange loadRobotChange(const std::string& path);
+
+/// The simulated robot's config: `model` with `change` applied. Throws config::ConfigError if
+/// the result is not a valid config (the same checks as a config file).
+config::LcdrConfig applyRobotChange(const config::LcdrConfig& model, const RobotChange& change);
+
+struct Targets {
+  double rms_error_m = 0.1e-3;
+  double max_error_m = 0.3e-3;
+  double min_tension_n = 10.0;
+  double settling_s = 0.3;
+};
+
+/// One run of the suite.
+struct SuiteRow {
+  std::string case_name, description, scenario;
+  bool disturbance = false;
+  bool completed = false;            ///< the run ended normally (mission accepted, not abandoned)
+  std::string message;
+  scenario::Metrics metrics;
+  std::int64_t estimates_lost = 0, estimates_degraded = 0;
+  double realtime_factor = 0.0;
+  // Pass/fail per target; unset = not applicable.
+  std::optional<bool> rms_ok, max_ok, settling_ok;
+  bool tension_ok = false, lost_ok = false;
+  bool pass() const;
+};
+
+/// Fills the pass/fail fields of `row` from its figures.
+void judge(SuiteRow& row, const Targets& targets);
+
+/// Writes DIR/robustness.md (the table, the targets, the failures named) and
+/// DIR/robustness.png (max error and min tension per case, gnuplot; skipped without it).
+/// Returns the path of robustness.md.
+std::string writeRobustnessReport(const std::vector<SuiteRow>& rows, const Targets& targets,
+                                  const std::string& dir, const std::string& gnuplot);
+
+}  // namespace lcdr::composition

@@ -1,0 +1,109 @@
+#include "lcdr/composition/composition.h"
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+#include <unistd.h>
+
+#include "lcdr/runlog/analysis.h"
+#include "lcdr/sim_truth_t.hpp"
+
+namespace lcdr::composition {
+namespace {
+
+const std::string kScenarios = std::string(LCDR_SOURCE_DIR) + "/config/scenarios/";
+
+std::string tempLog(const std::string& name) {
+  const std::string dir = std::filesystem::temp_directory_path() / ("lcdr-composition-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir + "/" + name;
+}
+
+// SIM_TRUTH of a log by utime, encoded with seq cleared.
+std::map<std::int64_t, std::vector<std::uint8_t>> truthOf(const std::string& path) {
+  std::map<std::int64_t, std::vector<std::uint8_t>> out;
+  lcm::LogFile log(path, "r");
+  EXPECT_TRUE(log.good()) << path;
+  for (const lcm::LogEvent* e = log.good() ? log.readNextEvent() : nullptr; e != nullptr; e = log.readNextEvent()) {
+    if (e->channel != "SIM_TRUTH") continue;
+    sim_truth_t t;
+    if (t.decode(e->data, 0, e->datalen) < 0) continue;
+    t.seq = 0;
+    std::vector<std::uint8_t> bytes(static_cast<std::size_t>(t.getEncodedSize()));
+    t.encode(bytes.data(), 0, static_cast<int>(bytes.size()));
+    out.emplace(t.utime, std::move(bytes));
+  }
+  return out;
+}
+
+// A short mission (a 1 cm move) on the elastic robot: enough to exercise the whole chain.
+CompositionOptions shortRun(const std::string& log_name) {
+  CompositionOptions o;
+  o.scenario = scenario::loadScenario(kScenarios + "paper_circle_elastic.yaml");
+  o.scenario.mission.kind = scenario::Mission::Kind::kMoveTo;
+  o.scenario.mission.target_m = o.scenario.start_pos_m + Eigen::Vector3d(0.01, 0.0, 0.0);
+  o.scenario.mission.max_speed_mps = 0.05;
+  o.scenario.after_s = 0.2;
+  o.config = config::loadConfig(LCDR_DEFAULT_CONFIG);
+  o.sim_config = o.config;
+  o.log_path = tempLog(log_name);
+  return o;
+}
+
+TEST(Composition, SameScenarioGivesBitIdenticalTruth) {
+  const CompositionOptions o1 = shortRun("a.lcmlog");
+  CompositionOptions o2 = o1;
+  o2.log_path = tempLog("b.lcmlog");
+  const CompositionResult r1 = runComposition(o1);
+  const CompositionResult r2 = runComposition(o2);
+  ASSERT_EQ(r1.exit_code, 0) << r1.message;
+  ASSERT_EQ(r2.exit_code, 0) << r2.message;
+  std::printf("%lld steps (%.2f s sim) in %.2f s wall, %.2f s CPU: %.1fx real time (%.1fx per CPU second)\n",
+              static_cast<long long>(r1.steps), r1.sim_s, r1.wall_s, r1.cpu_s, r1.realtimeFactor(),
+              r1.cpuRealtimeFactor());
+  EXPECT_EQ(r1.missed_deadlines, 0);
+  EXPECT_EQ(r1.estimates_lost, 0);
+  const auto a = truthOf(o1.log_path);
+  const auto b = truthOf(o2.log_path);
+  ASSERT_EQ(static_cast<std::int64_t>(a.size()), r1.steps + 1);   // step 0 and every step after it
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_TRUE(a == b);
+  // The log is a recording analyzeLog reads: the window and the figures of a tracked move.
+  const runlog::Analysis analysis = runlog::analyzeLog(o1.log_path);
+  EXPECT_TRUE(analysis.has_marker);
+  EXPECT_GT(analysis.metrics.steps, 100);
+  EXPECT_LT(analysis.metrics.max_error_m, 1e-3);
+  EXPECT_GT(analysis.metrics.min_tension_n, 0.0);
+}
+
+TEST(Composition, SimConfigChangesOnlyTheRobot) {
+  const CompositionOptions nominal = shortRun("nominal.lcmlog");
+  CompositionOptions heavier = shortRun("heavier.lcmlog");
+  heavier.sim_config.robot.mass_kg *= 1.2;
+  const CompositionResult rn = runComposition(nominal);
+  const CompositionResult rh = runComposition(heavier);
+  ASSERT_EQ(rn.exit_code, 0) << rn.message;
+  ASSERT_EQ(rh.exit_code, 0) << rh.message;
+  const auto a = truthOf(nominal.log_path);
+  const auto b = truthOf(heavier.log_path);
+  ASSERT_FALSE(a.empty());
+  ASSERT_TRUE(b.count(a.begin()->first));
+  // Step 0 is the same start (the heavier robot holds it with its own static tensions); on
+  // the model's tensions it then sags: most steps differ.
+  sim_truth_t first_a, first_b;
+  ASSERT_GE(first_a.decode(a.begin()->second.data(), 0, static_cast<int>(a.begin()->second.size())), 0);
+  ASSERT_GE(first_b.decode(b.at(a.begin()->first).data(), 0, static_cast<int>(a.begin()->second.size())), 0);
+  EXPECT_EQ(std::memcmp(first_a.position_m, first_b.position_m, sizeof first_a.position_m), 0);
+  std::size_t different = 0;
+  for (const auto& [utime, bytes] : a)
+    if (b.count(utime) && b.at(utime) != bytes) ++different;
+  EXPECT_GT(different, a.size() / 2);
+}
+
+}  // namespace
+}  // namespace lcdr::composition
