@@ -1,0 +1,3 @@
+# The simulated robot is the model: the baseline of the suite.
+name: nominal
+description: the simulated robot is the model (baseline)

@@ -1,0 +1,3 @@
+name: mass_+20%
+description: platform mass +20 %
+sim: {mass_scale: 1.2}

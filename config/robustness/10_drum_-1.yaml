@@ -1,0 +1,3 @@
+name: drum_-1%
+description: every drum radius -1 %
+sim: {drum_radius_scale: 0.99}
