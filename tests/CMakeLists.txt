@@ -10,6 +10,7 @@
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   52, 56  record, replay, report (tests/operations_test.cpp)
 #   53..55  lcdr-launch supervision of a real deployment (tests/supervision_test.cpp)
+#   57      the in-process composition against lcdr-run (tests/composition_run_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
 #   70..79  DDS bridge (tests/dds_bridge_test.cpp: 70, 71, 72; DDS domains 170..179)
 #   80..89  hardware-in-the-loop tests (tests/hil_test.cpp: 80, 81 circle HIL vs sim, 82 drive fault, 83 watchdog, 84 argument errors)
@@ -143,3 +144,19 @@ lcdr_add_test(dds_bridge_process
     DdsBridge.Security)
 add_dependencies(lcdr-test-dds_bridge_process lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner
   lcdr-dds-bridge lcdr-dds-supervisor)
+
+# The in-process composition against the multi-process lockstep run (slot 57).
+lcdr_add_test(composition_run
+  SOURCES composition_run_test.cpp
+  DEPS lcdr::test_support lcdr::composition lcdr::planning lcdr::lcmtypes PkgConfig::LCM
+  LABELS e2e
+  TIMEOUT 400)
+add_dependencies(lcdr-test-composition_run lcdr-run lcdr-report lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner lcdr-dds-bridge)
+
+# The robustness suite through lcdr-sweep --suite (in process: no LCM port).
+lcdr_add_test(robustness
+  SOURCES robustness_test.cpp
+  DEPS lcdr::test_support
+  LABELS e2e
+  TIMEOUT 600)
+add_dependencies(lcdr-test-robustness lcdr-sweep)

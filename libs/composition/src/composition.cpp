@@ -251,6 +251,11 @@ class Composition {
     drain(sim_bus_);
     drain(run_bus_);
     route();
+    if (!held_.empty() && (!options_.trajectory_utime || latest_utime_ >= *options_.trajectory_utime)) {
+      for (Message& m : held_) deliver(m);
+      held_.clear();
+      route();
+    }
     if (request_routed_) {
       request_routed_ = false;
       planner_->spinOnce(0);
@@ -273,14 +278,22 @@ class Composition {
         log_->writeEvent(&e);
         ++result_.messages_logged;
       }
-      const auto it = routes_.find(m.channel);
-      if (it == routes_.end()) continue;
-      for (lcmio::Node* bus : it->second) {
-        bus->lcm().publish(m.channel, m.data.data(), static_cast<unsigned>(m.data.size()));
-        drain(*bus);
+      if (m.channel == channels::TRAJECTORY && options_.trajectory_utime && latest_utime_ < *options_.trajectory_utime) {
+        held_.push_back(std::move(m));
+        continue;
       }
-      if (m.channel == channels::MISSION_REQUEST) request_routed_ = true;
+      deliver(m);
     }
+  }
+
+  void deliver(const Message& m) {
+    const auto it = routes_.find(m.channel);
+    if (it == routes_.end()) return;
+    for (lcmio::Node* bus : it->second) {
+      bus->lcm().publish(m.channel, m.data.data(), static_cast<unsigned>(m.data.size()));
+      drain(*bus);
+    }
+    if (m.channel == channels::MISSION_REQUEST) request_routed_ = true;
   }
 
   // What lcdr-run's own subscriptions see.
@@ -314,6 +327,7 @@ class Composition {
   std::unique_ptr<planning::PlannerNode> planner_;
   Capture capture_;
   std::deque<Message> queue_;
+  std::vector<Message> held_;   // TRAJECTORY held back (CompositionOptions::trajectory_utime)
   std::map<std::string, std::vector<lcmio::Node*>> routes_;
   std::unique_ptr<lcm::LogFile> log_;
   run_marker_t marker_{};

@@ -38,6 +38,9 @@ struct CompositionOptions {
   /// The mission goes out when the planner's clock reaches this sensor time [us] instead of
   /// at the scenario's settle time (to repeat a recorded run whose mission went out then).
   std::optional<std::int64_t> mission_utime;
+  /// TRAJECTORY reaches the controller only once the step of this sensor time [us] has been
+  /// answered (a recorded run's controller got it when the planner's process was scheduled).
+  std::optional<std::int64_t> trajectory_utime;
   double max_sim_s = 120.0;        ///< gives up (exit 2) after this much sim time
 };
 
