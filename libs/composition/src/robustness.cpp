@@ -166,7 +166,7 @@ std::string writeRobustnessReport(const std::vector<SuiteRow>& rows, const Targe
   const std::string script = dir + "/robustness.gp";
   {
     std::ofstream g(script);
-    g << "set terminal pngcairo size 1400,700\nset output '" << dir << "/robustness.png'\n"
+    g << "set terminal pngcairo noenhanced size 1400,700\nset output '" << dir << "/robustness.png'\n"
       << "set multiplot layout 2,1 title 'Robustness suite: simulated robot vs model'\n"
       << "set style fill solid 0.6\nset boxwidth 0.7\nset xtics rotate by -60 font ',8'\nset grid ytics\n"
       << "set logscale y\nset ylabel 'max error [mm]'\n"
