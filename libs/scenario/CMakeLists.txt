@@ -5,6 +5,7 @@ lcdr_add_library(scenario
   DEPS
     lcdr::config
     lcdr::lcmio
+    lcdr::lcmtypes
     Eigen3::Eigen
   PRIVATE_DEPS
     lcdr::trajectory

@@ -101,33 +101,10 @@ std::string vec(const Eigen::Vector3d& v) {
   return buf;
 }
 
-mission_request_t missionMessage(const Mission& m, std::int64_t request_id) {
-  mission_request_t r{};
-  r.request_id = request_id;
-  r.max_speed_mps = m.max_speed_mps;
-  switch (m.kind) {
-    case Mission::Kind::kCircle:
-      r.kind = mission_request_t::KIND_CIRCLE;
-      for (int i = 0; i < 3; ++i) r.center_m[i] = m.center_m[i];
-      r.radius_m = m.radius_m;
-      r.duration_s = m.duration_s;
-      break;
-    case Mission::Kind::kMoveTo:
-      r.kind = mission_request_t::KIND_MOVE_TO;
-      for (int i = 0; i < 3; ++i) r.target_m[i] = m.target_m[i];
-      break;
-    case Mission::Kind::kWaypoints:
-      r.kind = mission_request_t::KIND_WAYPOINTS;
-      r.num_waypoints = static_cast<std::int16_t>(m.waypoints_m.size());
-      for (const auto& w : m.waypoints_m) r.waypoints_m.push_back({w.x(), w.y(), w.z()});
-      break;
-  }
-  return r;
-}
-
 }  // namespace
 
 RunResult runScenario(const RunOptions& options) {
+  if (options.manifest == "inprocess") return runInProcess(options);
   RunResult result;
   if (options.sim_mode != "lockstep" && options.sim_mode != "realtime")
     throw config::ConfigError("--mode must be one of: lockstep, realtime, got '" + options.sim_mode + "'");
@@ -192,6 +169,7 @@ RunResult runScenario(const RunOptions& options) {
                                    "--set", "DURATION=0", "--set",
                                    "DDS_DOMAIN=" + std::to_string(options.dds_domain >= 0 ? options.dds_domain
                                                                                           : ddsDomainFor(url))};
+  if (!options.sim_config_path.empty()) argv.insert(argv.end(), {"--set", "SIM_CONFIG=" + options.sim_config_path});
   // Record everything on the bus with lcdr-record (lcm-logger's format), started before the deployment
   // so no message is missed, set up to keep up with a lockstep run (launch/recorder.h).
   const std::string log_path = options.out_dir + "/run.lcmlog";

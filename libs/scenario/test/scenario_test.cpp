@@ -51,6 +51,41 @@ TEST(Scenario, BadScenariosNameTheKey) {
               "disturbance.at_s must be finite");
 }
 
+TEST(Scenario, MissionMessageCarriesEveryFieldOfTheMission) {
+  // Each kind from a mission with values no default has: every field arrives, nothing else is set.
+  Mission circle;
+  circle.center_m = Eigen::Vector3d(-0.07, 0.03, -0.41);
+  circle.radius_m = 0.06;
+  circle.duration_s = 7.5;
+  circle.max_speed_mps = 0.2;
+  const mission_request_t c = missionMessage(circle, 42);
+  EXPECT_EQ(c.request_id, 42);
+  EXPECT_EQ(c.kind, mission_request_t::KIND_CIRCLE);
+  EXPECT_EQ(Eigen::Vector3d(c.center_m[0], c.center_m[1], c.center_m[2]), circle.center_m);
+  EXPECT_EQ(c.radius_m, circle.radius_m);
+  EXPECT_EQ(c.duration_s, circle.duration_s);
+  EXPECT_EQ(c.max_speed_mps, circle.max_speed_mps);
+  EXPECT_EQ(c.num_waypoints, 0);
+
+  Mission move;
+  move.kind = Mission::Kind::kMoveTo;
+  move.target_m = Eigen::Vector3d(0.05, -0.02, -0.45);
+  const mission_request_t m = missionMessage(move, 7);
+  EXPECT_EQ(m.kind, mission_request_t::KIND_MOVE_TO);
+  EXPECT_EQ(Eigen::Vector3d(m.target_m[0], m.target_m[1], m.target_m[2]), move.target_m);
+
+  Mission path;
+  path.kind = Mission::Kind::kWaypoints;
+  path.waypoints_m = {Eigen::Vector3d(0.01, 0.02, -0.43), Eigen::Vector3d(-0.03, 0.0, -0.38)};
+  const mission_request_t w = missionMessage(path, 8);
+  EXPECT_EQ(w.kind, mission_request_t::KIND_WAYPOINTS);
+  ASSERT_EQ(w.num_waypoints, 2);
+  ASSERT_EQ(w.waypoints_m.size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(w.waypoints_m[i][j], path.waypoints_m[i][j]) << i << "," << j;
+  }
+}
+
 TEST(Scenario, BetaQuarterTurnIsAt1Point80Seconds) {
   // docs/model.md §7: beta = pi/2 at t ~ 1.80 s of the 5 s circle.
   const double t = circleTimeAtBeta(M_PI / 2, 5.0);

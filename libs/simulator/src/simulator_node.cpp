@@ -226,6 +226,12 @@ void SimulatorNode::stepOnce() {
   if (stats_.steps % 100 == 0) updateCounters();
 }
 
+void SimulatorNode::advance() {
+  if (!have_fresh_command_) ++stats_.missed_deadlines;
+  stepOnce();
+  node_.heartbeatIfDue(step_utime_us_, config_.rates.heartbeat_rate_hz);
+}
+
 SimStats SimulatorNode::run() {
   const double hb_rate = config_.rates.heartbeat_rate_hz;
   const std::int64_t start_mono = lcmio::monotonicUtime();

@@ -92,6 +92,19 @@ class SimulatorNode {
   /// Runs until the duration is reached or a stop is requested. Returns the stats.
   SimStats run();
 
+  // Lockstep one step at a time, for an in-process composition that delivers the messages
+  // itself (no waiting, no wall clock); run() is these plus the waiting and the pacing:
+  //   start();  loop { deliver step k's CABLE_STATE, handle the chain, let the CABLE_CMD
+  //   reach this node's bus and handle it;  advance(); }  until finished().
+  /// The CABLE_CMD answering the latest published step has been handled.
+  bool commandArrived() const { return have_fresh_command_; }
+  /// stepOnce() and a HEARTBEAT when due. Without an answer to the latest step a missed
+  /// deadline is counted and the contract decides what applies (what run() does on
+  /// sim.lockstep_timeout_ms).
+  void advance();
+  /// The configured duration has been simulated.
+  bool finished() const;
+
   const physics::PlatformSim& physics() const { return sim_; }
   const actuator::ActuatorContract& contract() const { return contract_; }
   const actuator::LatencyMeter& latency() const { return latency_; }
@@ -116,7 +129,6 @@ class SimulatorNode {
   void publishStep();
   void updateCounters();
   std::int64_t utime() const;
-  bool finished() const;
 
   config::LcdrConfig config_;
   SimOptions options_;
