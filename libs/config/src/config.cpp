@@ -189,6 +189,9 @@ void forEachMap(const YAML::Node& list, const std::string& key,
   }
 }
 
+// Encoder zero offsets above this are not an encoder zero but a wrong config [m].
+constexpr double kMaxEncoderZeroOffsetM = 0.1;
+
 RobotConfig parseRobot(MapReader& r) {
   RobotConfig robot;
   robot.name = r.string("name");
@@ -204,6 +207,13 @@ RobotConfig parseRobot(MapReader& r) {
     winch.drum_inertia_kgm2 = w.positive("drum_inertia_kgm2");
     winch.drum_damping_nms = w.nonNegative("drum_damping_nms");
     winch.encoder_counts_per_rev = w.integer("encoder_counts_per_rev", 1);
+    if (w.has("length_offset_m")) {
+      winch.length_offset_m = w.number(
+          "length_offset_m", [](double v) { return std::abs(v) <= kMaxEncoderZeroOffsetM; },
+          "within +-" + fmt(kMaxEncoderZeroOffsetM) + " m");
+    } else {
+      w.child("length_offset_m");
+    }
     robot.winches.push_back(winch);
   });
   const int num_winches = static_cast<int>(robot.winches.size());
@@ -336,7 +346,7 @@ RatesConfig parseRates(MapReader& r) {
   return rates;
 }
 
-SimConfig parseSim(MapReader& r) {
+SimConfig parseSim(MapReader& r, const RobotConfig& robot) {
   SimConfig sim;
   const std::string model = r.string("cable_model");
   if (model == "ideal") {
@@ -352,6 +362,15 @@ SimConfig parseSim(MapReader& r) {
   sim.tension_noise_n = r.nonNegative("tension_noise_n");
   sim.seed = r.integer("seed", 0);
   sim.lockstep_timeout_ms = r.positive("lockstep_timeout_ms");
+  const std::size_t n = robot.winches.size();
+  if (r.has("encoder_zero_offset_m")) {
+    sim.encoder_zero_offset_m = r.numberList(
+        "encoder_zero_offset_m", n, [](double v) { return std::abs(v) <= kMaxEncoderZeroOffsetM; },
+        "within +-" + fmt(kMaxEncoderZeroOffsetM) + " m (one per robot.winches entry)");
+  } else {
+    r.child("encoder_zero_offset_m");
+    sim.encoder_zero_offset_m.assign(n, 0.0);
+  }
   return sim;
 }
 
@@ -521,7 +540,7 @@ LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) 
     config.limits = section(top, "limits", parseLimits);
     config.control = section(top, "control", parseControl);
     config.rates = section(top, "rates", parseRates);
-    config.sim = section(top, "sim", parseSim);
+    config.sim = section(top, "sim", [&](MapReader& r) { return parseSim(r, config.robot); });
     config.estimator = section(top, "estimator", parseEstimator);
     config.planner = section(top, "planner", parsePlanner);
     if (top.has("drives")) {   // optional: only the drive gateway and the emulated drives need it

@@ -187,5 +187,31 @@ TEST(Config, DrivesErrorsNameKeyAndValue) {
               {"drives.zero_offset_counts[2] must be a whole number", "got 0.5"});
 }
 
+TEST(Config, EncoderZeroOffsetIsOptionalAndValidated) {
+  const LcdrConfig plain = loadConfig(LCDR_DEFAULT_CONFIG);
+  EXPECT_EQ(plain.sim.encoder_zero_offset_m, std::vector<double>(6, 0.0));
+  const std::string text = std::regex_replace(
+      defaultText(), std::regex("\nsim:\n"), "\nsim:\n  encoder_zero_offset_m: [0.001, -0.0005, 0, 0, 0.0002, -0.001]\n",
+      std::regex_constants::format_first_only);
+  const LcdrConfig c = parseConfig(text, "test.yaml");
+  EXPECT_EQ(c.sim.encoder_zero_offset_m, (std::vector<double>{0.001, -0.0005, 0, 0, 0.0002, -0.001}));
+  expectError("\nsim:\n", "\nsim:\n  encoder_zero_offset_m: [0.001, 0, 0]\n",
+              {"sim.encoder_zero_offset_m must be a list of 6 numbers"});
+  expectError("\nsim:\n", "\nsim:\n  encoder_zero_offset_m: [0, 0, 0.5, 0, 0, 0]\n",
+              {"sim.encoder_zero_offset_m[2] must be within +-0.1 m", "got 0.5"});
+}
+
+TEST(Config, WinchLengthOffsetIsOptionalAndValidated) {
+  EXPECT_EQ(loadConfig(LCDR_DEFAULT_CONFIG).robot.winches[2].length_offset_m, 0.0);
+  const std::string text = std::regex_replace(
+      defaultText(), std::regex("encoder_counts_per_rev: 16384\\}"), "encoder_counts_per_rev: 16384, length_offset_m: -0.0012}",
+      std::regex_constants::format_first_only);
+  const LcdrConfig c = parseConfig(text, "test.yaml");
+  EXPECT_EQ(c.robot.winches[0].length_offset_m, -0.0012);
+  EXPECT_EQ(c.robot.winches[1].length_offset_m, 0.0);
+  expectError("encoder_counts_per_rev: 16384\\}", "encoder_counts_per_rev: 16384, length_offset_m: 0.2}",
+              {"robot.winches[0].length_offset_m must be within +-0.1 m", "got 0.2"});
+}
+
 }  // namespace
 }  // namespace lcdr::config

@@ -55,6 +55,16 @@ PlatformSim::PlatformSim(const config::LcdrConfig& config, config::CableModel ca
   }
   ea_n_ = config.robot.cable_axial_stiffness_n;
   zeta_ = config.robot.cable_damping_ratio;
+  // sim.encoder_zero_offset_m: empty (a config built in code) means none.
+  enc_offset_m_.setZero(n_w_);
+  const auto& offsets = config.sim.encoder_zero_offset_m;
+  if (!offsets.empty()) {
+    if (static_cast<int>(offsets.size()) != n_w_) {
+      throw std::invalid_argument("PlatformSim: sim.encoder_zero_offset_m needs one value per winch (" +
+                                  std::to_string(n_w_) + "), got " + std::to_string(offsets.size()));
+    }
+    for (int w = 0; w < n_w_; ++w) enc_offset_m_[w] = offsets[static_cast<std::size_t>(w)];
+  }
   checkStability(config);
 
   ensureOde();
@@ -325,8 +335,8 @@ const SensorReading& PlatformSim::sense() {
       speed /= static_cast<double>(cables.size());
     }
     for (int k : cables) tension += tension_[k];
-    // Encoder: whole counts (plus noise in counts) of the length.
-    double counts = length * counts_per_m;
+    // Encoder: whole counts (plus noise in counts) of the length plus its zero offset.
+    double counts = (length + enc_offset_m_[w]) * counts_per_m;
     if (sim.encoder_noise_counts > 0.0) counts += sim.encoder_noise_counts * normal_(rng_);
     if (sim.quantize_encoders) counts = std::round(counts);
     reading_.length_m[w] = counts / counts_per_m;

@@ -187,6 +187,29 @@ TEST(PlatformSim, EncodersReadWholeCountsOfTheCableLength) {
   }
 }
 
+TEST(PlatformSim, EncoderZeroOffsetShiftsEveryReading) {
+  for (CableModel model : {CableModel::kIdeal, CableModel::kElastic}) {
+    config::LcdrConfig c = loadDefault();
+    PlatformSim plain(c, model);
+    plain.reset(kHold, InitialTensions::kStatic);
+    const Eigen::VectorXd before = plain.sense().length_m;
+    // Whole counts, so that quantisation leaves the shift exact.
+    const double resolution = 2.0 * M_PI * 0.02 / 16384.0;
+    c.sim.encoder_zero_offset_m = {3 * resolution, -5 * resolution, 0.0, 130 * resolution, -1 * resolution, 7 * resolution};
+    PlatformSim shifted(c, model);
+    shifted.reset(kHold, InitialTensions::kStatic);
+    const Eigen::VectorXd after = shifted.sense().length_m;
+    for (int w = 0; w < 6; ++w) {
+      EXPECT_NEAR(after[w] - before[w], c.sim.encoder_zero_offset_m[static_cast<std::size_t>(w)], 1e-9) << w;
+    }
+    // The physics is not changed by what the encoder reads.
+    EXPECT_EQ(shifted.truth().p_OM, plain.truth().p_OM);
+  }
+  config::LcdrConfig bad = loadDefault();
+  bad.sim.encoder_zero_offset_m = {0.0, 0.0};
+  EXPECT_THROW(PlatformSim(bad, CableModel::kElastic), std::invalid_argument);
+}
+
 TEST(PlatformSim, BrakesLockTheDrums) {
   PlatformSim sim(loadDefault(), CableModel::kElastic);
   sim.reset(kHold, InitialTensions::kStatic);

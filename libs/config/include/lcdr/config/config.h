@@ -36,6 +36,9 @@ struct WinchConfig {
   double drum_inertia_kgm2 = 0.0;   ///< motor shaft + drum
   double drum_damping_nms = 0.0;    ///< viscous damping [N m s / rad]
   int encoder_counts_per_rev = 0;   ///< counts per drum revolution
+  /// The winch's length reading minus its true cable length (the encoder's zero error, as
+  /// lcdr-calibrate measures it); the estimator subtracts it. Optional key, 0 when absent.
+  double length_offset_m = 0.0;
 };
 
 struct RobotConfig {
@@ -87,6 +90,9 @@ struct SimConfig {
   double tension_noise_n = 0.0;         ///< std dev of the winch tension measurement
   int seed = 1;                         ///< noise generator seed
   double lockstep_timeout_ms = 0.0;     ///< lockstep: wait this long for step k's CABLE_CMD
+  /// Per winch: the simulated encoder reads its length plus this [m] (a robot that differs
+  /// from its config, for calibration tests). Optional key; zeros when absent.
+  std::vector<double> encoder_zero_offset_m;
 };
 
 const char* toString(CableModel model);

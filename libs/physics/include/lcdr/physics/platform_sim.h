@@ -24,6 +24,8 @@
 // Sensors (sense()): drum encoders quantised to whole counts (optional Gaussian noise
 // in counts), cable speed r * theta_dot, measured tension per winch (sum of its cables,
 // optional noise). In the ideal model the encoder reads the winch's geometric length.
+// Every reading is shifted by the winch's sim.encoder_zero_offset_m (a robot whose
+// encoder zeros differ from what its config assumes).
 #pragma once
 
 #include <cstdint>
@@ -135,6 +137,7 @@ class PlatformSim {
   Eigen::VectorXd free_offset_m_;        // c_k: free length = c_k + r_w theta_w
   Eigen::VectorXd radius_m_, inertia_, damping_;
   Eigen::VectorXd enc_ref_m_;            // encoder zero: length read at theta = 0
+  Eigen::VectorXd enc_offset_m_;         // sim.encoder_zero_offset_m: added to every reading
   double ea_n_ = 0.0, zeta_ = 0.0;
 
   ActuatorCommand command_;
