@@ -69,6 +69,7 @@ Estimator::Estimator(const config::LcdrConfig& config)
   if (n_w_ > 32) throw std::invalid_argument("Estimator: at most 32 winches (invalid_winches mask)");
   sigma_m_.resize(n_w_);
   cables_per_winch_.resize(n_w_);
+  length_offset_m_.resize(n_w_);
   for (int w = 0; w < n_w_; ++w) {
     const auto& winch = config.robot.winches[static_cast<std::size_t>(w)];
     if (!(winch.drum_radius_m > 0.0) || winch.encoder_counts_per_rev <= 0) {
@@ -81,6 +82,7 @@ Estimator::Estimator(const config::LcdrConfig& config)
                                  static_cast<double>(winch.encoder_counts_per_rev),
                              settings_.model_sigma_m);
     cables_per_winch_[w] = static_cast<double>(model_.winchCables()[static_cast<std::size_t>(w)].size());
+    length_offset_m_[w] = winch.length_offset_m;
   }
   // Longest plausible reading: twice the longest winch length anywhere in the workspace
   // box (a longer one is an encoder that wrapped or a garbage tension, and its square
@@ -284,7 +286,8 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   const bool sizes_ok = length_m.size() == n_w_ && tension_n.size() == n_w_;
   int unusable = 0, forced = -1;
   for (int w = 0; w < n_w_; ++w) {
-    double z = sizes_ok ? length_m[w] : std::numeric_limits<double>::quiet_NaN();
+    // The encoder's zero error (robot.winches[*].length_offset_m, calibrated) first.
+    double z = sizes_ok ? length_m[w] - length_offset_m_[w] : std::numeric_limits<double>::quiet_NaN();
     if (sizes_ok && settings_.compensate_stretch) {
       const double t_n = tension_n[w];   // a non-finite tension makes the reading unusable
       z = std::isfinite(t_n) ? z * (1.0 + std::max(0.0, t_n) / (cables_per_winch_[w] * ea_n_))

@@ -228,6 +228,28 @@ TEST(Estimator, PlatformSimReadingsAreWithinTheirCovariance) {
   expectConsistent(r);
 }
 
+TEST(Estimator, LengthOffsetRemovesTheEncodersZeroError) {
+  // A simulated robot whose encoders read 0.4 .. 1.9 mm long: the estimator told the same
+  // offsets (robot.winches[*].length_offset_m) finds the pose again, one not told is off.
+  auto c = defaultConfig();
+  c.sim.quantize_encoders = false;
+  c.estimator.compensate_stretch = false;
+  c.sim.encoder_zero_offset_m = {0.0004, 0.0019, -0.0011, 0.0007, -0.0015, 0.0012};
+  physics::PlatformSim sim(c, config::CableModel::kIdeal);
+  const Eigen::Vector3d p(0.05, -0.03, -0.45);
+  sim.reset(p, physics::InitialTensions::kStatic);
+  const physics::SensorReading& s = sim.sense();
+  Estimator blind(c);
+  const double blind_error = (blind.update(0, s.length_m, s.tension_n).p_OM - p).norm();
+  for (int w = 0; w < 6; ++w) c.robot.winches[static_cast<std::size_t>(w)].length_offset_m = c.sim.encoder_zero_offset_m[static_cast<std::size_t>(w)];
+  Estimator told(c);
+  const Estimate& e = told.update(0, s.length_m, s.tension_n);
+  std::printf("estimate error: %.3g m without the offsets, %.3g m with them\n", blind_error, (e.p_OM - p).norm());
+  EXPECT_EQ(e.health, Health::kOk);
+  EXPECT_LT((e.p_OM - p).norm(), 1e-9);
+  EXPECT_GT(blind_error, 1e-4);
+}
+
 TEST(Estimator, CovarianceIsTheGaussNewtonCovarianceOfTheFit) {
   // Independent reference: (J^T W J)^-1 with J by central differences of the IK.
   const auto c = defaultConfig();

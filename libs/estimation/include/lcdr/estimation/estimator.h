@@ -3,6 +3,7 @@
 // (EstimatorNode), tests, tools and log replay all call this class.
 //
 // Per sample (notation of lcdr/model/robot_model.h):
+//   0. Encoder zero: robot.winches[w].length_offset_m is subtracted from each reading l_w.
 //   1. Stretch (config estimator.compensate_stretch): an elastic cable's encoder reads its
 //      unstretched pay-out l0; under tension T it is L = l0 (1 + T / EA) long (stiffness
 //      EA / l0). With T = the winch's measured tension / the number of cables it winds
@@ -150,6 +151,7 @@ class Estimator {
   Eigen::Vector3d workspace_centre_ = Eigen::Vector3d::Zero();
   Eigen::VectorXd sigma_m_;         // sigma_w [m]
   Eigen::VectorXd cables_per_winch_;
+  Eigen::VectorXd length_offset_m_; // robot.winches[*].length_offset_m
   std::unique_ptr<detail::WinchLengthFit> fit_;
   PositionFilter filter_;
 
