@@ -1,5 +1,6 @@
 # One folder and one target (lcdr::<name>) per library.
 add_subdirectory(actuator)
+add_subdirectory(calibration)
 add_subdirectory(canopen)
 add_subdirectory(cia402)
 add_subdirectory(drive_gateway)

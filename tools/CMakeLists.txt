@@ -1,5 +1,6 @@
 add_subdirectory(bench)
 add_subdirectory(bench_estimator)
+add_subdirectory(calibrate)
 add_subdirectory(dds_supervisor)
 add_subdirectory(launch)
 add_subdirectory(mission)

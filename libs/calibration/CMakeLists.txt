@@ -1,0 +1,32 @@
+# lcdr::calibration: lcdr-calibrate's logic (the recording, the Ceres problem over every sample,
+# identifiability and covariance, the calibrated config as YAML, the report). All of Ceres is
+# in src/calibration_solve.cpp, a private dependency.
+if(NOT TARGET Ceres::ceres)
+  find_package(Ceres REQUIRED)
+endif()
+
+lcdr_add_library(calibration
+  SOURCES
+    src/calibration_solve.cpp
+    src/config_writer.cpp
+    src/recording.cpp
+    src/report.cpp
+  DEPS
+    lcdr::config
+    lcdr::model
+    Eigen3::Eigen
+  PRIVATE_DEPS
+    lcdr::lcmtypes
+    lcdr::runlog
+    Ceres::ceres)
+target_compile_definitions(lcdr_calibration PRIVATE LCDR_GNUPLOT="${GNUPLOT_EXECUTABLE}")
+
+lcdr_add_test(calibration
+  SOURCES
+    test/calibration_test.cpp
+  DEPS
+    lcdr::calibration
+    lcdr::control
+    lcdr::physics
+    lcdr::trajectory
+  TIMEOUT 600)
