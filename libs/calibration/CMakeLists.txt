@@ -28,5 +28,7 @@ lcdr_add_test(calibration
     lcdr::calibration
     lcdr::control
     lcdr::physics
+    lcdr::planning
+    lcdr::scenario
     lcdr::trajectory
   TIMEOUT 600)

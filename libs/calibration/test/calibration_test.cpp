@@ -14,6 +14,8 @@
 
 #include "lcdr/control/controller.h"
 #include "lcdr/physics/platform_sim.h"
+#include "lcdr/planning/planner.h"
+#include "lcdr/scenario/scenario.h"
 #include "lcdr/trajectory/piecewise_polynomial.h"
 
 namespace lcdr::calibration {
@@ -21,12 +23,12 @@ namespace {
 
 config::LcdrConfig nominalConfig() { return config::loadConfig(LCDR_DEFAULT_CONFIG); }
 
-// The excitation path of config/scenarios/calibration.yaml, from the start (0, 0, -0.4).
+// The excitation path of config/scenarios/calibration.yaml: its start, then its waypoints.
 std::vector<Eigen::Vector3d> excitationPath() {
-  return {{0.0, 0.0, -0.4},    {0.12, 0.0, -0.4},   {0.12, 0.12, -0.32}, {-0.12, 0.12, -0.5},
-          {-0.12, -0.12, -0.32}, {0.12, -0.12, -0.5}, {0.0, 0.0, -0.28},  {0.0, 0.0, -0.58},
-          {-0.15, 0.0, -0.45}, {0.15, 0.0, -0.35},  {0.0, 0.15, -0.45},  {0.0, -0.15, -0.38},
-          {0.0, 0.0, -0.4}};
+  const scenario::Scenario sc = scenario::loadScenario(std::string(LCDR_SOURCE_DIR) + "/config/scenarios/calibration.yaml");
+  std::vector<Eigen::Vector3d> path = {sc.start_pos_m};
+  for (const auto& p : sc.mission.waypoints_m) path.push_back(p);
+  return path;
 }
 
 struct Truth {
@@ -186,6 +188,23 @@ TEST(Calibration, ModelResidualsAreSmallAtTheTruth) {
   EXPECT_LT(worst.head(6).maxCoeff(), 10e-6);
   EXPECT_LT(worst.segment<3>(6).maxCoeff(), 0.5);
   EXPECT_LT(worst.segment<3>(9).maxCoeff(), 0.01);
+}
+
+TEST(Calibration, TheCalibrationMissionIsAcceptedByThePlanner) {
+  const config::LcdrConfig nominal = nominalConfig();
+  const scenario::Scenario sc = scenario::loadScenario(std::string(LCDR_SOURCE_DIR) + "/config/scenarios/calibration.yaml");
+  ASSERT_EQ(sc.mission.kind, scenario::Mission::Kind::kWaypoints);
+  planning::Planner planner(nominal);
+  planner.observe(1000, sc.start_pos_m, true);
+  planning::MissionRequest request;
+  request.request_id = 1;
+  request.kind = planning::MissionKind::kWaypoints;
+  request.waypoints_O = sc.mission.waypoints_m;
+  request.max_speed_mps = sc.mission.max_speed_mps;
+  const planning::Plan plan = planner.plan(request);
+  EXPECT_TRUE(plan.accepted) << plan.reason;
+  ASSERT_TRUE(plan.path.has_value());
+  std::printf("calibration mission: %zu waypoints, %.1f s\n", request.waypoints_O.size(), plan.path->duration_s());
 }
 
 TEST(Calibration, RefusesALogWithoutExcitation) {
