@@ -113,7 +113,7 @@ constexpr double kMaxCondition = 1e8;
 constexpr std::size_t kMinSamples = 500;
 /// The smallest standard deviation of the poses along any axis must reach this [m]: a log
 /// of one point, a line or a plane cannot identify an anchor.
-constexpr double kMinPoseSpreadM = 0.02;
+constexpr double kMinPoseSpreadM = 0.01;
 
 struct Parameter {
   std::string name;       ///< e.g. "winch 4 offset", "lower_1 anchor x", "EA"
