@@ -9,6 +9,7 @@
 #   40..59  end-to-end tests (tests/)
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   52, 56  record, replay, report (tests/operations_test.cpp)
+#   57..59  self-calibration: record, calibrate, circle before and after (tests/calibration_test.cpp)
 #   53..55  lcdr-launch supervision of a real deployment (tests/supervision_test.cpp)
 #   60..69  launcher tests (libs/launch/test/)
 #   70..79  DDS bridge (tests/dds_bridge_test.cpp: 70, 71, 72; DDS domains 170..179)
@@ -42,6 +43,16 @@ lcdr_add_test(record_replay
   TIMEOUT 120)
 add_dependencies(lcdr-test-record_replay lcdr-launch lcdr-sim)
 target_compile_definitions(lcdr-test-record_replay PRIVATE LCDR_LCM_LOGPLAYER="${LCM_LOGPLAYER_EXECUTABLE}")
+
+# Self-calibration end to end: a robot that differs from its config, the calibration mission,
+# lcdr-calibrate, the elastic circle before and after (slots 57..59).
+lcdr_add_test(calibration_e2e
+  SOURCES calibration_test.cpp
+  DEPS lcdr::test_support lcdr::calibration lcdr::config
+  LABELS e2e
+  TIMEOUT 2400)
+add_dependencies(lcdr-test-calibration_e2e lcdr-run lcdr-calibrate lcdr-report lcdr-launch lcdr-sim lcdr-estimator
+                 lcdr-controller lcdr-planner lcdr-dds-bridge)
 
 # lcdr-run records, lcdr-replay replays through the libraries, lcdr-report reports (slot 52).
 lcdr_add_test(operations
