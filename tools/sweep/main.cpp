@@ -4,8 +4,8 @@
 // a child lcdr-sweep), and robustness.md. All logic is in libs/composition and libs/report.
 //
 //   lcdr-sweep config/scenarios/paper_circle_elastic.yaml --out out/c [--sim-config FILE] [--config FILE]
-//   lcdr-sweep config/scenarios/paper_circle_elastic.yaml config/scenarios/disturbance_elastic.yaml \
-//       --suite config/robustness --out out/robustness
+//   lcdr-sweep config/scenarios/paper_circle_elastic.yaml config/scenarios/disturbance_elastic.yaml
+//       --suite config/robustness --out out/robustness      (one command line)
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
