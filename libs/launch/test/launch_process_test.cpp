@@ -138,7 +138,7 @@ TEST_F(LaunchProcessTest, DryRunSimManifestWithDefaultsEnvironmentAndSet) {
   ASSERT_EQ(run({sim, "--dry-run"}, &out), 0) << out;
   EXPECT_TRUE(contains(out, "lcm_url: udpm://239.255.76.67:7667?ttl=0\n")) << out;
   EXPECT_TRUE(contains(out, "sim (required): " + bin + "/lcdr-sim --mode lockstep --cable-model ideal --duration 0 "
-                                "--start-pos=0,0,-0.4 --config " LCDR_DEFAULT_CONFIG "\n"))
+                                "--start-pos=0,0,-0.4 --config " LCDR_DEFAULT_CONFIG " --sim-config=\n"))
       << out;
   EXPECT_TRUE(contains(out, "estimator (required, restart on-failure up to 3): " + bin +
                                 "/lcdr-estimator --config " LCDR_DEFAULT_CONFIG " --cable-model ideal\n"))
@@ -155,7 +155,7 @@ TEST_F(LaunchProcessTest, DryRunSimManifestWithDefaultsEnvironmentAndSet) {
             0)
       << out;
   EXPECT_TRUE(contains(out, "sim (required): /opt/lcdr/lcdr-sim --mode realtime --cable-model elastic --duration 5 "
-                            "--start-pos=0,0,-0.4 --config /tmp/other.yaml\n"))
+                            "--start-pos=0,0,-0.4 --config /tmp/other.yaml --sim-config=\n"))
       << out;
   EXPECT_TRUE(contains(out, "planner (required, restart on-failure up to 3): /opt/lcdr/lcdr-planner --config /tmp/other.yaml\n")) << out;
 }

@@ -284,7 +284,8 @@ TEST(Deployment, SimManifestWithItsDefaults) {
   EXPECT_EQ(d.processes[0].name, "sim");
   EXPECT_EQ(d.processes[0].argv,
             (std::vector<std::string>{"/opt/lcdr/bin/lcdr-sim", "--mode", "lockstep", "--cable-model", "ideal",
-                                      "--duration", "0", "--start-pos=0,0,-0.4", "--config", "/etc/lcdr.yaml"}));
+                                      "--duration", "0", "--start-pos=0,0,-0.4", "--config", "/etc/lcdr.yaml",
+                                      "--sim-config="}));
   const char* names[] = {"sim", "estimator", "controller", "planner"};
   for (std::size_t i = 0; i < 4; ++i) {
     const ProcessSpec& p = d.processes[i];
@@ -327,7 +328,8 @@ TEST(Deployment, SimManifestOverridden) {
   EXPECT_EQ(d.lcm_url, "udpm://239.255.76.67:7701?ttl=0");
   EXPECT_EQ(d.processes[0].argv,
             (std::vector<std::string>{"/opt/lcdr/bin/lcdr-sim", "--mode", "realtime", "--cable-model", "elastic",
-                                      "--duration", "12.5", "--start-pos=-0.1,0,-0.4", "--config", "/etc/lcdr.yaml"}));
+                                      "--duration", "12.5", "--start-pos=-0.1,0,-0.4", "--config", "/etc/lcdr.yaml",
+                                      "--sim-config="}));
   s.lcm_url = "udpm://239.255.76.67:7702?ttl=0";
   EXPECT_EQ(resolveDeployment(m, s).processes[3].env[0], "LCM_DEFAULT_URL=udpm://239.255.76.67:7702?ttl=0");
 }
