@@ -44,6 +44,9 @@ robot:
     - {name: lower_1, drum_radius_m: 0.02, drum_inertia_kgm2: 0.58e-4, drum_damping_nms: 0.01, encoder_counts_per_rev: 16384}
     - {name: lower_2, drum_radius_m: 0.02, drum_inertia_kgm2: 0.58e-4, drum_damping_nms: 0.01, encoder_counts_per_rev: 16384}
     - {name: lower_3, drum_radius_m: 0.02, drum_inertia_kgm2: 0.58e-4, drum_damping_nms: 0.01, encoder_counts_per_rev: 16384}
+  # Optional per winch: length_offset_m, the winch's length reading minus its true cable length
+  # (its encoder's zero error, within +-0.1 m), as lcdr-calibrate measures it; the estimator
+  # subtracts it from every reading. Absent: 0.
 
   # The three winches whose lengths give the closed-form forward kinematics
   # (trilateration, Eq. 10-11): the upper drums.
@@ -110,6 +113,11 @@ sim:
   tension_noise_n: 0.0                # std dev of the winch tension measurement
   seed: 1                             # noise seed: same seed and inputs, same run
   lockstep_timeout_ms: 1000.0         # lockstep: wait this long for step k's CABLE_CMD, then count a miss
+  extra_delay_ms: 0.0                 # actuator delay beyond the chain's: a command applies this much later (whole control periods, <= 100)
+  # The sim.* keys above shape the simulated robot only; so does this optional one:
+  # encoder_zero_offset_m: [0, 0, 0, 0, 0, 0]   # per winch, every encoder reading shifted by this [m] (within +-0.1 m)
+  # A simulated robot that differs from its model (other mass, EA, anchors ...) is a whole config
+  # of its own for the simulator: lcdr-sim --sim-config, lcdr-run --sim-config (README.md).
 
 estimator:
   encoder_sigma_counts: 0.2887        # quantisation alone: 1/sqrt(12) count; raise with sim.encoder_noise_counts

@@ -1,9 +1,11 @@
 # One folder and one target (lcdr::<name>) per library.
 add_subdirectory(actuator)
+add_subdirectory(calibration)
 add_subdirectory(canopen)
 add_subdirectory(cia402)
 add_subdirectory(drive_gateway)
 add_subdirectory(cli)
+add_subdirectory(composition)
 add_subdirectory(config)
 add_subdirectory(contract)
 add_subdirectory(control)

@@ -10,13 +10,18 @@
 #   50..51  record and replay (tests/record_replay_test.cpp)
 #   52, 56  record, replay, report (tests/operations_test.cpp)
 #   53..55  lcdr-launch supervision of a real deployment (tests/supervision_test.cpp)
-#   60..69  launcher tests (libs/launch/test/: 60..63 launch_process, 68, 69 launch_realtime)
+#   58      the in-process composition against lcdr-run (tests/composition_run_test.cpp)
+#   59, 64, 65  self-calibration: record, circle before, circle after (tests/calibration_test.cpp)
+#   60..69  launcher tests (libs/launch/test/: 60..63 launch_process, 68, 69 launch_realtime; 64, 65 see above)
 #   70..79  DDS bridge (tests/dds_bridge_test.cpp: 70, 71, 72; DDS domains 170..179)
 #   80..89  hardware-in-the-loop tests (tests/hil_test.cpp: 80, 81 circle HIL vs sim, 82 drive fault, 83 watchdog, 84 argument errors)
 #   90..94  lcdr-spy (tests/spy_test.cpp: 90, 91, 92), systemd units (tests/systemd_units_test.cpp: 93)
 #   95      lcdr-bench-latency smoke test (tools/bench/CMakeLists.txt)
 #   96..98  lcdr-viewer (tests/viewer_test.cpp: 96 circle in chromium, 97 log playback, 98 operator control)
 #   99      faults_test.cpp (the estimator stopped for 50 ms)
+# lcdr-run without --dds-domain gives its deployment's bridge DDS domain 100 + slot mod 60
+# (experiment::ddsDomainFor): two lcdr-run tests whose slots are equal mod 60 share a domain.
+# The robustness suite (tests/robustness_test.cpp) runs in process on memq://: no slot.
 
 add_subdirectory(support)
 
@@ -47,6 +52,16 @@ lcdr_add_test(record_replay
   TIMEOUT 120)
 add_dependencies(lcdr-test-record_replay lcdr-launch lcdr-sim)
 target_compile_definitions(lcdr-test-record_replay PRIVATE LCDR_LCM_LOGPLAYER="${LCM_LOGPLAYER_EXECUTABLE}")
+
+# Self-calibration end to end: a robot that differs from its config, the calibration mission,
+# lcdr-calibrate, the elastic circle before and after (slots 59, 64, 65).
+lcdr_add_test(calibration_e2e
+  SOURCES calibration_test.cpp
+  DEPS lcdr::test_support lcdr::calibration lcdr::config
+  LABELS e2e
+  TIMEOUT 2400)
+add_dependencies(lcdr-test-calibration_e2e lcdr-run lcdr-calibrate lcdr-report lcdr-launch lcdr-sim lcdr-estimator
+                 lcdr-controller lcdr-planner lcdr-dds-bridge)
 
 # lcdr-run records, lcdr-replay replays through the libraries, lcdr-report reports (slot 52).
 lcdr_add_test(operations
@@ -218,3 +233,19 @@ set_tests_properties(
   PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(lcdr-test-faults lcdr-run lcdr-fuzz lcdr-launch lcdr-record lcdr-sim lcdr-estimator lcdr-controller
   lcdr-planner lcdr-dds-bridge lcdr-viewer)
+
+# The in-process composition against the multi-process lockstep run (slot 58).
+lcdr_add_test(composition_run
+  SOURCES composition_run_test.cpp
+  DEPS lcdr::test_support lcdr::composition lcdr::planning lcdr::lcmtypes PkgConfig::LCM
+  LABELS e2e
+  TIMEOUT 400)
+add_dependencies(lcdr-test-composition_run lcdr-run lcdr-report lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner lcdr-dds-bridge)
+
+# The robustness suite through lcdr-sweep --suite (in process: no LCM port).
+lcdr_add_test(robustness
+  SOURCES robustness_test.cpp
+  DEPS lcdr::test_support
+  LABELS e2e
+  TIMEOUT 600)
+add_dependencies(lcdr-test-robustness lcdr-sweep)

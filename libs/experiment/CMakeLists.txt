@@ -2,6 +2,7 @@
 # analyse the recording, write the report).
 lcdr_add_library(experiment
   SOURCES
+    src/inprocess.cpp
     src/runner.cpp
     src/sim_clock.cpp
   DEPS
@@ -10,6 +11,7 @@ lcdr_add_library(experiment
     lcdr::runlog
     lcdr::report
   PRIVATE_DEPS
+    lcdr::composition
     lcdr::config
     lcdr::contract
     lcdr::launch

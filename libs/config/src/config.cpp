@@ -196,12 +196,21 @@ void forEachMap(const YAML::Node& list, const std::string& key,
   }
 }
 
+// Encoder zero offsets above this are not an encoder zero but a wrong config [m].
+constexpr double kMaxEncoderZeroOffsetM = 0.1;
+
 RobotConfig parseRobot(MapReader& r) {
   RobotConfig robot;
   robot.name = r.string("name");
   robot.mass_kg = r.positive("mass_kg");
   robot.inertia_kgm2 = r.positiveVector3("inertia_kgm2");
   robot.p_MG = r.vector3("com_offset_m");
+  // The platform is ~0.2 m across (attachment points within ~0.1 m of M): a centre of mass
+  // further than this from M is a wrong config, not a tool on the platform.
+  constexpr double kMaxComOffsetM = 0.05;
+  if (!(robot.p_MG.norm() <= kMaxComOffsetM)) {
+    fail(r.key("com_offset_m"), "must have a length <= " + fmt(kMaxComOffsetM) + " m, got " + fmt(robot.p_MG.norm()));
+  }
   robot.gravity_mps2 = r.vector3("gravity_mps2");
 
   forEachMap(r.child("winches"), r.key("winches"), [&](MapReader& w) {
@@ -211,6 +220,13 @@ RobotConfig parseRobot(MapReader& r) {
     winch.drum_inertia_kgm2 = w.positive("drum_inertia_kgm2");
     winch.drum_damping_nms = w.nonNegative("drum_damping_nms");
     winch.encoder_counts_per_rev = w.integer("encoder_counts_per_rev", 1);
+    if (w.has("length_offset_m")) {
+      winch.length_offset_m = w.number(
+          "length_offset_m", [](double v) { return std::abs(v) <= kMaxEncoderZeroOffsetM; },
+          "within +-" + fmt(kMaxEncoderZeroOffsetM) + " m");
+    } else {
+      w.child("length_offset_m");
+    }
     robot.winches.push_back(winch);
   });
   const int num_winches = static_cast<int>(robot.winches.size());
@@ -365,7 +381,7 @@ ActuatorConfig parseActuator(MapReader& r, const RatesConfig& rates) {
   return a;
 }
 
-SimConfig parseSim(MapReader& r) {
+SimConfig parseSim(MapReader& r, const RobotConfig& robot) {
   SimConfig sim;
   const std::string model = r.string("cable_model");
   if (model == "ideal") {
@@ -381,6 +397,18 @@ SimConfig parseSim(MapReader& r) {
   sim.tension_noise_n = r.nonNegative("tension_noise_n");
   sim.seed = r.integer("seed", 0);
   sim.lockstep_timeout_ms = r.positive("lockstep_timeout_ms");
+  constexpr double kMaxExtraDelayMs = 100.0;   // far beyond any drive's latency; keeps the delay line small
+  sim.extra_delay_ms = r.number(
+      "extra_delay_ms", [](double v) { return v >= 0.0 && v <= kMaxExtraDelayMs; }, "in [0, 100]");
+  const std::size_t n = robot.winches.size();
+  if (r.has("encoder_zero_offset_m")) {
+    sim.encoder_zero_offset_m = r.numberList(
+        "encoder_zero_offset_m", n, [](double v) { return std::abs(v) <= kMaxEncoderZeroOffsetM; },
+        "within +-" + fmt(kMaxEncoderZeroOffsetM) + " m (one per robot.winches entry)");
+  } else {
+    r.child("encoder_zero_offset_m");
+    sim.encoder_zero_offset_m.assign(n, 0.0);
+  }
   return sim;
 }
 
@@ -564,7 +592,7 @@ LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) 
     config.control = section(top, "control", parseControl);
     config.rates = section(top, "rates", parseRates);
     config.actuator = section(top, "actuator", [&](MapReader& r) { return parseActuator(r, config.rates); });
-    config.sim = section(top, "sim", parseSim);
+    config.sim = section(top, "sim", [&](MapReader& r) { return parseSim(r, config.robot); });
     config.estimator = section(top, "estimator", parseEstimator);
     config.planner = section(top, "planner", parsePlanner);
     if (top.has("drives")) {   // optional: only the drive gateway and the emulated drives need it

@@ -79,6 +79,19 @@ TEST(Config, NegativeMass) {
   expectError("mass_kg: 2.0", "mass_kg: -2", {"robot.mass_kg must be > 0, got -2"});
 }
 
+TEST(Config, ComOffsetWithinThePlatform) {
+  expectError(R"(com_offset_m: \[0.0, 0.0, 0.0\])", "com_offset_m: [0.06, 0.0, 0.0]",
+              {"robot.com_offset_m must have a length <= 0.05 m, got 0.06"});
+  const std::string text = std::regex_replace(defaultText(), std::regex(R"(com_offset_m: \[0.0, 0.0, 0.0\])"),
+                                              "com_offset_m: [0.01, 0.0, -0.005]");
+  EXPECT_DOUBLE_EQ(parseConfig(text, "test.yaml").robot.p_MG.z(), -0.005);
+}
+
+TEST(Config, ExtraDelayInRange) {
+  expectError("extra_delay_ms: 0.0", "extra_delay_ms: -1", {"sim.extra_delay_ms must be in [0, 100], got -1"});
+  expectError("extra_delay_ms: 0.0", "extra_delay_ms: 101", {"sim.extra_delay_ms must be in [0, 100], got 101"});
+}
+
 TEST(Config, NonNumericValue) {
   expectError("mass_kg: 2.0", "mass_kg: heavy", {"robot.mass_kg must be a number, got 'heavy'"});
 }
@@ -202,6 +215,32 @@ TEST(Config, ActuatorSectionAndItsOldKeys) {
               {"drives.command_timeout_ms is no longer read", "actuator.watchdog_ms"});
   expectError("tpdo_timeout_cycles: 5", "tpdo_timeout_cycles: 5\n  hold_grace_ms: 30.0",
               {"drives.hold_grace_ms is no longer read", "actuator.hold_grace_ms"});
+}
+
+TEST(Config, EncoderZeroOffsetIsOptionalAndValidated) {
+  const LcdrConfig plain = loadConfig(LCDR_DEFAULT_CONFIG);
+  EXPECT_EQ(plain.sim.encoder_zero_offset_m, std::vector<double>(6, 0.0));
+  const std::string text = std::regex_replace(
+      defaultText(), std::regex("\nsim:\n"), "\nsim:\n  encoder_zero_offset_m: [0.001, -0.0005, 0, 0, 0.0002, -0.001]\n",
+      std::regex_constants::format_first_only);
+  const LcdrConfig c = parseConfig(text, "test.yaml");
+  EXPECT_EQ(c.sim.encoder_zero_offset_m, (std::vector<double>{0.001, -0.0005, 0, 0, 0.0002, -0.001}));
+  expectError("\nsim:\n", "\nsim:\n  encoder_zero_offset_m: [0.001, 0, 0]\n",
+              {"sim.encoder_zero_offset_m must be a list of 6 numbers"});
+  expectError("\nsim:\n", "\nsim:\n  encoder_zero_offset_m: [0, 0, 0.5, 0, 0, 0]\n",
+              {"sim.encoder_zero_offset_m[2] must be within +-0.1 m", "got 0.5"});
+}
+
+TEST(Config, WinchLengthOffsetIsOptionalAndValidated) {
+  EXPECT_EQ(loadConfig(LCDR_DEFAULT_CONFIG).robot.winches[2].length_offset_m, 0.0);
+  const std::string text = std::regex_replace(
+      defaultText(), std::regex("encoder_counts_per_rev: 16384\\}"), "encoder_counts_per_rev: 16384, length_offset_m: -0.0012}",
+      std::regex_constants::format_first_only);
+  const LcdrConfig c = parseConfig(text, "test.yaml");
+  EXPECT_EQ(c.robot.winches[0].length_offset_m, -0.0012);
+  EXPECT_EQ(c.robot.winches[1].length_offset_m, 0.0);
+  expectError("encoder_counts_per_rev: 16384\\}", "encoder_counts_per_rev: 16384, length_offset_m: 0.2}",
+              {"robot.winches[0].length_offset_m must be within +-0.1 m", "got 0.2"});
 }
 
 }  // namespace

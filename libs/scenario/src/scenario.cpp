@@ -178,4 +178,28 @@ Scenario loadScenario(const std::string& path) {
   }
 }
 
+mission_request_t missionMessage(const Mission& m, std::int64_t request_id) {
+  mission_request_t r{};
+  r.request_id = request_id;
+  r.max_speed_mps = m.max_speed_mps;
+  switch (m.kind) {
+    case Mission::Kind::kCircle:
+      r.kind = mission_request_t::KIND_CIRCLE;
+      for (int i = 0; i < 3; ++i) r.center_m[i] = m.center_m[i];
+      r.radius_m = m.radius_m;
+      r.duration_s = m.duration_s;
+      break;
+    case Mission::Kind::kMoveTo:
+      r.kind = mission_request_t::KIND_MOVE_TO;
+      for (int i = 0; i < 3; ++i) r.target_m[i] = m.target_m[i];
+      break;
+    case Mission::Kind::kWaypoints:
+      r.kind = mission_request_t::KIND_WAYPOINTS;
+      r.num_waypoints = static_cast<std::int16_t>(m.waypoints_m.size());
+      for (const auto& w : m.waypoints_m) r.waypoints_m.push_back({w.x(), w.y(), w.z()});
+      break;
+  }
+  return r;
+}
+
 }  // namespace lcdr::scenario

@@ -215,6 +215,12 @@ void SimulatorNode::stepOnce() {
   if (stats_.steps % 100 == 0) updateCounters();
 }
 
+void SimulatorNode::advance() {
+  if (!have_fresh_command_) ++stats_.missed_deadlines;
+  stepOnce();
+  node_.heartbeatIfDue(config_.rates.heartbeat_rate_hz);
+}
+
 SimStats SimulatorNode::run() {
   // The loop's parts (lcmio::NodeLoop), with the simulator's own pacing: lockstep waits for
   // the answer to each sample, real time for the next period boundary.

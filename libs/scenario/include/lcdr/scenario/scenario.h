@@ -33,6 +33,7 @@
 #include <Eigen/Core>
 
 #include "lcdr/config/config.h"
+#include "lcdr/mission_request_t.hpp"
 
 namespace lcdr::scenario {
 
@@ -84,5 +85,9 @@ Scenario loadScenario(const std::string& path);
 /// Time after the circle's start at which its angle beta(t) = 2 pi s(t / T) reaches
 /// beta (Eq. 23), by bisection on the monotonic quintic.
 double circleTimeAtBeta(double beta_rad, double duration_s);
+
+/// The mission as the MISSION_REQUEST a runner sends (lcdr-run, the in-process composition):
+/// every field of the mission, `request_id`; utime and seq are the sender's to set.
+mission_request_t missionMessage(const Mission& m, std::int64_t request_id);
 
 }  // namespace lcdr::scenario
