@@ -76,4 +76,8 @@ processes:
     # collide; the launcher's output names the address.
     command: [lcdr-viewer, --config, "${LCDR_CONFIG}", --port, "${VIEWER_PORT}"]
     required: false
+    # A bystander at normal priority, off the loop's CPU, whatever the launcher runs under: it
+    # reads every loop message, and inheriting a launcher's chrt -f 10 it took 40 % of CPU 0 at
+    # FIFO and starved the planner (missions unanswered for 17 s).
+    realtime: {policy: other, cpus: [0]}
     restart: on-failure

@@ -153,7 +153,15 @@ RunResult runScenario(const RunOptions& options) {
   };
   node.subscribe<planner_status_t>(channels::PLANNER_STATUS, [&](const planner_status_t& p) {
     if (p.request_id != 1) return;
-    if (p.status == planner_status_t::STATUS_ACCEPTED || p.status == planner_status_t::STATUS_REJECTED) answer = p;
+    if (p.status == planner_status_t::STATUS_ACCEPTED || p.status == planner_status_t::STATUS_REJECTED) {
+      answer = p;
+    } else if (!answer && (p.status == planner_status_t::STATUS_ACTIVE || p.status == planner_status_t::STATUS_COMPLETED)) {
+      // The ACCEPTED datagram was lost (this process hears every loop message; on a loaded
+      // host its socket overflows): the mission's later statuses say it was accepted. Asking
+      // again would be refused as busy.
+      answer = p;
+      answer->status = planner_status_t::STATUS_ACCEPTED;
+    }
   });
   node.subscribe<trajectory_t>(channels::TRAJECTORY, [&](const trajectory_t& t) {
     if (!traj || traj->trajectory_id != t.trajectory_id) traj = t;

@@ -477,7 +477,7 @@ Deployment resolveDeployment(const Manifest& manifest, const LaunchSettings& set
     spec.realtime = p.realtime;
     if (!spec.realtime.policy_text.empty())
       resolveRealtimePolicy(spec.realtime, expandVariables(p.realtime.policy_text, vars, key + ".realtime.policy"), key);
-    for (auto& e : realtimeEnvironment(p.realtime)) spec.env.push_back(std::move(e));
+    for (auto& e : realtimeEnvironment(spec.realtime)) spec.env.push_back(std::move(e));   // as resolved
     d.processes.push_back(std::move(spec));
   }
   return d;

@@ -2,6 +2,7 @@
 // expansion, override order (defaults < environment < --set < LCDR_CONFIG/LCDR_BIN;
 // manifest lcm_url < $LCM_DEFAULT_URL < --lcm-url), program resolution and the dry-run
 // description. No processes are started here.
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -296,6 +297,12 @@ TEST(Deployment, SimManifestWithItsDefaults) {
     EXPECT_EQ(p.env.at(0), "LCM_DEFAULT_URL=udpm://239.255.76.67:7667?ttl=0") << p.name;
     // The loop with its memory locked, at normal priority unless LOOP_POLICY=fifo.
     EXPECT_EQ(p.realtime.policy, SchedPolicy::kOther) << p.name;
+    // The request the process reads (and acts on: it raises itself to a fifo/rr policy) is the
+    // resolved one, never the manifest's before ${LOOP_POLICY} is known.
+    EXPECT_NE(std::find_if(p.env.begin(), p.env.end(),
+                           [](const std::string& e) { return e.rfind("LCDR_REALTIME=policy=other ", 0) == 0; }),
+              p.env.end())
+        << p.name;
     EXPECT_EQ(p.realtime.lock_memory, p.name != "planner") << p.name;
     if (p.name == "estimator" || p.name == "controller") {
       EXPECT_EQ(p.argv, (std::vector<std::string>{p.argv[0], "--config", "/etc/lcdr.yaml", "--cable-model", "ideal"}));
