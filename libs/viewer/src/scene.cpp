@@ -79,7 +79,8 @@ SceneState::SceneState(const config::LcdrConfig& config, SceneOptions options)
       t_max_n_(config.limits.t_max_n),
       box_min_(config.limits.workspace_min_m),
       box_max_(config.limits.workspace_max_m),
-      num_winches_(config.robot.winches.size()) {
+      num_winches_(config.robot.winches.size()),
+      bounds_(contract::boundsFor(config)) {
   if (!(options_.history_rate_hz > 0.0) || !(options_.history_window_s > 0.0) || !(options_.path_sample_s > 0.0) ||
       options_.max_events == 0 || options_.max_path_points < 2 || options_.latency_window == 0) {
     throw std::invalid_argument("viewer scene options: rates, windows and sizes must be > 0");
@@ -146,13 +147,11 @@ void SceneState::addEvent(const std::string& kind, const std::string& text) {
 }
 
 std::string SceneState::onSimTruth(const sim_truth_t& msg, std::int64_t rx_us) {
-  if (msg.utime < 0) return "utime < 0";
+  if (std::string why = contract::validateSimTruth(msg); !why.empty()) return why;
   if (msg.num_cables != static_cast<int>(cables_.size()) || msg.tension_n.size() != cables_.size()) {
     return "num_cables " + std::to_string(msg.num_cables) + ", the robot has " + std::to_string(cables_.size());
   }
-  if (!finite(msg.position_m, 3) || !finite(msg.orientation_wxyz, 4) || !finite(msg.tension_n)) {
-    return "non-finite position, orientation or tension";
-  }
+  // What the view needs beyond the contract: a rotation to draw.
   const double qn = std::sqrt(msg.orientation_wxyz[0] * msg.orientation_wxyz[0] + msg.orientation_wxyz[1] * msg.orientation_wxyz[1] +
                               msg.orientation_wxyz[2] * msg.orientation_wxyz[2] + msg.orientation_wxyz[3] * msg.orientation_wxyz[3]);
   if (std::abs(qn - 1.0) > 1e-3) return "orientation is not a unit quaternion (|q| = " + std::to_string(qn) + ")";
@@ -166,14 +165,7 @@ std::string SceneState::onSimTruth(const sim_truth_t& msg, std::int64_t rx_us) {
 }
 
 std::string SceneState::onPoseEstimate(const pose_estimate_t& msg, std::int64_t rx_us) {
-  if (msg.sensor_utime < 0) return "sensor_utime < 0";
-  if (!finite(msg.position_m, 3) || !finite(msg.velocity_mps, 3)) return "non-finite position or velocity";
-  if (msg.health < pose_estimate_t::HEALTH_OK || msg.health > pose_estimate_t::HEALTH_LOST) {
-    return "unknown health " + std::to_string(msg.health);
-  }
-  if (msg.num_winches != static_cast<int>(num_winches_) || msg.residual_m.size() != num_winches_) {
-    return "num_winches " + std::to_string(msg.num_winches) + ", the robot has " + std::to_string(num_winches_);
-  }
+  if (std::string why = contract::validatePoseEstimate(msg, bounds_); !why.empty()) return why;
   const int previous_health = pose_ ? pose_->health : pose_estimate_t::HEALTH_OK;
   advanceSceneTime(msg.sensor_utime);
   pose_ = msg;
@@ -234,16 +226,7 @@ std::string SceneState::onTrajectory(const trajectory_t& msg, std::int64_t /*rx_
 }
 
 std::string SceneState::onControllerStatus(const controller_status_t& msg, std::int64_t rx_us) {
-  if (msg.sensor_utime < 0) return "sensor_utime < 0";
-  if (msg.mode < controller_status_t::MODE_DISABLED || msg.mode > controller_status_t::MODE_TRACK) {
-    return "unknown mode " + std::to_string(msg.mode);
-  }
-  if (msg.solve_status < controller_status_t::SOLVE_OK || msg.solve_status > controller_status_t::SOLVE_INFEASIBLE) {
-    return "unknown solve_status " + std::to_string(msg.solve_status);
-  }
-  if (!finite(msg.desired_position_m, 3) || !finite(msg.estimated_position_m, 3) || !finite(msg.tracking_error_m, 3)) {
-    return "non-finite position or error";
-  }
+  if (std::string why = contract::validateControllerStatus(msg, bounds_); !why.empty()) return why;
   const std::optional<controller_status_t> previous = status_;
   advanceSceneTime(msg.sensor_utime);
   status_ = msg;
@@ -259,13 +242,11 @@ std::string SceneState::onControllerStatus(const controller_status_t& msg, std::
 }
 
 std::string SceneState::onCableState(const cable_state_t& msg, std::int64_t rx_us) {
-  if (msg.utime < 0) return "utime < 0";
+  // A sample with some bad readings is still taken (its fault bits are the news, and only its
+  // time and faults are used); a structurally bad one is not.
+  const contract::CableStateCheck check = contract::checkCableState(msg, bounds_);
+  if (!check.ok()) return check.error;
   const std::size_t n = num_winches_;
-  if (msg.num_winches != static_cast<int>(n) || msg.length_m.size() != n || msg.speed_mps.size() != n ||
-      msg.tension_n.size() != n || msg.fault.size() != n || msg.drive_state.size() != n) {
-    return "num_winches " + std::to_string(msg.num_winches) + ", the robot has " + std::to_string(n);
-  }
-  if (!finite(msg.length_m) || !finite(msg.speed_mps) || !finite(msg.tension_n)) return "non-finite length, speed or tension";
   for (std::size_t i = 0; i < n; ++i) {
     const std::int32_t before = cable_state_ ? cable_state_->fault[i] : 0;
     const std::int32_t added = msg.fault[i] & ~before;

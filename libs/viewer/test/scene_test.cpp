@@ -10,6 +10,7 @@
 #include "lcdr/config/config.h"
 #include "lcdr/control_mode_t.hpp"
 #include "lcdr/mission_request_t.hpp"
+#include "lcdr/model/robot_model.h"
 #include "lcdr/planning/messages.h"
 #include "lcdr/testing/messages.h"
 #include "lcdr/trajectory/circle.h"
@@ -58,6 +59,8 @@ controller_status_t status(std::int64_t sensor_utime, std::int8_t mode, const st
   m.sensor_utime = sensor_utime;
   m.mode = mode;
   m.mode_reason = reason;
+  m.desired_position_m[2] = m.estimated_position_m[2] = -0.4;   // inside the workspace box
+  m.estimated_position_m[0] = -ex;
   m.tracking_error_m[0] = ex;
   return m;
 }
@@ -157,13 +160,8 @@ TEST(Scene, ThePathIsThePlannersCircleSampled) {
 
 TEST(Scene, LatencyIsCableStateToCableCmdOnTheReceiveClock) {
   SceneState s(cfg());
-  cable_state_t st{};
-  st.num_winches = 6;
-  st.length_m.assign(6, 1.0);
-  st.speed_mps.assign(6, 0.0);
-  st.tension_n.assign(6, 10.0);
-  st.fault.assign(6, 0);
-  st.drive_state.assign(6, 0);
+  const model::RobotModel model(cfg().robot);
+  cable_state_t st = testing::cableStateAt(model, 0, Eigen::Vector3d(0.0, 0.0, -0.4));
   cable_cmd_t cmd{};
   cmd.num_cables = 9;
   cmd.cable_tension_n.assign(9, 20.0);

@@ -1,8 +1,9 @@
 // lcdr-viewer's scene state: what the browser page shows, built from the LCM messages the viewer
 // hears (live or from a log), without any network or browser, so that it is unit-tested alone.
 //
-// Inputs (every one validated; a bad message is rejected with the reason, counted by the caller
-// and reported in HEARTBEAT, and changes nothing):
+// Inputs (every one validated by lcdr::contract, the rules every reader uses, plus what the view
+// itself needs; a bad message is rejected with the reason, counted by the caller and reported
+// in HEARTBEAT, and changes nothing):
 //   geometry        from the config: anchors p_OA, attachments p_MB, t_min / t_max, workspace box;
 //   SIM_TRUTH       true pose p_Om, R_Om (quaternion) and the 9 true tensions (0 = slack);
 //   POSE_ESTIMATE   estimated p_Om; it drives the trail and the plot history;
@@ -37,6 +38,7 @@
 #include "lcdr/cable_cmd_t.hpp"
 #include "lcdr/cable_state_t.hpp"
 #include "lcdr/config/config.h"
+#include "lcdr/contract/messages.h"
 #include "lcdr/controller_status_t.hpp"
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/pose_estimate_t.hpp"
@@ -141,6 +143,7 @@ class SceneState {
   double t_min_n_, t_max_n_;
   Eigen::Vector3d box_min_, box_max_;
   std::size_t num_winches_;
+  contract::Bounds bounds_;
   std::string geometry_json_;
 
   std::int64_t epoch_ = 0;
