@@ -17,6 +17,7 @@ lcdr_add_library(calibration
     Eigen3::Eigen
   PRIVATE_DEPS
     lcdr::lcmtypes
+    lcdr::report
     lcdr::runlog
     Ceres::ceres)
 target_compile_definitions(lcdr_calibration PRIVATE LCDR_GNUPLOT="${GNUPLOT_EXECUTABLE}")

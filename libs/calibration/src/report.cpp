@@ -1,8 +1,4 @@
 // lcdr-calibrate's report: calibration.md and a gnuplot PNG of the length residuals.
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cerrno>
 #include <cmath>
@@ -15,8 +11,7 @@
 #include <vector>
 
 #include "lcdr/calibration/calibration.h"
-
-extern char** environ;
+#include "lcdr/report/report.h"
 
 namespace lcdr::calibration {
 namespace {
@@ -32,27 +27,6 @@ std::string show(const Parameter& p, double v) {
   return p.unit == "m" ? fmt("%.4f", v * 1e3) + " mm" : fmt("%.1f", v) + " N";
 }
 
-void runGnuplot(const std::string& script, const std::string& log_path) {
-  std::vector<std::string> args = {LCDR_GNUPLOT, script};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  pid_t pid = -1;
-  const int rc = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) throw std::runtime_error(std::string("cannot start gnuplot: ") + std::strerror(rc));
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    throw std::runtime_error("gnuplot failed on " + script + ", see " + log_path);
-  }
-}
 
 }  // namespace
 
@@ -134,7 +108,7 @@ std::string writeReport(const CalibrationResult& r, const Recording& rec, const 
     for (int w = 0; w < n_w; ++w) gp << (w ? ", " : "") << "'residuals.dat' u 1:" << 2 + n_w + w << " w l t 'winch " << w + 1 << "'";
     gp << "\nunset multiplot\n";
   }
-  runGnuplot(dir + "/residuals.gp", dir + "/gnuplot.log");
+  report::runGnuplot(LCDR_GNUPLOT, dir + "/residuals.gp", dir + "/gnuplot.log");
   return md.str();
 }
 

@@ -53,9 +53,8 @@ std::string literal(const std::string& text) {
   return out;
 }
 
-// Runs `gnuplot script` (absolute paths), output into `log_path`; throws with the log on
-// failure. The script changes into the report directory itself (its first line), so this
-// process's working directory is never touched.
+}  // namespace
+
 void runGnuplot(const std::string& gnuplot, const std::string& script, const std::string& log_path) {
   std::vector<std::string> args = {gnuplot, script};
   std::vector<char*> argv;
@@ -81,7 +80,6 @@ void runGnuplot(const std::string& gnuplot, const std::string& script, const std
   }
 }
 
-}  // namespace
 
 std::string markdownText(const std::string& text) {
   std::string out;

@@ -51,6 +51,12 @@ ReportResult writeReport(const runlog::Analysis& analysis, const ReportOptions& 
 /// neither end a table row nor inject a link, an image or HTML.
 std::string markdownText(const std::string& text);
 
+/// Runs `gnuplot script` (absolute paths), its output into `log_path`; throws ReportError with
+/// the log on failure. The script changes into its directory itself (its first line), so this
+/// process's working directory is never touched. For every report that draws (lcdr-report,
+/// lcdr-calibrate).
+void runGnuplot(const std::string& gnuplot, const std::string& script, const std::string& log_path);
+
 /// A string for a gnuplot title inside '...': only [A-Za-z0-9 _.,:+-=/()] are kept (the rest
 /// becomes '?'), at most 80 characters, then made literal for the enhanced mode. A quote, a
 /// newline or a backquote (gnuplot's command substitution) therefore never reaches the script.
