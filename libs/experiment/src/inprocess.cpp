@@ -8,6 +8,7 @@
 #include "lcdr/experiment/runner.h"
 #include "lcdr/report/report.h"
 #include "lcdr/runlog/analysis.h"
+#include "verdict.h"
 
 namespace lcdr::experiment {
 
@@ -43,22 +44,7 @@ RunResult runInProcess(const RunOptions& options) {
   analysis_options.path_bound_m = options.path_bound_m;
   analysis_options.latency_floor_us = options.latency_floor_us;
   const runlog::Analysis analysis = runlog::analyzeLog(o.log_path, analysis_options);
-  report::ReportOptions report_options;
-  report_options.out_dir = options.out_dir;
-  report_options.t_min_n = o.config.limits.t_min_n;
-  report_options.t_max_n = o.config.limits.t_max_n;
-  const report::ReportResult written = report::writeReport(analysis, report_options);
-  result.metrics = analysis.metrics;
-  result.report_md = written.report_md;
-  result.mission_completed = analysis.metrics.mission_completed;
-  result.failures = analysis.metrics.failures;
-  if (!result.mission_completed) {
-    result.exit_code = 1;
-    result.message = report::verdictLine(analysis.metrics) + "; report: " + written.report_md;
-    return result;
-  }
-  result.message = "report written to " + written.report_md + " (metrics: " + written.metrics_json + ")";
-  return result;
+  return detail::reportAndJudge(analysis, o.config, options, result);
 }
 
 }  // namespace lcdr::experiment

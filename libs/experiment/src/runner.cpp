@@ -34,6 +34,7 @@
 #include "lcdr/sim_disturbance_t.hpp"
 #include "lcdr/sim_truth_t.hpp"
 #include "lcdr/trajectory_t.hpp"
+#include "verdict.h"
 
 extern char** environ;
 
@@ -360,7 +361,16 @@ RunResult runScenario(const RunOptions& options) {
   if (clock.rejected() > 0)
     analysis.notes.push_back("lcdr-run rejected " + std::to_string(clock.rejected()) +
                              " SIM_TRUTH as its sim clock (implausible, going back, or a far jump)");
-  const config::LcdrConfig config = config::loadConfig(config_path);
+  if (analysis.metrics.lost_messages > 0)
+    log("lcdr-run: warning: the recorder lost %lld messages (see the report's channel table)\n",
+        static_cast<long long>(analysis.metrics.lost_messages));
+  return detail::reportAndJudge(analysis, config::loadConfig(config_path), options, result);
+}
+
+namespace detail {
+
+RunResult& reportAndJudge(const runlog::Analysis& analysis, const config::LcdrConfig& config, const RunOptions& options,
+                          RunResult& result) {
   report::ReportOptions report_options;
   report_options.out_dir = options.out_dir;
   report_options.t_min_n = config.limits.t_min_n;
@@ -370,9 +380,6 @@ RunResult runScenario(const RunOptions& options) {
   result.report_md = written.report_md;
   result.mission_completed = analysis.metrics.mission_completed;
   result.failures = analysis.metrics.failures;
-  if (analysis.metrics.lost_messages > 0)
-    log("lcdr-run: warning: the recorder lost %lld messages (see the report's channel table)\n",
-        static_cast<long long>(analysis.metrics.lost_messages));
   if (!result.mission_completed) {
     result.exit_code = 1;
     result.message = report::verdictLine(analysis.metrics) + "; report: " + written.report_md;
@@ -381,6 +388,8 @@ RunResult runScenario(const RunOptions& options) {
   result.message = "report written to " + written.report_md + " (metrics: " + written.metrics_json + ")";
   return result;
 }
+
+}  // namespace detail
 
 int ddsDomainFor(const std::string& lcm_url) {
   if (lcm_url.rfind("udpm://", 0) != 0) return 0;
