@@ -311,7 +311,7 @@ TEST(Viewer, LogPlaybackPauseAndSeek) {
     for (int k = 0; k <= 4000; k += 5) {   // 200 Hz for 4 s
       pose_estimate_t p{};
       p.sensor_utime = p.utime = 1000 * k;
-      p.position_m[0] = 1e-4 * k;
+      p.position_m[0] = 5e-5 * k;   // inside the workspace box (+0.1 m margin): the readers' contract
       p.position_m[2] = -0.4;
       p.excluded_winch = -1;
       p.num_winches = 6;
@@ -320,6 +320,8 @@ TEST(Viewer, LogPlaybackPauseAndSeek) {
       s.sensor_utime = p.sensor_utime;
       s.mode = k < 2000 ? controller_status_t::MODE_TRACK : controller_status_t::MODE_HOLD;
       s.mode_reason = k < 2000 ? "tracking" : "test HOLD";
+      s.desired_position_m[0] = s.estimated_position_m[0] = p.position_m[0];
+      s.desired_position_m[2] = s.estimated_position_m[2] = -0.4;
       for (auto [channel, size, bytes] : {std::tuple<const char*, int, std::vector<std::uint8_t>>{
                                               channels::POSE_ESTIMATE, p.getEncodedSize(), {}},
                                           std::tuple<const char*, int, std::vector<std::uint8_t>>{
@@ -358,7 +360,7 @@ TEST(Viewer, LogPlaybackPauseAndSeek) {
   sendAll(fd, wsFrame(0x81, R"({"cmd":"seek","t_s":3.0})"));
   f = frameWhere([](const json& j) { return j.contains("estimate") && j["estimate"]["sensor_utime"] == 3000000; });
   ASSERT_TRUE(f.is_object()) << "no frame at t = 3 s";
-  EXPECT_NEAR(f["estimate"]["p_OM"][0].get<double>(), 0.3, 1e-12);
+  EXPECT_NEAR(f["estimate"]["p_OM"][0].get<double>(), 0.15, 1e-12);
   EXPECT_EQ(f["controller"]["mode"], "HOLD");
   // Back to 1 s: the scene starts over (a full frame) with the state at 1 s and no HOLD yet.
   sendAll(fd, wsFrame(0x81, R"({"cmd":"seek","t_s":1.0})"));
