@@ -262,7 +262,8 @@ void MultiHost::scenario(bool with_loss) {
   if (!with_loss) {
     const std::string url = testing::privateLcmUrl(kSlot);
     ChildProcess& launch = start("single", realtime({binary("lcdr-launch"), kDeploy + "/sim.yaml", "--lcm-url", url,
-                                                     "--set", "SIM_MODE=realtime", "--set", "CABLE_MODEL=elastic",
+                                                     "--set", "SIM_MODE=realtime", "--set", "LOOP_POLICY=fifo",
+                                                     "--set", "CABLE_MODEL=elastic",
                                                      "--set", "DDS_DOMAIN=" + std::to_string(kDomainSingle)}));
     ASSERT_TRUE(waitForState(launch, "controller", "RUNNING", 20s)) << launch.log();
     ASSERT_TRUE(waitForState(launch, "estimator", "RUNNING", 20s)) << launch.log();
