@@ -94,16 +94,17 @@ rates:
 
 # The actuator layer (libs/actuator), one contract for the simulator and the drive gateway.
 # The command answering sample k applies from step k+1 (as a synchronous RPDO). No valid
-# CABLE_CMD for watchdog_ms: the last safe tensions are held; valid commands resume. After
-# hold_grace_ms more: the latched safe stop, tension-controlled (every cable >= t_min): the
-# static-balance tensions at the measured position plus a critically damped return, at
-# stop_bandwidth_radps, to where the stop began; never a brake lock of moving drums. Only a
-# HOLD answering the current sample on time resumes (deploy/README.md, "What lcdr-launch does
-# with the processes").
+# CABLE_CMD for watchdog_ms: the layer brakes the platform itself, tension-controlled (every
+# cable >= t_min): the static-balance tensions at the measured position plus a critically
+# damped return, at stop_bandwidth_radps, to where the braking began, its deceleration built
+# up at stop_jerk_mps3 at most; never a brake lock of moving drums. Valid commands resume.
+# After hold_grace_ms more the stop is latched: only a HOLD answering the current sample on
+# time resumes (deploy/README.md, "What lcdr-launch does with the processes").
 actuator:
-  watchdog_ms: 10.0
-  hold_grace_ms: 10.0
+  watchdog_ms: 5.0
+  hold_grace_ms: 15.0
   stop_bandwidth_radps: 25.0
+  stop_jerk_mps3: 1000.0              # 10 m/s^2 (limits.max_accel_mps2) within 10 ms
 
 sim:
   cable_model: ideal                  # ideal (the paper's ADAMS set-up) or elastic (the physical robot)

@@ -240,9 +240,9 @@ TEST(Faults, ControllerKilledMidCircleTheRobotStopsTautAndRunsOn) {
               "%d samples after\n",
               t_fault, after.max_move_m * 1e3, after.min_tension_n, after.final_speed_mps, after.samples);
   EXPECT_GT(after.samples, 3000);
-  // Coasting through the watchdog and grace (actuator.watchdog_ms + hold_grace_ms, 20 ms at up to
-  // 0.25 m/s) before the stop: 6.6 mm seen. The 5 mm wanted would need a shorter watchdog.
-  EXPECT_LE(after.max_move_m, 10e-3);
+  // The layer brakes from actuator.watchdog_ms (5 ms at 0.22 m/s: ~1 mm of coasting), its
+  // deceleration jerk-limited: 4.55 mm and 12.8 N seen (docs/architecture.md, "Safety chain").
+  EXPECT_LE(after.max_move_m, 5e-3);
   EXPECT_GE(after.min_tension_n, 10.0);
   EXPECT_LT(after.final_speed_mps, 1e-3);
   const std::string launch = testing::readFile(r.dir + "/launch.log");

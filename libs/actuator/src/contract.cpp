@@ -160,6 +160,8 @@ ActuatorContract::ActuatorContract(const config::LcdrConfig& config, const model
       watchdog_us_(static_cast<std::int64_t>(std::llround(config.actuator.watchdog_ms * 1000.0))),
       stop_after_us_(static_cast<std::int64_t>(std::llround((config.actuator.watchdog_ms + config.actuator.hold_grace_ms) * 1000.0))),
       omega_(config.actuator.stop_bandwidth_radps),
+      max_jerk_mps3_(config.actuator.stop_jerk_mps3),
+      period_s_(1.0 / config.rates.control_rate_hz),
       solver_(model.numCables(), config.limits.t_min_n, config.limits.t_max_n) {
   const int m = model.numCables(), n_w = model.numWinches();
   for (Setpoint* s : {&pending_, &applied_, &stop_}) {
@@ -225,7 +227,7 @@ ActuatorContract::Decision ActuatorContract::offer(const cable_cmd_t& cmd, std::
 }
 
 void ActuatorContract::latch(std::int64_t now_us) {
-  const bool following_before = following();
+  const bool following_before = following() || state_ == State::kHolding;
   const std::int64_t taken = have_pending_ ? pending_.sensor_utime : applied_.sensor_utime;
   if (following_before && newest_sample_utime_ >= 0 && taken < newest_sample_utime_) ++missed_steps_;
   if (have_pending_) {
@@ -242,17 +244,20 @@ void ActuatorContract::latch(std::int64_t now_us) {
   }
   const std::int64_t silent_us = now_us - last_valid_us_;
   if (state_ == State::kActive && silent_us > watchdog_us_) {
+    // No live controller: brake at once (stopSetpoint), from the last safe tensions without the
+    // feedforward of a motion nobody commands any more. Holding those tensions instead would
+    // let the platform coast at path speed through the grace (docs/architecture.md, "Safety
+    // chain"); a valid command still resumes.
     state_ = State::kHolding;
     ++holds_;
-    // The last safe tensions without the feedforward of a motion nobody commands any more.
-    applied_.winch_speed_ff_mps.setZero();
-    applied_.winch_accel_ff_mps2.setZero();
-  }
-  if (state_ == State::kHolding && silent_us > stop_after_us_) {
-    state_ = State::kStopping;
-    ++stops_;
     stop_started_ = false;
     stop_ = applied_;
+    stop_.winch_speed_ff_mps.setZero();
+    stop_.winch_accel_ff_mps2.setZero();
+  }
+  if (state_ == State::kHolding && silent_us > stop_after_us_) {
+    state_ = State::kStopping;   // the same braking, now latched
+    ++stops_;
   }
 }
 
@@ -268,6 +273,7 @@ const Setpoint& ActuatorContract::stopSetpoint(const Eigen::VectorXd& winch_leng
   const Eigen::Vector3d p = fk.status == model::FkStatus::kOk ? fk.p_OM : p_last_;
   if (!stop_started_) {
     p_stop_ = p;
+    a_last_.setZero();
     stop_started_ = true;
     solver_.resetWarmStart();
   }
@@ -281,6 +287,12 @@ const Setpoint& ActuatorContract::stopSetpoint(const Eigen::VectorXd& winch_leng
   Eigen::Vector3d a = -2.0 * omega_ * v - omega_ * omega_ * (p - p_stop_);
   const double a_norm = a.norm();
   if (a_norm > limits_.max_accel_mps2) a *= limits_.max_accel_mps2 / a_norm;
+  // Jerk-limited: a step of the winch torques rings the elastic cables against the drums'
+  // inertia, and the undershoot of a full-deceleration step took a cable to half of t_min.
+  const Eigen::Vector3d da = a - a_last_;
+  const double da_max = max_jerk_mps3_ * period_s_;
+  if (da.norm() > da_max) a = a_last_ + da * (da_max / da.norm());
+  a_last_ = a;
   model_.wrenchMatrix(p, W_);
   tension::Result r = solver_.solve(W_, model_.requiredWrench(a), t_);
   if (!r.ok()) r = solver_.solve(W_, model_.requiredWrench(Eigen::Vector3d::Zero()), t_);   // static balance
@@ -298,8 +310,8 @@ std::int8_t ActuatorContract::actuatorMode() const {
   switch (state_) {
     case State::kStartup: return cable_state_t::ACT_HOLD;
     case State::kActive:
-    case State::kHolding:
       return applied_.mode == cable_cmd_t::MODE_TRACK ? cable_state_t::ACT_TRACK : cable_state_t::ACT_HOLD;
+    case State::kHolding: return cable_state_t::ACT_HOLD;
     case State::kDisabled: return cable_state_t::ACT_DISABLED;
     case State::kStopping: return cable_state_t::ACT_BRAKED;
   }

@@ -213,11 +213,51 @@ TEST_F(ContractTest, SafeStopTensionsAreTautBalancedAndBrakeTheMotion) {
   Eigen::MatrixX3d J;
   model_.winchLengthJacobian(p, J);
   speed = J * v;
+  for (int k = 0; k < 20; ++k) contract_.stopSetpoint(ik.winch_lengths_m, speed);   // jerk-limited build-up
   const Setpoint& braking = contract_.stopSetpoint(ik.winch_lengths_m, speed);
   const Eigen::Vector3d f = (model_.wrenchMatrix(p) * braking.cable_tension_n).head<3>() - w_static.head<3>();
   EXPECT_LT(f.x(), -0.1 * config_.robot.mass_kg * 2.0 * config_.actuator.stop_bandwidth_radps * v.x());
   EXPECT_GE(braking.cable_tension_n.minCoeff(), config_.limits.t_min_n - 1e-9);
   EXPECT_TRUE(braking.winch_speed_ff_mps.isZero());
+}
+
+// Braking starts with the watchdog, before the stop is latched, and its deceleration builds up
+// at actuator.stop_jerk_mps3 at most (a torque step rings elastic cables towards slack).
+TEST_F(ContractTest, BrakingStartsAtTheWatchdogAndItsDecelerationIsJerkLimited) {
+  const Eigen::Vector3d p(-0.05, 0.02, -0.42);
+  const model::InverseKinematics ik = model_.inverseKinematics(p);
+  contract_.offer(command(cable_cmd_t::MODE_TRACK, now_), now_);
+  boundary();
+  while (contract_.state() != State::kHolding) boundary();
+  EXPECT_TRUE(contract_.braking());
+  EXPECT_FALSE(contract_.stopping());
+  EXPECT_FALSE(contract_.following());
+  // Moving at +x: the decelerating force grows by at most m * jerk * dt per step, up to the
+  // critically damped law's (limited by limits.max_accel_mps2).
+  const Eigen::Vector3d v(0.2, 0.0, 0.0);
+  Eigen::MatrixX3d J;
+  model_.winchLengthJacobian(p, J);
+  const Eigen::VectorXd speed = J * v;
+  const model::Vector6d w_static = model_.requiredWrench(Eigen::Vector3d::Zero());
+  const double m = config_.robot.mass_kg;
+  const double step_n = m * config_.actuator.stop_jerk_mps3 / config_.rates.control_rate_hz;
+  const double full_n = m * std::min(2.0 * config_.actuator.stop_bandwidth_radps * v.x(), config_.limits.max_accel_mps2);
+  double previous = 0.0, last = 0.0;
+  for (int k = 0; k < 20; ++k) {
+    const Setpoint& s = contract_.stopSetpoint(ik.winch_lengths_m, speed);
+    const double f = -((model_.wrenchMatrix(p) * s.cable_tension_n).head<3>() - w_static.head<3>()).x();
+    EXPECT_LE(f - previous, step_n * (1.0 + 1e-6) + 1e-6) << k;
+    EXPECT_GE(s.cable_tension_n.minCoeff(), config_.limits.t_min_n - 1e-9);
+    previous = last = f;
+  }
+  EXPECT_GT(step_n, 0.0);
+  EXPECT_LT(step_n, 0.5 * full_n);   // the limit acts: more than two steps to full braking
+  EXPECT_NEAR(last, full_n, 0.05 * full_n);
+  // A valid command still resumes before the stop is latched.
+  EXPECT_EQ(contract_.offer(command(cable_cmd_t::MODE_TRACK, now_), now_ + 1), Decision::kAccepted);
+  boundary();
+  EXPECT_EQ(contract_.state(), State::kActive);
+  EXPECT_EQ(contract_.safeStops(), 0);
 }
 
 TEST_F(ContractTest, OperatorDisableBrakesFromAnyState) {

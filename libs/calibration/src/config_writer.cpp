@@ -105,7 +105,8 @@ std::string toYaml(const config::LcdrConfig& c, const std::string& header_commen
   y << "actuator:\n"
     << "  watchdog_ms: " << num(a.watchdog_ms) << "\n"
     << "  hold_grace_ms: " << num(a.hold_grace_ms) << "\n"
-    << "  stop_bandwidth_radps: " << num(a.stop_bandwidth_radps) << "\n\n";
+    << "  stop_bandwidth_radps: " << num(a.stop_bandwidth_radps) << "\n"
+    << "  stop_jerk_mps3: " << num(a.stop_jerk_mps3) << "\n\n";
 
   const auto& s = c.sim;
   y << "sim:\n"

@@ -273,6 +273,7 @@ TEST(Calibration, YamlOfTheDefaultConfigLoadsToTheSameValues) {
   EXPECT_EQ(back.actuator.watchdog_ms, c.actuator.watchdog_ms);
   EXPECT_EQ(back.actuator.hold_grace_ms, c.actuator.hold_grace_ms);
   EXPECT_EQ(back.actuator.stop_bandwidth_radps, c.actuator.stop_bandwidth_radps);
+  EXPECT_EQ(back.actuator.stop_jerk_mps3, c.actuator.stop_jerk_mps3);
   EXPECT_EQ(back.sim.extra_delay_ms, c.sim.extra_delay_ms);
   EXPECT_EQ(back.dds.interfaces, c.dds.interfaces);
   EXPECT_EQ(back.estimator.elastic_model_sigma_m, c.estimator.elastic_model_sigma_m);

@@ -378,6 +378,8 @@ ActuatorConfig parseActuator(MapReader& r, const RatesConfig& rates) {
   a.stop_bandwidth_radps = r.number(
       "stop_bandwidth_radps", [&](double v) { return v > 0.0 && v <= 0.1 * 2.0 * 3.14159265358979 * rates.control_rate_hz; },
       "> 0 and <= a tenth of the control rate in rad/s (" + fmt(0.2 * 3.14159265358979 * rates.control_rate_hz) + ")");
+  a.stop_jerk_mps3 = r.number(
+      "stop_jerk_mps3", [](double v) { return v > 0.0 && v <= 1.0e6; }, "> 0 and <= 1e6 m/s^3");
   return a;
 }
 

@@ -201,11 +201,12 @@ TEST(Config, DrivesErrorsNameKeyAndValue) {
 TEST(Config, ActuatorSectionAndItsOldKeys) {
   const LcdrConfig c = loadConfig(LCDR_DEFAULT_CONFIG);
   EXPECT_GE(c.actuator.watchdog_ms, 2.0);
-  expectError("watchdog_ms: 10.0", "watchdog_ms: 1.0", {"actuator.watchdog_ms must be in [2 control periods", "got 1"});
-  expectError("hold_grace_ms: 10.0", "hold_grace_ms: -1", {"actuator.hold_grace_ms must be in [0, 1000]", "got -1"});
+  expectError("watchdog_ms: 5.0", "watchdog_ms: 1.0", {"actuator.watchdog_ms must be in [2 control periods", "got 1"});
+  expectError("hold_grace_ms: 15.0", "hold_grace_ms: -1", {"actuator.hold_grace_ms must be in [0, 1000]", "got -1"});
   expectError("stop_bandwidth_radps: 25.0", "stop_bandwidth_radps: 5000",
               {"actuator.stop_bandwidth_radps must be > 0", "got 5000"});
-  expectError("\nactuator:(.|\n)*?stop_bandwidth_radps: 25.0\n", "\n", {"actuator is missing"});
+  expectError("stop_jerk_mps3: 1000.0", "stop_jerk_mps3: 0", {"actuator.stop_jerk_mps3 must be > 0", "got 0"});
+  expectError("\nactuator:(.|\n)*?stop_jerk_mps3: 1000.0[^\n]*\n", "\n", {"actuator is missing"});
   // The keys the actuator section replaced are refused, naming the new ones.
   expectError("heartbeat_rate_hz: 10.0", "heartbeat_rate_hz: 10.0\n  command_watchdog_ms: 50.0",
               {"rates.command_watchdog_ms is no longer read", "actuator.watchdog_ms"});

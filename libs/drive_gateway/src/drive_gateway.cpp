@@ -258,7 +258,7 @@ std::int64_t DriveGateway::sendCycle(std::int64_t now_us) {
 
   sending_ = nullptr;
   if (contract_.following()) sending_ = &contract_.applied();
-  if (contract_.stopping()) {
+  if (contract_.braking()) {
     for (std::size_t w = 0; w < drives_.size(); ++w) {
       measured_length_m_[static_cast<Eigen::Index>(w)] = cia402::countsToLengthM(scaling_[w], drives_[w].position_counts);
       measured_speed_mps_[static_cast<Eigen::Index>(w)] =
@@ -391,7 +391,7 @@ void DriveGateway::fillState(cable_state_t& s) const {
   bool all_enabled = true;
   for (const DriveStatus& d : drives_) all_enabled = all_enabled && d.state_valid && d.state == cia402::State::kOperationEnabled;
   if (latch_ != Latch::kNone || contract_.stopping()) s.actuator_mode = cable_state_t::ACT_BRAKED;
-  else if (!contract_.following() || !all_enabled) s.actuator_mode = cable_state_t::ACT_DISABLED;
+  else if (!(contract_.following() || contract_.braking()) || !all_enabled) s.actuator_mode = cable_state_t::ACT_DISABLED;
   else s.actuator_mode = contract_.actuatorMode();
   s.num_winches = static_cast<std::int16_t>(n_w);
   s.length_m.resize(static_cast<std::size_t>(n_w));

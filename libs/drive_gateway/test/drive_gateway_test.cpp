@@ -171,7 +171,7 @@ TEST(DriveGateway, PersistentFaultIsNeverEnabled) {
   EXPECT_EQ(h.gateway->latch(), Latch::kDriveFault);
 }
 
-TEST(DriveGateway, WatchdogHoldsTheLastTorquesThenStopsTensionControlled) {
+TEST(DriveGateway, WatchdogBrakesTensionControlledThenLatchesTheStop) {
   Harness h(loadDefault());
   enable(h);
   // Lengths and speeds of the platform at rest at (0, 0, -0.4): the stop's FK needs real ones.
@@ -192,8 +192,13 @@ TEST(DriveGateway, WatchdogHoldsTheLastTorquesThenStopsTensionControlled) {
       EXPECT_FALSE(h.gateway->holding());
     } else if (age_ms > watchdog_ms + 2.0 && age_ms < stop_ms) {
       EXPECT_TRUE(h.gateway->holding()) << age_ms;
+      EXPECT_FALSE(h.gateway->safeStop()) << age_ms;   // not latched yet: a command resumes
+      EXPECT_EQ(s.actuator_mode, cable_state_t::ACT_HOLD);
       EXPECT_TRUE(s.fault[0] & cable_state_t::FAULT_WATCHDOG);
-      EXPECT_EQ(h.drives[0].torqueActualPermille(), 400);   // 50 N held
+      // Braking at once: at rest that is the static balance (20 N * 0.02 m / 2.5 N m = 160 per
+      // mille per cable at least), no longer the 50 N (400 per mille) last commanded.
+      EXPECT_NE(h.drives[0].torqueActualPermille(), 400) << age_ms;
+      for (std::size_t w = 0; w < 6; ++w) EXPECT_GE(h.drives[w].torqueActualPermille(), (w < 3 ? 2 : 1) * 160 - 1) << w;
       saw_hold = true;
     } else if (age_ms > stop_ms + 3.0) {
       EXPECT_TRUE(h.gateway->safeStop()) << age_ms;

@@ -75,8 +75,8 @@ std::vector<std::vector<Offer>> script() {
   s[62] = {{T, 0}, {H, -1}};                      // TRACK, and a late HOLD: refused
   s[63] = {{H, 0}};                               // a HOLD for the current sample resumes
   for (int k = 64; k < 70; ++k) s[static_cast<std::size_t>(k)] = {{T, 0}};
-  // 70..75: a gap shorter than the watchdog.
-  for (int k = 76; k < 90; ++k) s[static_cast<std::size_t>(k)] = {{T, 0}};
+  // 70..72: a gap shorter than the watchdog (actuator.watchdog_ms, 5 ms).
+  for (int k = 73; k < 90; ++k) s[static_cast<std::size_t>(k)] = {{T, 0}};
   return s;
 }
 
@@ -176,7 +176,7 @@ TEST_F(FrontEnds, IdenticalDecisionsForTheSameCommandSequences) {
   EXPECT_EQ(sim[61].state, S::kStopping);
   EXPECT_EQ(sim[62].decisions, (std::vector<Decision>{Decision::kResumeRefused, Decision::kResumeRefused}));
   EXPECT_EQ(sim[63].state, S::kActive);
-  EXPECT_EQ(sim[75].state, S::kActive);   // a short gap: missed steps, no hold
+  EXPECT_EQ(sim[72].state, S::kActive);   // a short gap: missed steps, no hold
   EXPECT_EQ(last.state, S::kActive);
   EXPECT_EQ(last.counters[1], 2);   // rejected: slack, not finite
   EXPECT_EQ(last.counters[2], 1);   // late

@@ -137,7 +137,7 @@ void SimulatorNode::applyInputs() {
   sim_.setBraked(contract_.brakesOn());
   const actuator::Setpoint* sp = nullptr;
   if (contract_.following()) sp = &contract_.applied();
-  if (contract_.stopping()) sp = &contract_.stopSetpoint(sensed_length_m_, sensed_speed_mps_);
+  if (contract_.braking()) sp = &contract_.stopSetpoint(sensed_length_m_, sensed_speed_mps_);
   if (sp) {
     command_.cable_tension_n = sp->cable_tension_n;
     command_.winch_tension_n = sp->winch_tension_n;

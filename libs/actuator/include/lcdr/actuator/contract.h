@@ -26,14 +26,15 @@
 // older one after a newer: no replay).
 //
 // Watchdog, hold, safe stop, latch (on the front end's clock, now_us):
-//   - no valid command for actuator.watchdog_ms: kHolding, the last safe tensions are held
-//     (no feedforward); a valid HOLD/TRACK command resumes;
-//   - after actuator.hold_grace_ms more: kStopping, latched. The layer stops the platform
-//     itself, tension-controlled: every step, from the measured winch lengths and speeds, the
-//     platform position (closed-form FK) and velocity (least squares on the winch length
-//     Jacobian), then the tensions (Eq. 22, in [t_min, t_max]) for a critically damped
-//     return at actuator.stop_bandwidth_radps to the position where the stop began. Never a
-//     brake lock of moving drums (the cables would ring down to slack).
+//   - no valid command for actuator.watchdog_ms: kHolding. The layer brakes the platform
+//     itself, tension-controlled (stopSetpoint): every step, from the measured winch lengths
+//     and speeds, the platform position (closed-form FK) and velocity (least squares on the
+//     winch length Jacobian), then the tensions (Eq. 22, in [t_min, t_max]) for a critically
+//     damped return at actuator.stop_bandwidth_radps to the position where the braking
+//     began, the acceleration changing by at most actuator.stop_jerk_mps3. A valid
+//     HOLD/TRACK command resumes. Never a brake lock of moving drums (the cables would ring
+//     down to slack);
+//   - after actuator.hold_grace_ms more: kStopping, the same braking, latched.
 //   - A new (or recovered) controller on the stopped robot: only a HOLD answering the current
 //     sample, on time (sensor_utime = the newest sample taken), resumes control: its hold
 //     point then comes from a position measured on the stopped robot, never from a frozen
@@ -93,8 +94,8 @@ class ActuatorContract {
     kStartup,    ///< no valid command yet: the owner's start-up set applies
     kActive,     ///< following valid HOLD/TRACK commands
     kDisabled,   ///< DISABLED commanded: drives off, brakes on
-    kHolding,    ///< watchdog: the last safe tensions held, a valid command resumes
-    kStopping,   ///< safe stop (latched): tension-controlled stop, see the header comment
+    kHolding,    ///< watchdog: braking (stopSetpoint), a valid command resumes
+    kStopping,   ///< safe stop (latched): the same braking goes on, see the header comment
   };
   /// What offer() did with a command.
   enum class Decision : std::uint8_t {
@@ -117,15 +118,18 @@ class ActuatorContract {
   /// CONTROL_MODE DISABLED from an operator: brakes on, the latch cleared.
   void operatorDisable();
 
-  /// In kStopping: the tensions to apply now, from the measured winch lengths [m] and
-  /// speeds [m/s, + paying out]. Returns the setpoint (mode HOLD, no feedforward).
+  /// While braking() (kHolding, kStopping): the tensions to apply now, from the measured winch
+  /// lengths [m] and speeds [m/s, + paying out]. Returns the setpoint (mode HOLD, no feedforward).
   const Setpoint& stopSetpoint(const Eigen::VectorXd& winch_length_m, const Eigen::VectorXd& winch_speed_mps);
 
   State state() const { return state_; }
   bool brakesOn() const { return state_ == State::kDisabled; }
-  /// Torque control with the applied() setpoint (kActive, kHolding); kStopping uses
-  /// stopSetpoint(), kStartup the owner's start-up set.
-  bool following() const { return state_ == State::kActive || state_ == State::kHolding; }
+  /// Torque control with the applied() setpoint (kActive); braking() uses stopSetpoint(),
+  /// kStartup the owner's start-up set.
+  bool following() const { return state_ == State::kActive; }
+  /// kHolding or kStopping: no live controller, the layer brakes the platform itself.
+  bool braking() const { return state_ == State::kHolding || state_ == State::kStopping; }
+  /// The latched safe stop (only a HOLD for the current sample resumes).
   bool stopping() const { return state_ == State::kStopping; }
   /// The command latched for the current step (meaningful when following()).
   const Setpoint& applied() const { return applied_; }
@@ -160,6 +164,7 @@ class ActuatorContract {
   config::LimitsConfig limits_;
   std::int64_t watchdog_us_, stop_after_us_;
   double omega_;
+  double max_jerk_mps3_, period_s_;
   State state_ = State::kStartup;
   Setpoint pending_, applied_, stop_;
   bool have_pending_ = false;
@@ -174,6 +179,7 @@ class ActuatorContract {
   tension::TensionSolver solver_;
   bool stop_started_ = false;
   Eigen::Vector3d p_stop_ = Eigen::Vector3d::Zero(), p_last_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_last_ = Eigen::Vector3d::Zero();   // the braking acceleration of the previous step
   Eigen::MatrixX3d J_;
   model::Matrix6Xd W_;
   Eigen::VectorXd t_;

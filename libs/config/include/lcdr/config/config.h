@@ -89,6 +89,7 @@ struct ActuatorConfig {
   double watchdog_ms = 0.0;            ///< no valid CABLE_CMD this long: hold the last safe tensions ...
   double hold_grace_ms = 0.0;          ///< ... this much longer, then the latched safe stop
   double stop_bandwidth_radps = 0.0;   ///< safe stop: critically damped return to the stop point
+  double stop_jerk_mps3 = 0.0;         ///< safe stop: how fast its deceleration may build up
 };
 
 enum class CableModel { kIdeal, kElastic };

@@ -168,7 +168,7 @@ class DriveGateway {
   std::int64_t cycle_start_mono_ = 0;   // not used for logic; the caller's clock is now_us
 
   // Command path: the actuator contract.
-  bool torqueControl() const { return contract_.following() || contract_.stopping(); }
+  bool torqueControl() const { return contract_.following() || contract_.braking(); }
   actuator::ActuatorContract contract_;
   actuator::ActuatorContract::Decision last_decision_ = actuator::ActuatorContract::Decision::kAccepted;
   const actuator::Setpoint* sending_ = nullptr;   // what the RPDOs of this cycle carry
