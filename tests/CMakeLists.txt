@@ -19,6 +19,7 @@
 #   95      lcdr-bench-latency smoke test (tools/bench/CMakeLists.txt)
 #   96..98  lcdr-viewer (tests/viewer_test.cpp: 96 circle in chromium, 97 log playback, 98 operator control)
 #   99      faults_test.cpp (the estimator stopped for 50 ms)
+#   100     lcdr-bench-latency --hops 3 smoke test (tools/bench/CMakeLists.txt)
 # lcdr-run without --dds-domain gives its deployment's bridge DDS domain 100 + slot mod 60
 # (experiment::ddsDomainFor): two lcdr-run tests whose slots are equal mod 60 share a domain.
 # The robustness suite (tests/robustness_test.cpp) runs in process on memq://: no slot.

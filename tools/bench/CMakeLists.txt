@@ -36,3 +36,8 @@ add_test(NAME bench_latency_smoke
           --chain-us 200,400)
 set_tests_properties(bench_latency_smoke PROPERTIES TIMEOUT 60 LABELS bench
   PASS_REGULAR_EXPRESSION "round_trip_us p50 [0-9.]+ p99 [0-9.]+ max [0-9.]+ mean [0-9.]+.*chain p50 200.0 us = [0-9.]+ x")
+# The deployed loop's three hops (simulator -> estimator -> controller -> simulator), slot 100.
+add_test(NAME bench_latency_three_hops_smoke
+  COMMAND lcdr-bench-latency --hops 3 --count 300 --warmup 50 --rate-hz 2000 --lcm-url "udpm://239.255.76.67:7800?ttl=0")
+set_tests_properties(bench_latency_three_hops_smoke PROPERTIES TIMEOUT 60 LABELS bench
+  PASS_REGULAR_EXPRESSION "3 hops, .*\\(0 lost\\).*round_trip_us p50 [0-9.]+ p99")

@@ -4,8 +4,11 @@
 // the round trip, at the loop's rate. Two hops through the kernel and two wake-ups, as a
 // sample -> command exchange between the actuator side and the controller needs at least,
 // with no computation. The chain's latency can be printed as a multiple of it (--chain-us).
+// --hops 3 relays through two children instead: actuator -> estimator -> controller ->
+// actuator, the deployed loop's three hops with no computation (docs/architecture.md,
+// "Known gaps").
 //
-//   lcdr-bench-latency [--lcm-url URL] [--count N] [--size BYTES] [--rate-hz HZ] [--chain-us P50[,P99]]
+//   lcdr-bench-latency [--lcm-url URL] [--count N] [--size BYTES] [--rate-hz HZ] [--hops N] [--chain-us P50[,P99]]
 //   chrt -f 20 lcdr-bench-latency ...        # both processes under SCHED_FIFO (inherited)
 //
 // It prints figures; it never judges them (timing depends on the machine and its load).
@@ -35,23 +38,34 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr const char* kPing = "LCDR_BENCH_PING";
 constexpr const char* kPong = "LCDR_BENCH_PONG";
 
-// The echo side: republishes every ping as a pong until its parent goes.
-[[noreturn]] void echo(const std::string& url, pid_t parent) {
+// The channel of hop i (0: what this process sends); the last relay answers on kPong.
+std::string hopChannel(int i) { return i == 0 ? "LCDR_BENCH_PING" : "LCDR_BENCH_HOP" + std::to_string(i); }
+
+// A relay: republishes every datagram of channel `in` on `out` until its parent goes.
+[[noreturn]] void relay(const std::string& url, pid_t parent, int index, const std::string& in, const std::string& out) {
   ::prctl(PR_SET_PDEATHSIG, SIGTERM);
   if (::getppid() != parent) ::_exit(0);
+  // Under SCHED_FIFO each stage one step below the one before, as deploy/sim.yaml ranks the
+  // simulator, estimator and controller (20, 18, 16): a stage that wakes the next one keeps
+  // the CPU only until it blocks.
+  sched_param sp{};
+  if (::sched_getscheduler(0) == SCHED_FIFO && ::sched_getparam(0, &sp) == 0 && sp.sched_priority > 2 * (index + 1)) {
+    sp.sched_priority -= 2 * (index + 1);
+    ::sched_setscheduler(0, SCHED_FIFO, &sp);
+  }
   lcm::LCM lcm(url);
   if (!lcm.good()) {
-    std::fprintf(stderr, "lcdr-bench-latency: echo: cannot use LCM on %s\n", url.c_str());
+    std::fprintf(stderr, "lcdr-bench-latency: relay: cannot use LCM on %s\n", url.c_str());
     ::_exit(1);
   }
   struct Echo {
     lcm::LCM* lcm;
-    void handle(const lcm::ReceiveBuffer* rbuf, const std::string&) { lcm->publish(kPong, rbuf->data, rbuf->data_size); }
-  } e{&lcm};
-  lcm.subscribe(kPing, &Echo::handle, &e);
+    std::string out;
+    void handle(const lcm::ReceiveBuffer* rbuf, const std::string&) { lcm->publish(out, rbuf->data, rbuf->data_size); }
+  } e{&lcm, out};
+  lcm.subscribe(in, &Echo::handle, &e);
   for (;;) lcm.handleTimeout(1000);
 }
 
@@ -87,7 +101,7 @@ struct Waiter {
 int main(int argc, char** argv) {
   CLI::App app{"lcdr-bench-latency: LCM round trip between two processes (the loop's latency floor)"};
   std::string url = "udpm://239.255.76.67:7799?ttl=0";
-  int count = 5000, size = 200, warmup = 200, listeners = 0;
+  int count = 5000, size = 200, warmup = 200, listeners = 0, hops = 2;
   double rate_hz = 1000.0;
   std::string chain;
   app.add_option("--lcm-url", url, "LCM URL (use the deployment's URL kind on a port of its own)")->capture_default_str();
@@ -99,6 +113,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--listeners", listeners, "bystander processes on the URL (normal priority), as the planner, bridge...")
       ->check(CLI::Range(0, 32))
+      ->capture_default_str();
+  app.add_option("--hops", hops, "hops of the exchange: 2 a round trip, 3 the deployed loop's (sim, estimator, controller)")
+      ->check(CLI::Range(2, 8))
       ->capture_default_str();
   app.add_option("--chain-us", chain, "the chain's latency P50[,P99] [us], printed as a multiple of the floor");
   try {
@@ -125,13 +142,17 @@ int main(int argc, char** argv) {
   }
 
   const pid_t parent = ::getpid();
-  const pid_t child = ::fork();
-  if (child < 0) {
-    std::perror("lcdr-bench-latency: fork");
-    return 1;
-  }
-  if (child == 0) echo(url, parent);
   std::vector<pid_t> others;
+  for (int i = 0; i + 1 < hops; ++i) {
+    const pid_t p = ::fork();
+    if (p < 0) {
+      std::perror("lcdr-bench-latency: fork");
+      for (const pid_t o : others) ::kill(o, SIGTERM);
+      return 1;
+    }
+    if (p == 0) relay(url, parent, i, hopChannel(i), i + 2 == hops ? kPong : hopChannel(i + 1));
+    others.push_back(p);
+  }
   for (int i = 0; i < listeners; ++i) {
     const pid_t p = ::fork();
     if (p == 0) bystander(url, parent);
@@ -162,7 +183,7 @@ int main(int argc, char** argv) {
         waiter.want = id;
         waiter.got = false;
         const auto t0 = Clock::now();
-        lcm.publish(kPing, payload.data(), static_cast<unsigned>(payload.size()));
+        lcm.publish(hopChannel(0), payload.data(), static_cast<unsigned>(payload.size()));
         const auto give_up = t0 + std::chrono::milliseconds(100);
         while (!waiter.got && Clock::now() < give_up) lcm.handleTimeout(100);
         const auto t1 = Clock::now();
@@ -191,8 +212,8 @@ int main(int argc, char** argv) {
         double mean = 0.0;
         for (const double s : samples_ns) mean += s * 1e-3;
         mean /= static_cast<double>(samples_ns.size());
-        std::printf("lcdr-bench-latency: %d round trips of %d bytes on %s at %.0f Hz, %d bystanders (%d lost)\n",
-                    count, size, url.c_str(), rate_hz, listeners, lost);
+        std::printf("lcdr-bench-latency: %d round trips of %d bytes, %d hops, on %s at %.0f Hz, %d bystanders (%d lost)\n",
+                    count, size, hops, url.c_str(), rate_hz, listeners, lost);
         std::printf("round_trip_us p50 %.1f p99 %.1f max %.1f mean %.1f\n", p50, p99, max, mean);
         if (chain_p50 > 0.0) {
           std::printf("chain p50 %.1f us = %.2f x the floor's p50", chain_p50, chain_p50 / p50);
@@ -202,7 +223,6 @@ int main(int argc, char** argv) {
       }
     }
   }
-  others.push_back(child);
   for (const pid_t p : others) {
     ::kill(p, SIGTERM);
     int status = 0;
