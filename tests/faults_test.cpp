@@ -112,11 +112,11 @@ TEST(Faults, AFloodOfHostileDatagramsChangesNothing) {
   const double rms_flood = metric(flooded.metrics, "rms_error_m");
   std::printf("RMS error from SIM_TRUTH: clean %.3g m, under the flood %.3g m (ratio %.2f)\n", rms_clean, rms_flood,
               rms_flood / rms_clean);
-  // The flood must not cost the mission: completed (path bound 0.5 mm) and within the e2e bound
-  // of the ideal circle. (2x the clean RMS held in most runs, 1.20 against 1.20 um, but not in
-  // all on a loaded host: a sample whose estimate is delayed more than control.estimate_wait_ms
-  // by the flood is answered from the controller's own kinematics, 20 um once.)
-  EXPECT_LE(rms_flood, 50e-6);
+  // The flood must not cost the mission: completed (path bound 0.5 mm), and at most twice the
+  // clean RMS (ratios 0.99-1.02 seen beside two builds). A sample whose estimate the flood delays
+  // beyond control.estimate_wait_ms is answered from the controller's own estimate, the same
+  // algorithm on the same sample (docs/architecture.md, "The controller").
+  EXPECT_LE(rms_flood, 2.0 * rms_clean);
   // No command answers a sample the simulator never produced, and every process counted what
   // it rejected.
   const config::LcdrConfig config = config::loadConfig(LCDR_DEFAULT_CONFIG);
