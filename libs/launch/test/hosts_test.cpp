@@ -273,8 +273,12 @@ class MatchingTest : public ::testing::Test {
 };
 
 TEST_F(MatchingTest, ByHostAndPidFirstThenByInstanceIdNeverByName) {
-  ProcessSpec p{"estimator", {"/bin/sh", "-c", "exec sleep 30"}, {}, true, {}, {}, {}};
+  ProcessSpec p;
+  p.name = "estimator";
+  p.argv = {"/bin/sh", "-c", "exec sleep 30"};
+  p.required = true;
   p.heartbeat_timeout = 60000ms;
+  p.startup_timeout = 0ms;
   Supervisor s({p}, SupervisorOptions{2000ms, fd_, "control"});
   s.start();
   const pid_t pid = s.processes()[0].pid;

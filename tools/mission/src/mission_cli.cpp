@@ -258,10 +258,10 @@ Outcome sendModeAndWait(lcmio::Node& node, std::int64_t request_id, int mode, do
   while (!waiter.done()) {
     if (lcmio::monotonicUtime() - sent_us >= timeout_us)
     {
-      std::ostringstream msg;
-      msg << "lcdr-mission: no CONTROLLER_STATUS within " << timeout_s << " s (is lcdr-controller running on "
+      std::ostringstream why;
+      why << "lcdr-mission: no CONTROLLER_STATUS within " << timeout_s << " s (is lcdr-controller running on "
           << node.url() << "?)";
-      return {kExitUsage, msg.str()};
+      return {kExitUsage, why.str()};
     }
     if (lcmio::stopRequested()) return {kExitUsage, "lcdr-mission: interrupted"};
     node.handleFor(50000);
