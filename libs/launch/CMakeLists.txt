@@ -7,6 +7,7 @@ lcdr_add_library(launch
     src/realtime.cpp
     src/record.cpp
     src/recorder.cpp
+    src/spawn.cpp
     src/supervisor.cpp
   DEPS
     lcdr::contract

@@ -6,8 +6,6 @@
 //   lcdr-sweep config/scenarios/paper_circle_elastic.yaml --out out/c [--sim-config FILE] [--config FILE]
 //   lcdr-sweep config/scenarios/paper_circle_elastic.yaml config/scenarios/disturbance_elastic.yaml
 //       --suite config/robustness --out out/robustness      (one command line)
-#include <fcntl.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -27,10 +25,10 @@
 #include "lcdr/cli/service.h"
 #include "lcdr/composition/composition.h"
 #include "lcdr/composition/robustness.h"
+#include "lcdr/launch/spawn.h"
 #include "lcdr/report/report.h"
 #include "lcdr/runlog/analysis.h"
 
-extern char** environ;
 
 namespace {
 
@@ -102,18 +100,12 @@ std::map<std::string, std::string> readSummary(const std::string& path) {
 }
 
 pid_t spawn(const std::vector<std::string>& argv, const std::string& log_path) {
-  std::vector<std::string> args = argv;
-  std::vector<char*> c_args;
-  for (auto& s : args) c_args.push_back(s.data());
-  c_args.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDERR_FILENO, STDOUT_FILENO);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, c_args[0], &actions, nullptr, c_args.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  return rc == 0 ? pid : -1;
+  try {
+    return launch::spawnLogged(argv, log_path);
+  } catch (const std::runtime_error& e) {
+    std::cerr << "lcdr-sweep: " << e.what() << "\n";
+    return -1;
+  }
 }
 
 int runSuite(const Args& a) {

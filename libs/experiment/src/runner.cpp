@@ -1,8 +1,6 @@
 #include "lcdr/experiment/runner.h"
 
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -25,6 +23,7 @@
 #include "lcdr/contract/messages.h"
 #include "lcdr/heartbeat_t.hpp"
 #include "lcdr/launch/recorder.h"
+#include "lcdr/launch/spawn.h"
 #include "lcdr/lcmio/node.h"
 #include "lcdr/mission_request_t.hpp"
 #include "lcdr/planner_status_t.hpp"
@@ -36,7 +35,6 @@
 #include "lcdr/trajectory_t.hpp"
 #include "verdict.h"
 
-extern char** environ;
 
 namespace lcdr::experiment {
 using namespace lcdr::scenario;
@@ -45,20 +43,8 @@ namespace {
 // The deployment, started as one child (lcdr-launch) and always stopped.
 class Deployment {
  public:
-  Deployment(const std::vector<std::string>& argv, const std::string& log_path) {
-    std::vector<std::string> args = argv;
-    std::vector<char*> c_args;
-    for (auto& a : args) c_args.push_back(a.data());
-    c_args.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-    posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-    const int rc = posix_spawn(&pid_, c_args[0], &actions, nullptr, c_args.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (rc != 0) throw std::runtime_error("cannot start " + argv[0]);
-  }
+  Deployment(const std::vector<std::string>& argv, const std::string& log_path)
+      : pid_(launch::spawnLogged(argv, log_path)) {}
   ~Deployment() { stop(); }
 
   bool running() {

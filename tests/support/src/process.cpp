@@ -17,6 +17,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "lcdr/launch/spawn.h"
+
 extern char** environ;
 
 namespace lcdr::testing {
@@ -46,23 +48,7 @@ std::string binary(const std::string& name) { return std::string(LCDR_BINARY_DIR
 
 ChildProcess::ChildProcess(const std::vector<std::string>& argv, const std::string& log_path,
                            const std::vector<std::string>& env)
-    : log_path_(log_path) {
-  std::vector<std::string> args = argv;
-  std::vector<std::string> envs;
-  for (char** e = environ; *e != nullptr; ++e) envs.emplace_back(*e);
-  for (const auto& e : env) envs.push_back(e);
-  auto c_args = cStrings(args);
-  auto c_env = cStrings(envs);
-
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  const int rc = posix_spawn(&pid_, c_args[0], &actions, nullptr, c_args.data(), c_env.data());
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) throw std::runtime_error("cannot start " + argv[0] + ": " + std::strerror(rc));
-}
+    : pid_(launch::spawnLogged(argv, log_path, launch::SpawnOptions{env, true})), log_path_(log_path) {}
 
 ChildProcess::~ChildProcess() { stop(); }
 
