@@ -116,6 +116,12 @@ sim:
   extra_delay_ms: 0.0                 # actuator delay beyond the chain's: a command applies this much later (whole control periods, <= 100)
   # The sim.* keys above shape the simulated robot only; so does this optional one:
   # encoder_zero_offset_m: [0, 0, 0, 0, 0, 0]   # per winch, every encoder reading shifted by this [m] (within +-0.1 m)
+  # A faulty encoder on one winch (1..6), from sim time at_s [s] for duration_s (0: to the end):
+  # stuck freezes its reading (its speed reads 0), jump offsets it by offset_m (non-zero, within
+  # +-1 m; the simulated drive flags a jump it can see, FAULT_ENCODER). docs/architecture.md,
+  # "Safety chain"; a scenario can carry the same map (encoder_fault:).
+  # encoder_fault: {winch: 2, kind: stuck, at_s: 2.5, duration_s: 0}
+  # encoder_fault: {winch: 5, kind: jump, at_s: 2.5, duration_s: 0, offset_m: 0.02}
   # A simulated robot that differs from its model (other mass, EA, anchors ...) is a whole config
   # of its own for the simulator: lcdr-sim --sim-config, lcdr-run --sim-config (README.md).
 

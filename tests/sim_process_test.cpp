@@ -3,6 +3,7 @@
 // SIM_TRUTH and HEARTBEAT. Every child process is stopped when the test ends.
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <limits>
@@ -32,7 +33,7 @@ using testing::TempDir;
 // LCM port slots of this file (see tests/CMakeLists.txt).
 enum Slot {
   kLockstep = 1, kDeterminism = 2, kWatchdog = 3, kDisturbance = 4, kBadCommands = 5, kSafeStopIdeal = 6,
-  kSafeStopElastic = 7,
+  kSafeStopElastic = 7, kEncoderFaultLockstep = 123, kEncoderFaultRealtime = 124,
 };
 
 struct Recorder {
@@ -475,6 +476,62 @@ TEST_F(SimProcessTest, DisturbanceMessageAppliesAForceForItsDuration) {
   EXPECT_GT(rec.truths.back().position_m[0], 1e-5);   // pushed along +x
 }
 
+// sim.encoder_fault in the process, in both time modes: a 20 mm jump of winch 3's encoder over
+// [0.05, 0.08) s of sim time is in CABLE_STATE at exactly those samples, flagged FAULT_ENCODER
+// (a step no drum can make), on that winch only. The platform holds still (static tensions in
+// lockstep; the start-up hold in real time, where nobody commands), so the readings of the
+// other samples are those of the first.
+class SimEncoderFaultTest : public SimProcessTest, public ::testing::WithParamInterface<std::string> {};
+
+TEST_P(SimEncoderFaultTest, AJumpIsInTheReadingsAtItsSamplesAndFlagged) {
+  const bool lockstep = GetParam() == "lockstep";
+  const std::string url = testing::privateLcmUrl(lockstep ? kEncoderFaultLockstep : kEncoderFaultRealtime);
+  config::EncoderFault fault;
+  fault.kind = config::EncoderFault::Kind::kJump;
+  fault.winch = 2;
+  fault.at_s = 0.05;
+  fault.duration_s = 0.03;
+  fault.offset_m = 0.02;
+  const std::string config_path = dir_.path() + "/faulty.yaml";
+  std::ofstream(config_path) << config::simConfigWithEncoderFault(testing::readFile(LCDR_DEFAULT_CONFIG), fault,
+                                                                  LCDR_DEFAULT_CONFIG);
+  Recorder rec;
+  auto node = listen(url, rec);
+  ChildProcess sim({testing::binary("lcdr-sim"), "--mode", GetParam(), "--duration", "0.12", "--lcm-url", url,
+                    "--lockstep-timeout-ms", "2000", "--config", config_path},
+                   dir_.path() + "/sim.log");
+  if (lockstep) {
+    serveLockstep(*node, sim, rec, [&](lcmio::Node& n, const cable_state_t& s) {
+      cable_cmd_t c = command(cable_cmd_t::MODE_HOLD, s.utime);
+      n.publish(channels::CABLE_CMD, c);
+    });
+  } else {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (sim.running() && std::chrono::steady_clock::now() < deadline) node->handle(20);
+    while (node->handle(50) > 0) {
+    }
+  }
+  ASSERT_FALSE(rec.states.empty()) << sim.log();
+  ASSERT_EQ(rec.states.front().utime, 0) << "the first sample was not heard";
+  const std::vector<double> at_rest = rec.states.front().length_m;
+  int in_window = 0, outside = 0;
+  for (const cable_state_t& s : rec.states) {
+    const bool active = s.utime >= 50'000 && s.utime < 80'000;
+    (active ? in_window : outside)++;
+    for (std::size_t w = 0; w < 6; ++w) {
+      const bool faulty = active && w == 2;
+      EXPECT_EQ((s.fault[w] & cable_state_t::FAULT_ENCODER) != 0, faulty) << "utime " << s.utime << " winch " << w;
+      EXPECT_NEAR(s.length_m[w], at_rest[w] + (faulty ? 0.02 : 0.0), 1e-4)   // the platform holds still
+          << "utime " << s.utime << " winch " << w;
+    }
+  }
+  // Datagrams may be lost in real time; most arrive.
+  EXPECT_GE(in_window, lockstep ? 30 : 10) << sim.log();
+  EXPECT_GE(outside, lockstep ? 91 : 30) << sim.log();
+}
+
+INSTANTIATE_TEST_SUITE_P(TimeModes, SimEncoderFaultTest, ::testing::Values("lockstep", "realtime"));
+
 TEST(SimProcessArguments, BadArgumentsFailClearly) {
   TempDir dir;
   struct Case {
@@ -487,7 +544,13 @@ TEST(SimProcessArguments, BadArgumentsFailClearly) {
       {{"--mode", "fast"}, "--mode"},
       {{"--config", "/nonexistent.yaml"}, "cannot open config file"},
       {{"--duration", "-1"}, "--duration"},
+      {{"--config", dir.path() + "/bad_fault.yaml"}, "sim.encoder_fault.winch must be a winch of the robot, 1..6, got 9"},
   };
+  {
+    std::string text = testing::readFile(LCDR_DEFAULT_CONFIG);
+    text.replace(text.find("\nsim:\n"), 6, "\nsim:\n  encoder_fault: {winch: 9, kind: stuck, at_s: 1, duration_s: 0}\n");
+    std::ofstream(dir.path() + "/bad_fault.yaml") << text;
+  }
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const Case& c = cases[i];
     std::vector<std::string> argv = {testing::binary("lcdr-sim")};

@@ -118,6 +118,7 @@ std::string toYaml(const config::LcdrConfig& c, const std::string& header_commen
     << "  lockstep_timeout_ms: " << num(s.lockstep_timeout_ms) << "\n"
     << "  extra_delay_ms: " << num(s.extra_delay_ms) << "\n";
   if (!s.encoder_zero_offset_m.empty()) y << "  encoder_zero_offset_m: " << list(s.encoder_zero_offset_m) << "\n";
+  if (s.encoder_fault) y << "  encoder_fault: " << config::encoderFaultYaml(*s.encoder_fault) << "\n";
   y << "\n";
 
   const auto& e = c.estimator;

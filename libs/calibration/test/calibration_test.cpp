@@ -282,6 +282,23 @@ TEST(Calibration, YamlOfTheDefaultConfigLoadsToTheSameValues) {
   EXPECT_EQ(back.sim.encoder_zero_offset_m, c.sim.encoder_zero_offset_m);
   EXPECT_EQ(back.limits.workspace_min_m, c.limits.workspace_min_m);
   EXPECT_EQ(back.planner.max_waypoints, c.planner.max_waypoints);
+  EXPECT_FALSE(back.sim.encoder_fault.has_value());
+  // A simulator's config with a faulty encoder keeps it.
+  config::LcdrConfig faulty = c;
+  config::EncoderFault f;
+  f.kind = config::EncoderFault::Kind::kJump;
+  f.winch = 5;
+  f.at_s = 1.25;
+  f.duration_s = 0.5;
+  f.offset_m = -0.003;
+  faulty.sim.encoder_fault = f;
+  const config::LcdrConfig again = config::parseConfig(toYaml(faulty), "faulty.yaml");
+  ASSERT_TRUE(again.sim.encoder_fault.has_value());
+  EXPECT_EQ(again.sim.encoder_fault->kind, f.kind);
+  EXPECT_EQ(again.sim.encoder_fault->winch, f.winch);
+  EXPECT_EQ(again.sim.encoder_fault->at_s, f.at_s);
+  EXPECT_EQ(again.sim.encoder_fault->duration_s, f.duration_s);
+  EXPECT_EQ(again.sim.encoder_fault->offset_m, f.offset_m);
 }
 
 }  // namespace

@@ -381,6 +381,42 @@ ActuatorConfig parseActuator(MapReader& r, const RatesConfig& rates) {
   return a;
 }
 
+// Longest fault time and largest jump accepted: beyond them it is a typo, not an experiment.
+constexpr double kMaxFaultTimeS = 1e6;
+constexpr double kMaxEncoderJumpM = 1.0;
+
+// sim.encoder_fault (and a scenario's encoder_fault): see EncoderFault.
+EncoderFault readEncoderFault(MapReader& r, std::size_t num_winches) {
+  EncoderFault f;
+  const int n = static_cast<int>(num_winches);
+  f.winch = r.integer("winch", 1) - 1;
+  if (f.winch >= n) {
+    fail(r.key("winch"), "must be a winch of the robot, 1.." + std::to_string(n) + ", got " + std::to_string(f.winch + 1));
+  }
+  const std::string kind = r.string("kind");
+  if (kind == "stuck") {
+    f.kind = EncoderFault::Kind::kStuck;
+  } else if (kind == "jump") {
+    f.kind = EncoderFault::Kind::kJump;
+  } else {
+    fail(r.key("kind"), "must be 'stuck' or 'jump', got '" + kind + "'");
+  }
+  f.at_s = r.number(
+      "at_s", [](double v) { return v >= 0.0 && v <= kMaxFaultTimeS; }, "in [0, " + fmt(kMaxFaultTimeS) + "] s of sim time");
+  f.duration_s = r.number(
+      "duration_s", [](double v) { return v >= 0.0 && v <= kMaxFaultTimeS; },
+      "in [0, " + fmt(kMaxFaultTimeS) + "] s (0: until the end of the run)");
+  if (f.kind == EncoderFault::Kind::kJump) {
+    f.offset_m = r.number(
+        "offset_m", [](double v) { return v != 0.0 && std::abs(v) <= kMaxEncoderJumpM; },
+        "non-zero and within +-" + fmt(kMaxEncoderJumpM) + " m");
+  } else if (r.has("offset_m")) {
+    r.child("offset_m");
+    fail(r.key("offset_m"), "is for kind 'jump' only (a stuck encoder keeps its last reading)");
+  }
+  return f;
+}
+
 SimConfig parseSim(MapReader& r, const RobotConfig& robot) {
   SimConfig sim;
   const std::string model = r.string("cable_model");
@@ -408,6 +444,13 @@ SimConfig parseSim(MapReader& r, const RobotConfig& robot) {
   } else {
     r.child("encoder_zero_offset_m");
     sim.encoder_zero_offset_m.assign(n, 0.0);
+  }
+  if (r.has("encoder_fault")) {
+    MapReader f(r.child("encoder_fault"), r.key("encoder_fault"));
+    sim.encoder_fault = readEncoderFault(f, n);
+    f.rejectUnknownKeys();
+  } else {
+    r.child("encoder_fault");
   }
   return sim;
 }
@@ -552,6 +595,52 @@ DdsConfig parseDds(MapReader& r, const std::string& config_dir) {
 
 const char* toString(CableModel model) {
   return model == CableModel::kElastic ? "elastic" : "ideal";
+}
+
+const char* toString(EncoderFault::Kind kind) { return kind == EncoderFault::Kind::kJump ? "jump" : "stuck"; }
+
+std::string encoderFaultYaml(const EncoderFault& f) {
+  const auto exact = [](double v) {   // round-trips: the fault read back is the same
+    std::ostringstream os;
+    os.precision(17);
+    os << v;
+    return os.str();
+  };
+  std::string y = "{winch: " + std::to_string(f.winch + 1) + ", kind: " + toString(f.kind) + ", at_s: " + exact(f.at_s) +
+                  ", duration_s: " + exact(f.duration_s);
+  if (f.kind == EncoderFault::Kind::kJump) y += ", offset_m: " + exact(f.offset_m);
+  return y + "}";
+}
+
+EncoderFault parseEncoderFault(const std::string& yaml_text, const std::string& key, std::size_t num_winches) {
+  YAML::Node node;
+  try {
+    node = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(key + " is not valid YAML: " + e.what());
+  }
+  MapReader r(node, key);
+  EncoderFault f = readEncoderFault(r, num_winches);
+  r.rejectUnknownKeys();
+  return f;
+}
+
+std::string simConfigWithEncoderFault(const std::string& yaml_text, const EncoderFault& fault, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source + ": not valid YAML: " + e.what());
+  }
+  if (!root.IsMap() || !root["sim"].IsMap()) throw ConfigError(source + ": has no sim: section");
+  root["sim"]["encoder_fault"] = YAML::Load(encoderFaultYaml(fault));
+  root.remove("dds");
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << root;
+  std::string text = std::string(out.c_str()) + "\n";
+  parseConfig(text, source + " (with sim.encoder_fault)");
+  return text;
 }
 
 void applyCableModel(LcdrConfig& config, CableModel model) {

@@ -231,6 +231,79 @@ TEST(Config, EncoderZeroOffsetIsOptionalAndValidated) {
               {"sim.encoder_zero_offset_m[2] must be within +-0.1 m", "got 0.5"});
 }
 
+TEST(Config, EncoderFaultIsOptionalAndValidated) {
+  EXPECT_FALSE(loadConfig(LCDR_DEFAULT_CONFIG).sim.encoder_fault.has_value());
+  const auto with = [](const std::string& fault) {
+    return std::regex_replace(defaultText(), std::regex("\nsim:\n"), "\nsim:\n  encoder_fault: " + fault + "\n",
+                              std::regex_constants::format_first_only);
+  };
+  const LcdrConfig stuck = parseConfig(with("{winch: 2, kind: stuck, at_s: 2.5, duration_s: 0}"), "test.yaml");
+  ASSERT_TRUE(stuck.sim.encoder_fault.has_value());
+  EXPECT_EQ(stuck.sim.encoder_fault->kind, EncoderFault::Kind::kStuck);
+  EXPECT_EQ(stuck.sim.encoder_fault->winch, 1);   // 1-based in the file
+  EXPECT_EQ(stuck.sim.encoder_fault->at_s, 2.5);
+  EXPECT_EQ(stuck.sim.encoder_fault->duration_s, 0.0);
+  const LcdrConfig jump = parseConfig(with("{winch: 6, kind: jump, at_s: 0, duration_s: 1.5, offset_m: -0.02}"), "test.yaml");
+  ASSERT_TRUE(jump.sim.encoder_fault.has_value());
+  EXPECT_EQ(jump.sim.encoder_fault->kind, EncoderFault::Kind::kJump);
+  EXPECT_EQ(jump.sim.encoder_fault->winch, 5);
+  EXPECT_EQ(jump.sim.encoder_fault->duration_s, 1.5);
+  EXPECT_EQ(jump.sim.encoder_fault->offset_m, -0.02);
+
+  const auto refused = [&](const std::string& fault, const std::vector<std::string>& parts) {
+    expectError("\nsim:\n", "\nsim:\n  encoder_fault: " + fault + "\n", parts);
+  };
+  refused("{winch: 0, kind: stuck, at_s: 1, duration_s: 0}", {"sim.encoder_fault.winch must be >= 1, got 0"});
+  refused("{winch: 7, kind: stuck, at_s: 1, duration_s: 0}", {"sim.encoder_fault.winch must be a winch of the robot, 1..6, got 7"});
+  refused("{winch: 2.5, kind: stuck, at_s: 1, duration_s: 0}", {"sim.encoder_fault.winch must be an integer"});
+  refused("{winch: 1, kind: frozen, at_s: 1, duration_s: 0}", {"sim.encoder_fault.kind must be 'stuck' or 'jump', got 'frozen'"});
+  refused("{winch: 1, kind: stuck, at_s: -0.1, duration_s: 0}", {"sim.encoder_fault.at_s must be in [0,", "got -0.1"});
+  refused("{winch: 1, kind: stuck, at_s: .nan, duration_s: 0}", {"sim.encoder_fault.at_s must be a finite number"});
+  refused("{winch: 1, kind: stuck, at_s: 1, duration_s: -1}", {"sim.encoder_fault.duration_s must be in [0,", "got -1"});
+  refused("{winch: 1, kind: stuck, at_s: 1}", {"sim.encoder_fault.duration_s is missing"});
+  refused("{winch: 1, kind: jump, at_s: 1, duration_s: 0}", {"sim.encoder_fault.offset_m is missing"});
+  refused("{winch: 1, kind: jump, at_s: 1, duration_s: 0, offset_m: 0}", {"sim.encoder_fault.offset_m must be non-zero"});
+  refused("{winch: 1, kind: jump, at_s: 1, duration_s: 0, offset_m: 2}", {"sim.encoder_fault.offset_m must be non-zero and within +-1 m", "got 2"});
+  refused("{winch: 1, kind: stuck, at_s: 1, duration_s: 0, offset_m: 0.01}", {"sim.encoder_fault.offset_m is for kind 'jump' only"});
+  refused("{winch: 1, kind: stuck, at_s: 1, duration_s: 0, start_s: 1}", {"sim.encoder_fault.start_s is not a known key"});
+  refused("[1, stuck]", {"sim.encoder_fault must be a map"});
+}
+
+TEST(Config, EncoderFaultRoundTripsThroughItsYamlAndASimConfig) {
+  EncoderFault f;
+  f.kind = EncoderFault::Kind::kJump;
+  f.winch = 3;
+  f.at_s = 2.123456789012345;
+  f.duration_s = 0.1;
+  f.offset_m = 0.0123456789;
+  const EncoderFault back = parseEncoderFault(encoderFaultYaml(f), "encoder_fault", 6);
+  EXPECT_EQ(back.kind, f.kind);
+  EXPECT_EQ(back.winch, f.winch);
+  EXPECT_EQ(back.at_s, f.at_s);
+  EXPECT_EQ(back.duration_s, f.duration_s);
+  EXPECT_EQ(back.offset_m, f.offset_m);
+  // The scenario's key name is in its messages.
+  try {
+    parseEncoderFault("{winch: 9, kind: stuck, at_s: 1, duration_s: 0}", "encoder_fault", 6);
+    ADD_FAILURE() << "winch 9 accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("encoder_fault.winch must be a winch of the robot, 1..6, got 9"), std::string::npos)
+        << e.what();
+  }
+  // A simulator's config: the same robot, plus the fault, without dds:.
+  const std::string text = simConfigWithEncoderFault(defaultText(), f, "lcdr.yaml");
+  const LcdrConfig plain = parseConfig(defaultText(), "lcdr.yaml");
+  const LcdrConfig sim = parseConfig(text, "sim.yaml");
+  ASSERT_TRUE(sim.sim.encoder_fault.has_value());
+  EXPECT_EQ(sim.sim.encoder_fault->offset_m, f.offset_m);
+  EXPECT_EQ(sim.sim.encoder_fault->at_s, f.at_s);
+  EXPECT_EQ(sim.robot.mass_kg, plain.robot.mass_kg);
+  EXPECT_EQ(sim.robot.cables[4].p_OA, plain.robot.cables[4].p_OA);
+  EXPECT_EQ(sim.estimator.fault_threshold_sigma, plain.estimator.fault_threshold_sigma);
+  EXPECT_EQ(text.find("dds:"), std::string::npos);
+  EXPECT_THROW(simConfigWithEncoderFault("robot: {}\n", f, "x.yaml"), ConfigError);
+}
+
 TEST(Config, WinchLengthOffsetIsOptionalAndValidated) {
   EXPECT_EQ(loadConfig(LCDR_DEFAULT_CONFIG).robot.winches[2].length_offset_m, 0.0);
   const std::string text = std::regex_replace(

@@ -72,6 +72,10 @@ PlatformSim::PlatformSim(const config::LcdrConfig& config, config::CableModel ca
     }
     for (int w = 0; w < n_w_; ++w) enc_offset_m_[w] = offsets[static_cast<std::size_t>(w)];
   }
+  if (config.sim.encoder_fault && (config.sim.encoder_fault->winch < 0 || config.sim.encoder_fault->winch >= n_w_)) {
+    throw std::invalid_argument("PlatformSim: sim.encoder_fault.winch must be a winch of the robot (1.." +
+                                std::to_string(n_w_) + "), got " + std::to_string(config.sim.encoder_fault->winch + 1));
+  }
   checkStability(config);
 
   ensureOde();
@@ -194,6 +198,7 @@ void PlatformSim::reset(const Eigen::Vector3d& p_OM, InitialTensions initial) {
   f_ext_.setZero();
   tau_ext_.setZero();
   truth_.time_s = 0.0;
+  enc_frozen_ = false;
   computeCableTensions();
   updateTruth();
 }
@@ -348,8 +353,19 @@ void PlatformSim::updateTruth() {
   truth_.tau_ext_nm = tau_ext_;
 }
 
+bool PlatformSim::encoderFaultActive() const {
+  const auto& f = config_.sim.encoder_fault;
+  if (!f) return false;
+  constexpr double kEps = 1e-9;   // sim time is a sum of periods: at_s = k periods lands on step k
+  const double t = truth_.time_s;
+  return t >= f->at_s - kEps && (f->duration_s <= 0.0 || t < f->at_s + f->duration_s - kEps);
+}
+
 const SensorReading& PlatformSim::sense() {
   const auto& sim = config_.sim;
+  const bool fault_active = encoderFaultActive();
+  const int fault_winch = sim.encoder_fault ? sim.encoder_fault->winch : -1;
+  reading_.encoder_flagged = 0;
   const Eigen::Vector3d v = truth_.v_OM;
   const Eigen::Vector3d omega = truth_.w_OM;
   for (int w = 0; w < n_w_; ++w) {
@@ -371,13 +387,27 @@ const SensorReading& PlatformSim::sense() {
     }
     for (int k : cables) tension += tension_[k];
     // Encoder: whole counts (plus noise in counts) of the length plus its zero offset.
-    double counts = (length + enc_offset_m_[w]) * counts_per_m;
+    const bool faulty = fault_active && w == fault_winch;
+    const bool jump = faulty && sim.encoder_fault->kind == config::EncoderFault::Kind::kJump;
+    double counts = (length + enc_offset_m_[w] + (jump ? sim.encoder_fault->offset_m : 0.0)) * counts_per_m;
     if (sim.encoder_noise_counts > 0.0) counts += sim.encoder_noise_counts * normal_(rng_);
     if (sim.quantize_encoders) counts = std::round(counts);
     reading_.length_m[w] = counts / counts_per_m;
     reading_.speed_mps[w] = speed + (sim.speed_noise_mps > 0.0 ? sim.speed_noise_mps * normal_(rng_) : 0.0);
     reading_.tension_n[w] = tension + (sim.tension_noise_n > 0.0 ? sim.tension_noise_n * normal_(rng_) : 0.0);
+    if (faulty && !jump) {   // stuck
+      if (!enc_frozen_) {
+        enc_frozen_ = true;
+        enc_frozen_m_ = reading_.length_m[w];
+      }
+      reading_.length_m[w] = enc_frozen_m_;
+      reading_.speed_mps[w] = 0.0;
+    }
+    if (jump && std::abs(sim.encoder_fault->offset_m) > kDriveEncoderStepLimitMps * control_dt_) {
+      reading_.encoder_flagged |= 1u << w;
+    }
   }
+  if (!fault_active) enc_frozen_ = false;
   return reading_;
 }
 

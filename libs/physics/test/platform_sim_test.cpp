@@ -210,6 +210,138 @@ TEST(PlatformSim, EncoderZeroOffsetShiftsEveryReading) {
   EXPECT_THROW(PlatformSim(bad, CableModel::kElastic), std::invalid_argument);
 }
 
+// Two sims of the same robot pushed by the same force, one with sim.encoder_fault: the steps
+// (time, readings of both) of `steps` control periods; reading 0 is at t = 0.
+struct FaultRun {
+  std::vector<double> t;
+  std::vector<SensorReading> plain, faulty;
+  std::vector<Eigen::Vector3d> p_plain, p_faulty;
+};
+
+FaultRun runWithEncoderFault(config::LcdrConfig c, CableModel model, const config::EncoderFault& fault, int steps) {
+  PlatformSim plain(c, model);
+  c.sim.encoder_fault = fault;
+  PlatformSim faulty(c, model);
+  FaultRun run;
+  for (PlatformSim* s : {&plain, &faulty}) {
+    s->reset(kHold, InitialTensions::kStatic);
+    s->setDisturbance(Eigen::Vector3d(6.0, -3.0, 2.0), Eigen::Vector3d::Zero());   // every drum turns
+  }
+  for (int k = 0; k <= steps; ++k) {
+    if (k > 0) {
+      plain.step();
+      faulty.step();
+    }
+    run.t.push_back(faulty.time());
+    run.plain.push_back(plain.sense());
+    run.faulty.push_back(faulty.sense());
+    run.p_plain.push_back(plain.truth().p_OM);
+    run.p_faulty.push_back(faulty.truth().p_OM);
+  }
+  return run;
+}
+
+TEST(PlatformSim, StuckEncoderFreezesItsReadingForItsWindowOnly) {
+  const double resolution = 2.0 * M_PI * 0.02 / 16384.0;
+  for (CableModel model : {CableModel::kIdeal, CableModel::kElastic}) {
+    config::EncoderFault f;
+    f.kind = config::EncoderFault::Kind::kStuck;
+    f.winch = 4;   // a lower winch
+    f.at_s = 0.05;
+    f.duration_s = 0.1;
+    const FaultRun run = runWithEncoderFault(loadDefault(), model, f, 200);
+    const int first = 50, last = 149;   // the steps of [0.05, 0.15)
+    ASSERT_NEAR(run.t[first], 0.05, 1e-9);
+    for (std::size_t k = 0; k < run.t.size(); ++k) {
+      const int ki = static_cast<int>(k);
+      const SensorReading &p = run.plain[k], &q = run.faulty[k];
+      EXPECT_EQ(run.p_faulty[k], run.p_plain[k]) << "the physics does not depend on the encoder, step " << k;
+      EXPECT_EQ(q.encoder_flagged, 0u) << "a stuck encoder is not flagged, step " << k;
+      for (int w = 0; w < 6; ++w) {
+        EXPECT_EQ(q.tension_n[w], p.tension_n[w]) << k << " " << w;
+        if (w != f.winch || ki < first || ki > last) {
+          EXPECT_EQ(q.length_m[w], p.length_m[w]) << "step " << k << " winch " << w;
+          EXPECT_EQ(q.speed_mps[w], p.speed_mps[w]) << "step " << k << " winch " << w;
+        } else {
+          EXPECT_EQ(q.length_m[w], run.plain[first].length_m[w]) << "frozen at its value at at_s, step " << k;
+          EXPECT_EQ(q.speed_mps[w], 0.0) << k;
+        }
+      }
+    }
+    // The winch did move meanwhile: the frozen reading is wrong by many counts at the end.
+    EXPECT_GT(std::abs(run.plain[last].length_m[f.winch] - run.plain[first].length_m[f.winch]), 20 * resolution)
+        << config::toString(model);
+  }
+}
+
+TEST(PlatformSim, JumpingEncoderIsOffsetAndFlaggedWhenTheDriveCanSeeIt) {
+  const double resolution = 2.0 * M_PI * 0.02 / 16384.0;
+  const double period = 1e-3;
+  for (CableModel model : {CableModel::kIdeal, CableModel::kElastic}) {
+    for (double offset : {0.02, -0.02, 0.001}) {   // 20 mm in 1 ms: beyond any drum; 1 mm: not
+      config::EncoderFault f;
+      f.kind = config::EncoderFault::Kind::kJump;
+      f.winch = 1;   // an upper (closed-form) winch
+      f.at_s = 0.03;
+      f.duration_s = 0.0;   // to the end
+      f.offset_m = offset;
+      const FaultRun run = runWithEncoderFault(loadDefault(), model, f, 80);
+      const bool visible = std::abs(offset) > PlatformSim::kDriveEncoderStepLimitMps * period;
+      EXPECT_EQ(visible, offset != 0.001);
+      for (std::size_t k = 0; k < run.t.size(); ++k) {
+        const bool active = k >= 30;
+        const SensorReading &p = run.plain[k], &q = run.faulty[k];
+        EXPECT_EQ(q.encoder_flagged, active && visible ? 1u << f.winch : 0u) << "step " << k << " offset " << offset;
+        for (int w = 0; w < 6; ++w) {
+          const double expected = p.length_m[w] + (active && w == f.winch ? offset : 0.0);
+          // Whole counts of the offset reading: within one count of reading + offset.
+          EXPECT_NEAR(q.length_m[w], expected, w == f.winch && active ? resolution : 0.0) << "step " << k << " winch " << w;
+          EXPECT_EQ(q.speed_mps[w], p.speed_mps[w]) << k;
+        }
+      }
+    }
+  }
+}
+
+TEST(PlatformSim, EncoderFaultIsDeterministicAndLeavesTheNoiseAlone) {
+  config::LcdrConfig c = loadDefault();
+  c.sim.encoder_noise_counts = 0.7;
+  c.sim.speed_noise_mps = 1e-4;
+  c.sim.tension_noise_n = 0.05;
+  c.sim.seed = 11;
+  config::EncoderFault f;
+  f.kind = config::EncoderFault::Kind::kStuck;
+  f.winch = 0;
+  f.at_s = 0.02;
+  f.duration_s = 0.0;
+  const FaultRun a = runWithEncoderFault(c, CableModel::kElastic, f, 60);
+  const FaultRun b = runWithEncoderFault(c, CableModel::kElastic, f, 60);
+  for (std::size_t k = 0; k < a.t.size(); ++k) {
+    EXPECT_EQ(a.faulty[k].length_m, b.faulty[k].length_m) << k;
+    EXPECT_EQ(a.faulty[k].speed_mps, b.faulty[k].speed_mps) << k;
+    EXPECT_EQ(a.faulty[k].tension_n, b.faulty[k].tension_n) << k;
+    for (int w = 1; w < 6; ++w) EXPECT_EQ(a.faulty[k].length_m[w], a.plain[k].length_m[w]) << "noise draws unchanged, " << k;
+  }
+  // A reset starts the encoder healthy again, and the fault repeats at the same step.
+  config::LcdrConfig quiet = loadDefault();
+  const FaultRun once = runWithEncoderFault(quiet, CableModel::kElastic, f, 60);
+  quiet.sim.encoder_fault = f;
+  PlatformSim sim(quiet, CableModel::kElastic);
+  for (int round = 0; round < 2; ++round) {
+    sim.reset(kHold, InitialTensions::kStatic);
+    sim.setDisturbance(Eigen::Vector3d(6.0, -3.0, 2.0), Eigen::Vector3d::Zero());
+    for (int k = 0; k <= 60; ++k) {
+      if (k > 0) sim.step();
+      EXPECT_EQ(sim.sense().length_m[0], once.faulty[static_cast<std::size_t>(k)].length_m[0]) << round << " " << k;
+    }
+  }
+  EXPECT_NE(once.faulty[10].length_m[0], once.faulty[20].length_m[0]);   // it moved before it froze
+  config::LcdrConfig bad = loadDefault();
+  f.winch = 6;
+  bad.sim.encoder_fault = f;
+  EXPECT_THROW(PlatformSim(bad, CableModel::kElastic), std::invalid_argument);
+}
+
 TEST(PlatformSim, BrakesLockTheDrums) {
   PlatformSim sim(loadDefault(), CableModel::kElastic);
   sim.reset(kHold, InitialTensions::kStatic);

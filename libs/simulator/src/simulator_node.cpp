@@ -182,6 +182,8 @@ void SimulatorNode::publishStep() {
   for (int w = 0; w < n_w; ++w) {
     const double cap = config_.limits.t_max_n * sim_.model().winchCables()[static_cast<std::size_t>(w)].size();
     if (r.tension_n[w] > cap) state.fault[static_cast<std::size_t>(w)] |= cable_state_t::FAULT_OVERLOAD;
+    // An encoder fault the simulated drive can see (sim.encoder_fault, physics/platform_sim.h).
+    if (r.encoder_flagged & (1u << w)) state.fault[static_cast<std::size_t>(w)] |= cable_state_t::FAULT_ENCODER;
   }
   state.drive_state.assign(static_cast<std::size_t>(n_w), cable_state_t::DRIVE_NONE);
   state.rejected_cmds = static_cast<std::int32_t>(contract_.rejected());

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -93,6 +94,23 @@ struct ActuatorConfig {
 
 enum class CableModel { kIdeal, kElastic };
 
+/// A simulated encoder fault on one winch (sim.encoder_fault, optional; docs/architecture.md,
+/// "Safety chain"). From sim time at_s, for duration_s (0: until the end of the run):
+///   stuck  the reading freezes at its value at at_s (and the speed measured from it reads 0);
+///   jump   the reading is offset by offset_m.
+/// Afterwards the encoder reads true again. Sim time, not mission time, so that the same
+/// config faults the same step in every run.
+struct EncoderFault {
+  enum class Kind { kStuck, kJump };
+  Kind kind = Kind::kStuck;
+  int winch = 0;              ///< 0-based (1-based in the YAML, as robot.cables[*].winch)
+  double at_s = 0.0;          ///< sim time it begins [s], >= 0
+  double duration_s = 0.0;    ///< > 0, or 0: until the end of the run [s]
+  double offset_m = 0.0;      ///< jump only: the step in the reading [m], non-zero
+};
+
+const char* toString(EncoderFault::Kind kind);
+
 /// Physics simulator settings (sim/): cable model and sensor imperfections.
 struct SimConfig {
   CableModel cable_model = CableModel::kIdeal;
@@ -108,6 +126,8 @@ struct SimConfig {
   /// Per winch: the simulated encoder reads its length plus this [m] (a robot that differs
   /// from its config, for calibration tests). Optional key; zeros when absent.
   std::vector<double> encoder_zero_offset_m;
+  /// Optional key: one faulty encoder (EncoderFault); none when absent.
+  std::optional<EncoderFault> encoder_fault;
 };
 
 const char* toString(CableModel model);
@@ -212,5 +232,21 @@ void applyCableModel(LcdrConfig& config, CableModel model);
 
 /// Parses and validates YAML text; `source` names it in error messages.
 LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source = "<string>");
+
+/// An encoder fault as YAML text (one flow map, the schema of sim.encoder_fault), for anything
+/// that writes one into a config (lcdr-run, from a scenario's encoder_fault).
+std::string encoderFaultYaml(const EncoderFault& fault);
+
+/// An encoder fault given as YAML text (a flow or block map, the schema of sim.encoder_fault),
+/// checked for a robot of `num_winches` winches; `key` names it in the messages (e.g. a
+/// scenario's "encoder_fault"). Throws ConfigError. The rule sim.encoder_fault is read by.
+EncoderFault parseEncoderFault(const std::string& yaml_text, const std::string& key, std::size_t num_winches);
+
+/// `yaml_text` (a whole config) with sim.encoder_fault set to `fault` and without its dds:
+/// section: the config of a simulator that is to fault that encoder (the simulator has no DDS,
+/// and the section's relative paths would not resolve from another directory). Validated
+/// (parseConfig) before it is returned; throws ConfigError.
+std::string simConfigWithEncoderFault(const std::string& yaml_text, const EncoderFault& fault,
+                                      const std::string& source);
 
 }  // namespace lcdr::config

@@ -33,6 +33,19 @@
 // optional noise). In the ideal model the encoder reads the winch's geometric length.
 // Every reading is shifted by the winch's sim.encoder_zero_offset_m (a robot whose
 // encoder zeros differ from what its config assumes).
+// A faulty encoder (sim.encoder_fault, config::EncoderFault), applied in sense() from sim time
+// at_s for duration_s (0: to the end), so every front end (CABLE_STATE, emulated drives) and
+// both time modes see the same faulty readings at the same steps:
+//   stuck  the reading of the first sense() at or after at_s is repeated, the speed (measured
+//          from the same encoder) reads 0. Not flagged: a frozen count looks like a winch at
+//          rest, which no drive can tell from a fault.
+//   jump   offset_m is added to the reading (before quantisation: whole counts). Flagged
+//          (SensorReading::encoder_flagged, the drive's FAULT_ENCODER) when the step is beyond
+//          what the drum can do in one sample (kDriveEncoderStepLimitMps): the drive's encoder
+//          monitoring sees a count change its motor cannot make, and keeps the error until the
+//          fault ends. A smaller jump goes unflagged: the estimator's residual test is left.
+// Afterwards the encoder reads true again. No random draw is added or skipped: the noise of
+// every other reading is that of the run without the fault.
 #pragma once
 
 #include <cstdint>
@@ -73,6 +86,7 @@ struct SensorReading {
   Eigen::VectorXd length_m;    ///< per winch, from the encoder
   Eigen::VectorXd speed_mps;   ///< per winch, + = paying out
   Eigen::VectorXd tension_n;   ///< per winch
+  std::uint32_t encoder_flagged = 0;   ///< bit w: the drive reports winch w's encoder faulty (FAULT_ENCODER)
 };
 
 enum class InitialTensions {
@@ -82,6 +96,11 @@ enum class InitialTensions {
 
 class PlatformSim {
  public:
+  /// A jump in an encoder reading faster than this (offset / control period) is flagged by
+  /// the simulated drive: 5 m/s of cable is five times the path speed limit of the default
+  /// config; no drum of the robot turns that fast.
+  static constexpr double kDriveEncoderStepLimitMps = 5.0;
+
   /// Throws std::invalid_argument on an unusable configuration.
   PlatformSim(const config::LcdrConfig& config, config::CableModel cable_model);
   ~PlatformSim();
@@ -149,6 +168,9 @@ class PlatformSim {
   Eigen::VectorXd radius_m_, inertia_, damping_;
   Eigen::VectorXd enc_ref_m_;            // encoder zero: length read at theta = 0
   Eigen::VectorXd enc_offset_m_;         // sim.encoder_zero_offset_m: added to every reading
+  bool encoderFaultActive() const;       // sim.encoder_fault applies at the current time
+  bool enc_frozen_ = false;              // stuck encoder: its reading is frozen ...
+  double enc_frozen_m_ = 0.0;            // ... at this value
   double ea_n_ = 0.0, zeta_ = 0.0;
 
   Eigen::Vector3d p_MG_ = Eigen::Vector3d::Zero();   // r_g: CoM from M, in {m}

@@ -23,6 +23,11 @@
 // drums are braked unless all six drives are in operation enabled (PlatformSim brakes all
 // drums together). Only the elastic cable model has drums: --drives canopen refuses ideal.
 //
+// A faulty encoder (sim.encoder_fault) is in the readings the drives transmit (position actual
+// value), as on the CABLE_CMD front end; it is never flagged here: a CiA 402 drive reports an
+// encoder error only as a fault of the drive (EMCY, torque off: --inject-drive-fault), and a
+// faulty but plausible position is left to the estimator's residual test.
+//
 // Bus side of the unix test bus: binds PATH and accepts one master at a time (see
 // libs/canopen/bus.h); when the master disconnects, enabled drives fault (communication) and
 // the simulator waits for the next master, every drive sending its boot-up again.

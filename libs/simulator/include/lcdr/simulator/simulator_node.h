@@ -17,6 +17,9 @@
 //   Both: step k -> k+1 applies the command latched at boundary k (the answer to sample
 //   k-1), so lockstep and realtime have the same constant one-period delay as the drives.
 // Sim time starts at 0: step k has utime k * 1e6 / rates.control_rate_hz.
+// A faulty encoder (sim.encoder_fault) is in the physics' readings (physics/platform_sim.h),
+// so it shows in CABLE_STATE at the same steps in both modes; a jump the simulated drive can
+// see sets FAULT_ENCODER on that winch (a stuck encoder does not: no drive can tell it).
 //
 // Latency, measured here on the monotonic clock: CABLE_STATE k published -> the first valid
 // CABLE_CMD with sensor_utime k received. HEARTBEAT counters latency_p50_us, latency_p99_us,
