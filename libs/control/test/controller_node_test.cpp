@@ -2,6 +2,7 @@
 // timing involved (the handlers are called directly, as log replay does).
 #include "lcdr/control/controller_node.h"
 
+#include <limits>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -80,6 +81,47 @@ TEST_F(ControllerNodeTest, ALostEstimateIsReplacedByTheControllersOwnEstimate) {
   EXPECT_EQ(st.feedback, controller_status_t::FEEDBACK_KINEMATICS);
   EXPECT_FALSE(st.fault_latched);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(st.estimated_position_m[i], p[i], 2e-6) << i;
+}
+
+// A DEGRADED estimate (five winches, still over-determined) is feedback as an OK one is; and one
+// bad reading is left out of the controller's own estimate as the estimator leaves it out
+// (docs/architecture.md, "Safety chain"): flagged, non-finite, or plausible but far off (a stuck
+// encoder), the own estimate of that sample is still the platform's position.
+TEST_F(ControllerNodeTest, DegradedIsFeedbackAndOneBadReadingIsLeftOutOfTheOwnEstimate) {
+  const Eigen::Vector3d offset(0.0002, -0.0001, 0.0003);
+  const Eigen::Vector3d p = home_ + Eigen::Vector3d(0.001, -0.002, 0.0);
+  std::int64_t t = 0;
+  for (int k = 1; k <= 50; ++k) {
+    t = k * 1000;
+    controller_.onCableState(sample(t, p));
+    pose_estimate_t e = estimate(t, p + offset, pose_estimate_t::HEALTH_DEGRADED);
+    e.excluded_winch = 2;
+    controller_.onEstimate(e);
+    collect();
+    const controller_status_t& st = status_.back();
+    ASSERT_EQ(st.sensor_utime, t);
+    EXPECT_EQ(st.feedback, controller_status_t::FEEDBACK_ESTIMATOR) << t;
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(st.estimated_position_m[i], p[i] + offset[i]) << t;
+  }
+  EXPECT_EQ(controller_.fallbackSteps(), 0);
+  for (int k = 1; k <= 30; ++k) {
+    t += 1000;
+    cable_state_t s = sample(t, p);
+    switch (k % 3) {
+      case 0: s.fault[3] = cable_state_t::FAULT_ENCODER; s.length_m[3] += 0.05; break;   // flagged
+      case 1: s.length_m[3] = std::numeric_limits<double>::quiet_NaN(); break;           // unusable
+      case 2: s.length_m[3] += 0.03; break;                                              // stuck: plausible, 30 mm off
+    }
+    controller_.onCableState(s);
+    controller_.onEstimate(estimate(t, p, pose_estimate_t::HEALTH_LOST));   // answered from the own estimate
+    collect();
+    const controller_status_t& st = status_.back();
+    ASSERT_EQ(st.sensor_utime, t);
+    EXPECT_EQ(st.feedback, controller_status_t::FEEDBACK_KINEMATICS) << "variant " << k % 3;
+    EXPECT_FALSE(st.fault_latched);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(st.estimated_position_m[i], p[i], 2e-6) << "variant " << k % 3 << " axis " << i;
+  }
+  EXPECT_EQ(controller_.fallbackSteps(), 30);
 }
 
 // The own estimate's velocity comes from the estimator's filter on the fitted positions (not

@@ -30,6 +30,7 @@ RunResult runInProcess(const RunOptions& options) {
   const std::string config_path = !o.scenario.config_path.empty() ? o.scenario.config_path : LCDR_DEFAULT_CONFIG;
   o.config = config::loadConfig(config_path);
   o.sim_config = options.sim_config_path.empty() ? o.config : config::loadConfig(options.sim_config_path);
+  if (o.scenario.encoder_fault) o.sim_config.sim.encoder_fault = o.scenario.encoder_fault;   // the simulator's alone
   std::filesystem::create_directories(options.out_dir);
   o.log_path = options.out_dir + "/run.lcmlog";
   const composition::CompositionResult r = composition::runComposition(o);

@@ -12,6 +12,8 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <thread>
@@ -115,6 +117,17 @@ RunResult runScenario(const RunOptions& options) {
   std::filesystem::create_directories(options.out_dir);
   const std::string url = !options.lcm_url.empty() ? options.lcm_url : defaultUrl();
   const std::string config_path = !scenario.config_path.empty() ? scenario.config_path : LCDR_DEFAULT_CONFIG;
+  std::string sim_config_path = options.sim_config_path;
+  if (scenario.encoder_fault) {
+    // The scenario's faulty encoder is the simulator's alone: it gets the robot it would have
+    // had (--sim-config, else the chain's config) with sim.encoder_fault, in DIR/sim-config.yaml.
+    const std::string base = sim_config_path.empty() ? config_path : sim_config_path;
+    std::ifstream in(base);
+    if (!in) throw config::ConfigError(base + ": cannot open config file");
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    sim_config_path = options.out_dir + "/sim-config.yaml";
+    std::ofstream(sim_config_path) << config::simConfigWithEncoderFault(text, *scenario.encoder_fault, base);
+  }
   const auto log = [](const char* fmt, auto... args) {
     std::fprintf(stderr, fmt, args...);
     std::fflush(stderr);
@@ -178,7 +191,7 @@ RunResult runScenario(const RunOptions& options) {
                                    "--set", "DURATION=0", "--set",
                                    "DDS_DOMAIN=" + std::to_string(options.dds_domain >= 0 ? options.dds_domain
                                                                                           : ddsDomainFor(url))};
-  if (!options.sim_config_path.empty()) argv.insert(argv.end(), {"--set", "SIM_CONFIG=" + options.sim_config_path});
+  if (!sim_config_path.empty()) argv.insert(argv.end(), {"--set", "SIM_CONFIG=" + sim_config_path});
   // Record everything on the bus with lcdr-record (lcm-logger's format), started before the deployment
   // so no message is missed, set up to keep up with a lockstep run (launch/recorder.h).
   const std::string log_path = options.out_dir + "/run.lcmlog";

@@ -162,6 +162,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
   std::int64_t last_stale = -1;
   bool stale_rising = false;
   int last_health = -2;
+  int last_excluded = -1;   // 0-based winch of the last DEGRADED estimate, -1: none
   std::map<std::string, int> last_state;   // HEARTBEAT name/pid -> state
   std::optional<scenario::ActuatorLatency> actuator;
   // The sim time when an event was recorded: the newest sample recorded before it. A
@@ -253,13 +254,21 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
         s.has_estimate = true;
         s.p_estimate = vec3(m.position_m);
         s.estimate_health = m.health;
-        if (m.health != last_health && m.health >= pose_estimate_t::HEALTH_OK &&
+        // A change of health, or of the winch a DEGRADED estimate excludes (which winch is
+        // the news of a DEGRADED estimate).
+        const int excluded = m.health == pose_estimate_t::HEALTH_DEGRADED ? m.excluded_winch : -1;
+        if ((m.health != last_health || excluded != last_excluded) && m.health >= pose_estimate_t::HEALTH_OK &&
             m.health <= pose_estimate_t::HEALTH_LOST) {
+          const auto describe = [](int health, int winch) {
+            return std::string(healthName(health)) +
+                   (winch >= 0 ? ", winch " + std::to_string(winch + 1) + " excluded" : std::string());
+          };
           if (m.health != pose_estimate_t::HEALTH_OK || last_health >= 0)
             faults.add(m.sensor_utime, "estimator",
-                       std::string("POSE_ESTIMATE health ") + healthName(m.health) +
-                           (last_health >= 0 ? std::string(" (was ") + healthName(last_health) + ")" : ""));
+                       "POSE_ESTIMATE health " + describe(m.health, excluded) +
+                           (last_health >= 0 ? " (was " + describe(last_health, last_excluded) + ")" : ""));
           last_health = m.health;
+          last_excluded = excluded;
         }
       });
     } else if (ch == channels::CONTROLLER_STATUS) {

@@ -252,6 +252,7 @@ struct MissionRun {
   std::function<double(std::int64_t, int)> tension = [](std::int64_t, int) { return 20.0; };
   std::function<Eigen::Vector3d(std::int64_t)> force = [](std::int64_t) -> Eigen::Vector3d { return Eigen::Vector3d::Zero(); };
   std::function<int(std::int64_t)> health = [](std::int64_t) { return static_cast<int>(pose_estimate_t::HEALTH_OK); };
+  std::function<int(std::int64_t)> excluded = [](std::int64_t) { return -1; };   // POSE_ESTIMATE.excluded_winch
   std::optional<std::int64_t> planned_disturbance;
   std::string scenario = "synthetic_move";
   // Extra events: called after each step's messages.
@@ -302,6 +303,7 @@ struct MissionRun {
       pe.sensor_utime = u;
       for (int i = 0; i < 3; ++i) pe.position_m[i] = p_true[i];
       pe.health = static_cast<std::int8_t>(health(u));
+      pe.excluded_winch = static_cast<std::int8_t>(excluded(u));
       pe.num_winches = 6;
       pe.residual_m.assign(6, 0.0);
       lcdr::runlog::write(log, channels::POSE_ESTIMATE, ts + 50, pe);
@@ -486,6 +488,7 @@ TEST(Verdict, TheFaultsListHasEveryHealthStateAndModeChange) {
                                                         : (u >= 160'000 && u < 170'000 ? pose_estimate_t::HEALTH_DEGRADED
                                                                                        : pose_estimate_t::HEALTH_OK));
   };
+  run.excluded = [](std::int64_t u) { return u >= 160'000 && u < 170'000 ? (u < 165'000 ? 2 : 4) : -1; };
   run.mode = [](std::int64_t u) {
     return u < MissionRun::kStart || (u >= 150'000 && u < 152'000) ? controller_status_t::MODE_HOLD
                                                              : controller_status_t::MODE_TRACK;
@@ -513,12 +516,13 @@ TEST(Verdict, TheFaultsListHasEveryHealthStateAndModeChange) {
       "150000 estimator: POSE_ESTIMATE health LOST (was OK)",
       "150000 controller: mode HOLD: POSE_ESTIMATE LOST: holding the last good position",
       "152000 controller: mode TRACK (was HOLD): tracking trajectory 7",
-      "160000 estimator: POSE_ESTIMATE health DEGRADED (was LOST)",
-      "170000 estimator: POSE_ESTIMATE health OK (was DEGRADED)",
+      "160000 estimator: POSE_ESTIMATE health DEGRADED, winch 3 excluded (was LOST)",
+      "165000 estimator: POSE_ESTIMATE health DEGRADED, winch 5 excluded (was DEGRADED, winch 3 excluded)",
+      "170000 estimator: POSE_ESTIMATE health OK (was DEGRADED, winch 5 excluded)",
       "230000 estimator: HEARTBEAT DEGRADED (was RUNNING): residual high",
   };
   EXPECT_EQ(got, expected);
-  EXPECT_EQ(a.metrics.faults_total, 6);
+  EXPECT_EQ(a.metrics.faults_total, 7);
   EXPECT_FALSE(a.metrics.mission_completed);   // it held, even if it resumed
   EXPECT_GE(a.rejected_messages, 4);            // the spoofed heartbeats
 }

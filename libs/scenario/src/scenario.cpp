@@ -68,7 +68,7 @@ Scenario loadScenario(const std::string& path) {
   try {
     if (!root.IsMap()) fail("the top level", "must be a map");
     checkKeys(root, "", {"name", "description", "cable_model", "start_pos_m", "settle_s", "after_s", "mission",
-                         "disturbance", "process_faults", "config"});
+                         "disturbance", "process_faults", "encoder_fault", "config"});
     Scenario s;
     s.source = path;
     if (!root["name"].IsScalar()) fail("name", "is missing");
@@ -169,6 +169,11 @@ Scenario loadScenario(const std::string& path) {
       std::filesystem::path p = root["config"].as<std::string>();
       if (p.is_relative()) p = std::filesystem::path(path).parent_path() / p;
       s.config_path = std::filesystem::absolute(p).string();
+    }
+    if (const YAML::Node f = root["encoder_fault"]; f.IsDefined()) {
+      // The rule of sim.encoder_fault, for the robot of the scenario's config.
+      const config::LcdrConfig robot = config::loadConfig(s.config_path.empty() ? LCDR_DEFAULT_CONFIG : s.config_path);
+      s.encoder_fault = config::parseEncoderFault(YAML::Dump(f), "encoder_fault", robot.robot.winches.size());
     }
     return s;
   } catch (const ConfigError& e) {

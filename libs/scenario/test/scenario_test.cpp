@@ -26,6 +26,29 @@ TEST(Scenario, ShippedScenariosLoad) {
   ASSERT_TRUE(d.disturbance.has_value());
   EXPECT_EQ(d.disturbance->force_n, Eigen::Vector3d(20, 0, 0));
   EXPECT_EQ(loadScenario(kScenarios + "disturbance_elastic.yaml").cable_model, config::CableModel::kElastic);
+  EXPECT_FALSE(d.encoder_fault.has_value());
+}
+
+TEST(Scenario, ShippedEncoderFaultScenariosCarryTheirFault) {
+  struct Expected {
+    const char* name;
+    config::EncoderFault::Kind kind;
+    int winch;   // 0-based
+    double offset_m;
+  };
+  for (const Expected& e : {Expected{"fault_encoder_stuck", config::EncoderFault::Kind::kStuck, 1, 0.0},
+                            Expected{"fault_encoder_stuck_lower", config::EncoderFault::Kind::kStuck, 4, 0.0},
+                            Expected{"fault_encoder_jump", config::EncoderFault::Kind::kJump, 2, 0.02}}) {
+    const Scenario s = loadScenario(kScenarios + e.name + ".yaml");
+    EXPECT_EQ(s.name, e.name);
+    EXPECT_EQ(s.cable_model, config::CableModel::kElastic);
+    ASSERT_TRUE(s.encoder_fault.has_value()) << e.name;
+    EXPECT_EQ(s.encoder_fault->kind, e.kind) << e.name;
+    EXPECT_EQ(s.encoder_fault->winch, e.winch) << e.name;
+    EXPECT_EQ(s.encoder_fault->at_s, 2.5) << e.name;
+    EXPECT_EQ(s.encoder_fault->duration_s, 0.0) << e.name;
+    EXPECT_EQ(s.encoder_fault->offset_m, e.offset_m) << e.name;
+  }
 }
 
 void expectError(const std::string& yaml, const std::string& part) {
@@ -49,6 +72,21 @@ TEST(Scenario, BadScenariosNameTheKey) {
               "exactly one of at_beta_rad and at_s");
   expectError("name: x\nmission: {kind: circle}\ndisturbance: {at_s: .nan, force_n: [1, 0, 0]}\n",
               "disturbance.at_s must be finite");
+  // The encoder fault, by the rule of sim.encoder_fault, for the robot of the default config.
+  const std::string circle = "name: x\nmission: {kind: circle}\n";
+  expectError(circle + "encoder_fault: {winch: 7, kind: stuck, at_s: 1, duration_s: 0}\n",
+              "encoder_fault.winch must be a winch of the robot, 1..6, got 7");
+  expectError(circle + "encoder_fault: {winch: 0, kind: stuck, at_s: 1, duration_s: 0}\n",
+              "encoder_fault.winch must be >= 1, got 0");
+  expectError(circle + "encoder_fault: {winch: 2, kind: stuck, at_s: -1, duration_s: 0}\n",
+              "encoder_fault.at_s must be in [0, 1000000] s of sim time, got -1");
+  expectError(circle + "encoder_fault: {winch: 2, kind: stuck, at_s: 1, duration_s: -0.5}\n",
+              "encoder_fault.duration_s must be in [0, 1000000] s (0: until the end of the run), got -0.5");
+  expectError(circle + "encoder_fault: {winch: 2, at_s: 1, duration_s: 0}\n", "encoder_fault.kind is missing");
+  expectError(circle + "encoder_fault: {winch: 2, kind: jump, at_s: 1, duration_s: 0}\n", "encoder_fault.offset_m is missing");
+  expectError(circle + "encoder_fault: {winch: 2, kind: stuck, at_s: 1, duration_s: 0, offset: 1}\n",
+              "encoder_fault.offset is not a known key");
+  expectError(circle + "encoder_fault: stuck\n", "encoder_fault must be a map");
 }
 
 TEST(Scenario, MissionMessageCarriesEveryFieldOfTheMission) {

@@ -21,6 +21,12 @@
 //     at_s: 1.8                   # ... or this long after the trajectory starts
 //     force_n: [20, 0, 0]         # in {O}; the amplitude and direction are parameters
 //     duration_s: 0               # 0 = a step (until the end of the run)
+//   process_faults:               # optional: [{process: estimator, action: stop, at_s: 2, duration_s: 0.2}]
+//   encoder_fault:                # optional: one faulty encoder in the simulator, the schema of
+//     winch: 2                    #   sim.encoder_fault (config/lcdr.yaml; at_s is sim time, not
+//     kind: stuck                 #   mission time); lcdr-run gives the simulator a config with
+//     at_s: 2.5                   #   it (DIR/sim-config.yaml)
+//     duration_s: 0
 //   config: other.yaml            # optional robot config (relative to this file), else the default
 //
 // Every key is validated with a message naming it (as the robot config is).
@@ -76,6 +82,7 @@ struct Scenario {
   Mission mission;
   std::optional<Disturbance> disturbance;
   std::vector<ProcessFault> process_faults;
+  std::optional<config::EncoderFault> encoder_fault;   ///< for the simulator's sim.encoder_fault
   std::string config_path;   ///< absolute, or empty for the default
 };
 
