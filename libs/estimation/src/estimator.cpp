@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 
+#include "lcdr/contract/messages.h"
 #include "winch_length_fit.h"
 
 namespace lcdr::estimation {
@@ -97,6 +98,8 @@ Estimator::Estimator(const config::LcdrConfig& config)
     model_.winchLengths(p, corner_lengths);
     max_length_m_ = std::max(max_length_m_, kPlausibleLengthFactor * corner_lengths.maxCoeff());
   }
+  // The tilt needs every winch's tension, in the bounds every reader of CABLE_STATE applies.
+  max_tension_n_ = contract::boundsFor(config).max_winch_tension_n;
   fit_ = std::make_unique<detail::WinchLengthFit>(model_, sigma_m_, settings_.robust_loss_scale,
                                                   settings_.max_iterations);
   z_m_ = Eigen::VectorXd::Zero(n_w_);
@@ -268,7 +271,14 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   }
 
   // 2b. Elastic cables: remove the length change of the platform's tilt (docs/model.md §11).
-  if (settings_.compensate_stretch && settings_.compensate_tilt && sizes_ok && unusable == 0 && guess.allFinite()) {
+  // The tilt comes from the tensions, so a winch left out for its encoder keeps it for the
+  // others (without it the five-winch estimate of the elastic circle, the loop closed on it, was
+  // 0.6 mm off); it is lost only with a tension that cannot be used.
+  bool tensions_ok = sizes_ok;
+  for (int w = 0; sizes_ok && w < n_w_; ++w) {
+    tensions_ok = tensions_ok && std::isfinite(tension_n[w]) && tension_n[w] >= 0.0 && tension_n[w] <= max_tension_n_[w];
+  }
+  if (settings_.compensate_stretch && settings_.compensate_tilt && tensions_ok && unusable <= 1 && guess.allFinite()) {
     if (tilt_.predict(model_, guess, tension_n)) {
       for (int w = 0; w < n_w_; ++w) {
         z_m_[w] -= tilt_.lengthChange()[w];

@@ -417,6 +417,54 @@ TEST(Estimator, TiltCorrectionRemovesTheElasticPlatformsTiltError) {
 
 // ---- Faults -------------------------------------------------------------------------------
 
+// A winch left out for its encoder (flagged, as the estimator node passes FAULT_ENCODER) keeps
+// the tilt correction for the other five: the tilt comes from the tensions, which its drive still
+// measures. Without it the five-winch estimate misses the tilt's length change (the six-winch
+// figure without the correction above), and on the elastic circle with the loop closed on the
+// estimate it was 0.6 mm off. Here the loop is closed on the true pose, as above.
+TEST(Estimator, AWinchLeftOutForItsEncoderKeepsTheTiltCorrectionForTheOthers) {
+  for (int left_out : {1, 4}) {   // an upper (closed-form) and a lower winch
+    auto c = defaultConfig();
+    c.estimator.compensate_stretch = true;
+    c.estimator.compensate_tilt = true;
+    c.estimator.model_sigma_m = c.estimator.elastic_model_sigma_m;
+    physics::PlatformSim sim(c, config::CableModel::kElastic);
+    sim.reset(Eigen::Vector3d(0, 0, -0.4), physics::InitialTensions::kStatic);
+    control::Controller controller(c);
+    Estimator est(c);
+    const auto circle = trajectory::paperCircle();
+    controller.setTrajectory(
+        trajectory::PiecewisePolynomial::hermiteFit([&](double t) { return circle.evaluate(t); }, 5.0, 0.01), 0, 1);
+    double sum_sq = 0.0, worst = 0.0;
+    int n = 0, degraded = 0;
+    for (int k = 0; k <= 5000; ++k) {
+      const physics::SensorReading& s = sim.sense();
+      const Estimate& e = est.update(k * 1000, s.length_m, s.tension_n, 1u << left_out);
+      const double err = (e.p_OM - sim.truth().p_OM).norm();
+      sum_sq += err * err;
+      worst = std::max(worst, err);
+      ++n;
+      if (e.health == Health::kDegraded && e.excluded_winch == left_out) ++degraded;
+      EXPECT_GT(e.tilt_rad.norm(), 0.0) << "no tilt correction at step " << k;
+      if (e.tilt_rad.norm() == 0.0) break;
+      control::Estimate ce;
+      ce.sensor_utime = k * 1000;
+      ce.p_OM = sim.truth().p_OM;
+      ce.v_OM = sim.truth().v_OM;
+      const control::Output& out = controller.step(ce);
+      physics::ActuatorCommand cmd{out.cable_tension_n, out.winch_tension_n, out.winch_speed_ff_mps,
+                                   out.winch_accel_ff_mps2};
+      sim.setCommand(cmd);
+      sim.step();
+    }
+    const double rms = std::sqrt(sum_sq / n);
+    std::printf("elastic circle, winch %d left out: RMS estimation error %.3g m, worst %.3g m\n", left_out + 1, rms, worst);
+    EXPECT_EQ(degraded, n);
+    EXPECT_LT(rms, 20e-6) << "winch " << left_out + 1;
+    EXPECT_LT(worst, 100e-6) << "winch " << left_out + 1;
+  }
+}
+
 TEST(Estimator, StuckEncoderIsIsolatedAndTheEstimateStaysAccurate) {
   const auto c = defaultConfig();
   const auto circle = trajectory::paperCircle();

@@ -159,6 +159,7 @@ class Estimator {
   Eigen::VectorXd sigma_m_;         // sigma_w [m]
   Eigen::VectorXd cables_per_winch_;
   Eigen::VectorXd length_offset_m_; // robot.winches[*].length_offset_m
+  Eigen::VectorXd max_tension_n_;   // contract::Bounds::max_winch_tension_n: the tilt's tensions
   std::unique_ptr<detail::WinchLengthFit> fit_;
   PositionFilter filter_;
 
