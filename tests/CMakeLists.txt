@@ -19,6 +19,8 @@
 #   95      lcdr-bench-latency smoke test (tools/bench/CMakeLists.txt)
 #   96..98  lcdr-viewer (tests/viewer_test.cpp: 96 circle in chromium, 97 log playback, 98 operator control)
 #   99      faults_test.cpp (the estimator stopped for 50 ms)
+#   120..122  a faulty encoder end to end (tests/encoder_faults_test.cpp)
+#   123, 124  sim.encoder_fault in lcdr-sim, lockstep and real time (tests/sim_process_test.cpp)
 # lcdr-run without --dds-domain gives its deployment's bridge DDS domain 100 + slot mod 60
 # (experiment::ddsDomainFor): two lcdr-run tests whose slots are equal mod 60 share a domain.
 # The robustness suite (tests/robustness_test.cpp) runs in process on memq://: no slot.
@@ -232,6 +234,20 @@ set_tests_properties(
   faults.Faults.ControllerKilledMidCircleTheRobotStopsTautAndRunsOn
   PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(lcdr-test-faults lcdr-run lcdr-fuzz lcdr-launch lcdr-record lcdr-sim lcdr-estimator lcdr-controller
+  lcdr-planner lcdr-dds-bridge lcdr-viewer)
+
+# A faulty encoder end to end (slots 120..122): stuck upper, stuck lower, flagged jump, each
+# mid-circle in lockstep (no real-time pacing: they may run beside other tests).
+lcdr_add_test(encoder_faults
+  SOURCES encoder_faults_test.cpp
+  DEPS lcdr::test_support lcdr::lcmtypes lcdr::config PkgConfig::LCM Eigen3::Eigen
+  LABELS e2e
+  TIMEOUT 600
+  CASES
+    EncoderFaults.StuckUpperEncoderMidCircleDegradesAndTheCircleCompletes
+    EncoderFaults.StuckLowerEncoderMidCircleDegradesAndTheCircleCompletes
+    EncoderFaults.FlaggedJumpMidCircleIsExcludedAtOnceAndTheCircleCompletes)
+add_dependencies(lcdr-test-encoder_faults lcdr-run lcdr-launch lcdr-record lcdr-sim lcdr-estimator lcdr-controller
   lcdr-planner lcdr-dds-bridge lcdr-viewer)
 
 # The in-process composition against the multi-process lockstep run (slot 58).

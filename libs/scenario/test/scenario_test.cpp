@@ -41,7 +41,7 @@ TEST(Scenario, ShippedEncoderFaultScenariosCarryTheirFault) {
                             Expected{"fault_encoder_jump", config::EncoderFault::Kind::kJump, 2, 0.02}}) {
     const Scenario s = loadScenario(kScenarios + e.name + ".yaml");
     EXPECT_EQ(s.name, e.name);
-    EXPECT_EQ(s.cable_model, config::CableModel::kElastic);
+    EXPECT_EQ(s.cable_model, config::CableModel::kIdeal);
     ASSERT_TRUE(s.encoder_fault.has_value()) << e.name;
     EXPECT_EQ(s.encoder_fault->kind, e.kind) << e.name;
     EXPECT_EQ(s.encoder_fault->winch, e.winch) << e.name;

@@ -1,0 +1,218 @@
+// A faulty encoder end to end: the real processes (deploy/sim.yaml through lcdr-run, lockstep),
+// the simulator faulting one encoder at sim time 2.5 s (the scenario's encoder_fault, passed to
+// lcdr-sim as sim.encoder_fault), on the paper's circle (ideal cables), figures from SIM_TRUTH in
+// the recording:
+//   stuck encoder of an upper (closed-form) winch, of a lower winch, and a jump the simulated
+//   drive flags (FAULT_ENCODER) -> POSE_ESTIMATE DEGRADED with that winch excluded (and in
+//   metrics.json's faults list) -> the controller tracks on, the circle completes.
+// The circle usually starts at ~0.6 s, so the fault comes mid-circle; a chain slow to start can
+// put it before the circle, which then runs with the fault from its start (printed; every
+// assertion holds either way).
+// LCM slots 120..122 (tests/CMakeLists.txt).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <regex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include "lcdr/cable_state_t.hpp"
+#include "lcdr/config/config.h"
+#include "lcdr/controller_status_t.hpp"
+#include "lcdr/pose_estimate_t.hpp"
+#include "lcdr/testing/process.h"
+
+namespace lcdr {
+namespace {
+
+const std::string kSourceDir = LCDR_SOURCE_DIR;
+constexpr std::int64_t kFaultUtime = 2'500'000;   // at_s of the scenarios
+
+struct ScenarioRun {
+  int exit_code = -1;
+  std::string metrics, log, dir;
+};
+
+ScenarioRun runScenario(const std::string& scenario, int slot, testing::TempDir& dir) {
+  ScenarioRun r;
+  r.dir = dir.path() + "/" + scenario;
+  std::vector<std::string> argv = {testing::binary("lcdr-run"), kSourceDir + "/config/scenarios/" + scenario + ".yaml",
+                                   "--out", r.dir, "--lcm-url", testing::privateLcmUrl(slot), "--timeout", "240"};
+  testing::ChildProcess run(argv, dir.path() + "/" + scenario + ".log");
+  EXPECT_TRUE(run.wait(std::chrono::seconds(300), &r.exit_code)) << run.log();
+  r.log = run.log();
+  r.metrics = testing::readFile(r.dir + "/metrics.json");
+  std::printf("%s: exit %d\n%s\n", scenario.c_str(), r.exit_code, r.metrics.c_str());
+  return r;
+}
+
+double metric(const std::string& json, const std::string& key) { return testing::jsonNumber(json, key); }
+
+// What the recording says about the faulty winch and the estimates.
+struct Recorded {
+  int samples_after = 0;                 // CABLE_STATE at or after the fault
+  double reading_at_fault = std::nan("");
+  double reading_spread_after = 0.0;     // max |reading - reading_at_fault| after the fault
+  double reading_spread_before = 0.0;    // over the 0.5 s before it (the winch moves)
+  std::int64_t first_flag_utime = -1;    // FAULT_ENCODER on the faulty winch
+  int flags_elsewhere = 0;               // ... on any other winch, or before the fault
+  int flagged_after = 0;
+  std::int64_t first_degraded_utime = -1;
+  int degraded = 0, degraded_other_winch = 0, lost = 0, estimates_after = 0, degraded_before = 0;
+  int statuses_after = 0, statuses_on_estimator = 0, statuses_tracking = 0;   // on the circle after the fault
+  bool mid_circle = false;               // the fault came while the circle ran
+};
+
+// Controller statuses are counted over [from_utime, to_utime] (the circle after the fault).
+Recorded readRecording(const std::string& log_path, int winch, std::int64_t from_utime, std::int64_t to_utime) {
+  Recorded r;
+  double before_min = std::numeric_limits<double>::infinity(), before_max = -before_min;
+  lcm::LogFile log(log_path, "r");
+  EXPECT_TRUE(log.good()) << log_path;
+  for (const lcm::LogEvent* e = log.good() ? log.readNextEvent() : nullptr; e != nullptr; e = log.readNextEvent()) {
+    if (e->channel == "CABLE_STATE") {
+      cable_state_t s;
+      if (s.decode(e->data, 0, e->datalen) < 0 || s.num_winches != 6) continue;
+      const auto w = static_cast<std::size_t>(winch);
+      for (std::size_t i = 0; i < 6; ++i) {
+        if (!(s.fault[i] & cable_state_t::FAULT_ENCODER)) continue;
+        if (i != w || s.utime < kFaultUtime) {
+          ++r.flags_elsewhere;
+        } else {
+          ++r.flagged_after;
+          if (r.first_flag_utime < 0 || s.utime < r.first_flag_utime) r.first_flag_utime = s.utime;
+        }
+      }
+      if (s.utime == kFaultUtime) r.reading_at_fault = s.length_m[w];
+      if (s.utime >= kFaultUtime - 500'000 && s.utime < kFaultUtime) {
+        before_min = std::min(before_min, s.length_m[w]);
+        before_max = std::max(before_max, s.length_m[w]);
+      }
+    } else if (e->channel == "POSE_ESTIMATE") {
+      pose_estimate_t p;
+      if (p.decode(e->data, 0, e->datalen) < 0) continue;
+      if (p.health == pose_estimate_t::HEALTH_LOST) ++r.lost;
+      if (p.health == pose_estimate_t::HEALTH_DEGRADED) {
+        if (p.sensor_utime < kFaultUtime) ++r.degraded_before;
+        ++r.degraded;
+        if (p.excluded_winch != winch) ++r.degraded_other_winch;
+        if (r.first_degraded_utime < 0 || p.sensor_utime < r.first_degraded_utime) r.first_degraded_utime = p.sensor_utime;
+      }
+      if (p.sensor_utime >= kFaultUtime) ++r.estimates_after;
+    } else if (e->channel == "CONTROLLER_STATUS") {
+      controller_status_t c;
+      if (c.decode(e->data, 0, e->datalen) < 0 || c.sensor_utime < from_utime || c.sensor_utime > to_utime) continue;
+      ++r.statuses_after;
+      if (c.feedback == controller_status_t::FEEDBACK_ESTIMATOR) ++r.statuses_on_estimator;
+      if (c.mode == controller_status_t::MODE_TRACK) ++r.statuses_tracking;
+    }
+  }
+  r.reading_spread_before = before_max - before_min;
+  // A second pass for the readings after the fault (the reading at the fault is known now).
+  lcm::LogFile again(log_path, "r");
+  for (const lcm::LogEvent* e = again.good() ? again.readNextEvent() : nullptr; e != nullptr; e = again.readNextEvent()) {
+    if (e->channel != "CABLE_STATE") continue;
+    cable_state_t s;
+    if (s.decode(e->data, 0, e->datalen) < 0 || s.num_winches != 6 || s.utime < kFaultUtime) continue;
+    ++r.samples_after;
+    r.reading_spread_after =
+        std::max(r.reading_spread_after, std::abs(s.length_m[static_cast<std::size_t>(winch)] - r.reading_at_fault));
+  }
+  return r;
+}
+
+// The trajectory lcdr-run saw accepted: [start, end] in sim time [us] ("accepted, trajectory N
+// from 0.574 s for 5.000 s"); {-1, -1} if not found.
+std::pair<std::int64_t, std::int64_t> trajectoryWindow(const std::string& log) {
+  std::smatch m;
+  const std::regex re("accepted, trajectory [0-9]+ from ([0-9.]+) s for ([0-9.]+) s");
+  if (!std::regex_search(log, m, re)) return {-1, -1};
+  const double from = std::stod(m[1]), length = std::stod(m[2]);
+  return {static_cast<std::int64_t>(from * 1e6), static_cast<std::int64_t>((from + length) * 1e6)};
+}
+
+// The verdict every encoder fault must get: DEGRADED with the right winch, never LOST, the
+// controller tracking on the estimate, the circle completed within the circle's targets.
+Recorded expectDegradedAndCompleted(const ScenarioRun& r, int winch, const char* what) {
+  EXPECT_EQ(r.exit_code, 0) << r.log;
+  EXPECT_NE(r.metrics.find("\"mission_completed\": true"), std::string::npos) << r.metrics;
+  // The faults list names the excluded winch (1-based, as in the config).
+  const std::string degraded = "POSE_ESTIMATE health DEGRADED, winch " + std::to_string(winch + 1) + " excluded";
+  EXPECT_NE(r.metrics.find(degraded), std::string::npos) << "no '" << degraded << "' in\n" << r.metrics;
+  const auto [circle_start, circle_end] = trajectoryWindow(r.log);
+  EXPECT_GT(circle_end, 0) << r.log;
+  std::printf("%s: the circle ran over [%.3f, %.3f] s: the fault at %.3f s is %s\n", what, circle_start * 1e-6,
+              circle_end * 1e-6, kFaultUtime * 1e-6,
+              kFaultUtime > circle_start && kFaultUtime < circle_end ? "mid-circle" : "before the circle");
+  Recorded rec = readRecording(r.dir + "/run.lcmlog", winch, std::max(kFaultUtime, circle_start), circle_end);
+  rec.mid_circle = kFaultUtime > circle_start && kFaultUtime < circle_end;
+  const double rms = metric(r.metrics, "rms_error_m"), max_error = metric(r.metrics, "max_error_m");
+  const double min_tension = metric(r.metrics, "min_tension_n");
+  std::printf("%s: first DEGRADED at %.3f s (fault at %.3f s), %d DEGRADED of %d estimates after the fault, %d LOST; "
+              "RMS %.3g m, max error %.3g m, rms estimation error %.3g m, min true tension %.2f N; controller on the "
+              "estimate %d of %d steps after the fault\n",
+              what, rec.first_degraded_utime * 1e-6, kFaultUtime * 1e-6, rec.degraded, rec.estimates_after, rec.lost, rms,
+              max_error, metric(r.metrics, "rms_estimation_error_m"), min_tension, rec.statuses_on_estimator,
+              rec.statuses_after);
+  EXPECT_GT(rec.samples_after, 2500);
+  EXPECT_EQ(rec.degraded_before, 0) << "DEGRADED before the fault";
+  EXPECT_GE(rec.first_degraded_utime, kFaultUtime);
+  EXPECT_GT(rec.degraded, 0);
+  EXPECT_EQ(rec.degraded_other_winch, 0) << "a DEGRADED estimate excluded another winch";
+  EXPECT_EQ(rec.lost, 0);
+  // The controller keeps tracking on the DEGRADED estimate (a five-winch fit): TRACK throughout,
+  // on the estimator's feedback (a sample whose estimate came later than control.estimate_wait_ms
+  // on a loaded host is answered from the controller's own estimate: allowed, rarely).
+  EXPECT_GT(rec.statuses_after, 2000);
+  EXPECT_EQ(rec.statuses_tracking, rec.statuses_after);
+  EXPECT_GE(rec.statuses_on_estimator, 0.99 * rec.statuses_after);
+  // The circle's targets for a fault: deviation <= 2 mm (completed: within the 0.5 mm path
+  // bound), no cable below 15 N; the RMS within the ideal circle's end-to-end bound (50 um; the
+  // clean circle is ~1.2 um).
+  EXPECT_LE(max_error, 2e-3);
+  EXPECT_LE(rms, 50e-6);
+  EXPECT_GE(min_tension, 15.0);
+  return rec;
+}
+
+TEST(EncoderFaults, StuckUpperEncoderMidCircleDegradesAndTheCircleCompletes) {
+  testing::TempDir dir;
+  const ScenarioRun r = runScenario("fault_encoder_stuck", 120, dir);
+  const Recorded rec = expectDegradedAndCompleted(r, 1, "winch 2 (upper, closed form) stuck");
+  // It really was stuck: the reading moved before the fault (on the circle) and not after;
+  // nothing flagged it.
+  if (rec.mid_circle) EXPECT_GT(rec.reading_spread_before, 1e-3);
+  EXPECT_EQ(rec.reading_spread_after, 0.0);
+  EXPECT_EQ(rec.flagged_after + rec.flags_elsewhere, 0);
+}
+
+TEST(EncoderFaults, StuckLowerEncoderMidCircleDegradesAndTheCircleCompletes) {
+  testing::TempDir dir;
+  const ScenarioRun r = runScenario("fault_encoder_stuck_lower", 121, dir);
+  const Recorded rec = expectDegradedAndCompleted(r, 4, "winch 5 (lower) stuck");
+  if (rec.mid_circle) EXPECT_GT(rec.reading_spread_before, 1e-3);
+  EXPECT_EQ(rec.reading_spread_after, 0.0);
+  EXPECT_EQ(rec.flagged_after + rec.flags_elsewhere, 0);
+}
+
+TEST(EncoderFaults, FlaggedJumpMidCircleIsExcludedAtOnceAndTheCircleCompletes) {
+  testing::TempDir dir;
+  const ScenarioRun r = runScenario("fault_encoder_jump", 122, dir);
+  const Recorded rec = expectDegradedAndCompleted(r, 2, "winch 3 jumped by 20 mm");
+  // The drive flagged it from the jump on, on that winch only; the estimator excluded it at the
+  // very sample (sensor time, so this holds on any host) and on every sample after.
+  EXPECT_EQ(rec.first_flag_utime, kFaultUtime);
+  EXPECT_EQ(rec.flags_elsewhere, 0);
+  EXPECT_EQ(rec.flagged_after, rec.samples_after);
+  EXPECT_EQ(rec.first_degraded_utime, kFaultUtime);
+  EXPECT_EQ(rec.degraded, rec.estimates_after);
+  EXPECT_GT(rec.reading_spread_after, 10e-3);   // the reading is 20 mm off
+}
+
+}  // namespace
+}  // namespace lcdr
