@@ -21,4 +21,5 @@ lcdr_add_test(composition SOURCES test/composition_test.cpp
   DEPS lcdr::composition lcdr::runlog lcdr::lcmtypes
   CASES Composition.SameScenarioGivesBitIdenticalTruth
         Composition.SimConfigChangesOnlyTheRobot
+        Composition.AnEncoderFaultRepeatsBitForBit
   TIMEOUT 240)

@@ -10,6 +10,7 @@
 #include <lcm/lcm-cpp.hpp>
 #include <unistd.h>
 
+#include "lcdr/pose_estimate_t.hpp"
 #include "lcdr/runlog/analysis.h"
 #include "lcdr/sim_truth_t.hpp"
 
@@ -103,6 +104,53 @@ TEST(Composition, SimConfigChangesOnlyTheRobot) {
   for (const auto& [utime, bytes] : a)
     if (b.count(utime) && b.at(utime) != bytes) ++different;
   EXPECT_GT(different, a.size() / 2);
+}
+
+// POSE_ESTIMATE of a log by sensor_utime: health and excluded winch.
+std::map<std::int64_t, std::pair<int, int>> healthOf(const std::string& path) {
+  std::map<std::int64_t, std::pair<int, int>> out;
+  lcm::LogFile log(path, "r");
+  for (const lcm::LogEvent* e = log.good() ? log.readNextEvent() : nullptr; e != nullptr; e = log.readNextEvent()) {
+    if (e->channel != "POSE_ESTIMATE") continue;
+    pose_estimate_t p;
+    if (p.decode(e->data, 0, e->datalen) < 0) continue;
+    out[p.sensor_utime] = {p.health, p.excluded_winch};
+  }
+  return out;
+}
+
+// A scenario's encoder fault on the composition's simulator (what lcdr-run --deploy inprocess
+// does): the same run twice is the same, bit for bit, the stuck winch is left out from the same
+// sample on, and the circle completes.
+TEST(Composition, AnEncoderFaultRepeatsBitForBit) {
+  std::vector<CompositionOptions> runs(2);
+  for (int i = 0; i < 2; ++i) {
+    CompositionOptions& o = runs[static_cast<std::size_t>(i)];
+    o.scenario = scenario::loadScenario(kScenarios + "fault_encoder_stuck.yaml");
+    ASSERT_TRUE(o.scenario.encoder_fault.has_value());
+    o.config = config::loadConfig(LCDR_DEFAULT_CONFIG);
+    o.sim_config = o.config;
+    o.sim_config.sim.encoder_fault = o.scenario.encoder_fault;
+    o.log_path = tempLog("stuck" + std::to_string(i) + ".lcmlog");
+    const CompositionResult r = runComposition(o);
+    ASSERT_EQ(r.exit_code, 0) << r.message;
+  }
+  const auto a = truthOf(runs[0].log_path), b = truthOf(runs[1].log_path);
+  ASSERT_FALSE(a.empty());
+  EXPECT_TRUE(a == b);
+  const auto ha = healthOf(runs[0].log_path), hb = healthOf(runs[1].log_path);
+  EXPECT_TRUE(ha == hb);
+  std::int64_t first_degraded = -1;
+  for (const auto& [utime, h] : ha) {
+    if (h.first == pose_estimate_t::HEALTH_DEGRADED && first_degraded < 0) first_degraded = utime;
+    if (h.first == pose_estimate_t::HEALTH_DEGRADED) EXPECT_EQ(h.second, 1) << utime;   // winch 2
+    EXPECT_NE(h.first, pose_estimate_t::HEALTH_LOST) << utime;
+  }
+  std::printf("stuck encoder of winch 2 at 2.500 s: first DEGRADED at %.3f s\n", first_degraded * 1e-6);
+  EXPECT_GE(first_degraded, 2'500'000);
+  EXPECT_LT(first_degraded, 2'600'000);
+  const runlog::Analysis analysis = runlog::analyzeLog(runs[0].log_path);
+  EXPECT_TRUE(analysis.metrics.mission_completed) << ::testing::PrintToString(analysis.metrics.failures);
 }
 
 }  // namespace
