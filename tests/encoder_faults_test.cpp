@@ -8,7 +8,7 @@
 // The circle usually starts at ~0.6 s, so the fault comes mid-circle; a chain slow to start can
 // put it before the circle, which then runs with the fault from its start (printed; every
 // assertion holds either way).
-// LCM slots 120..122 (tests/CMakeLists.txt).
+// LCM slots 120..122 and 125 (real time) (tests/CMakeLists.txt).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -38,11 +38,13 @@ struct ScenarioRun {
   std::string metrics, log, dir;
 };
 
-ScenarioRun runScenario(const std::string& scenario, int slot, testing::TempDir& dir) {
+ScenarioRun runScenario(const std::string& scenario, int slot, testing::TempDir& dir,
+                        const std::vector<std::string>& extra = {}) {
   ScenarioRun r;
   r.dir = dir.path() + "/" + scenario;
   std::vector<std::string> argv = {testing::binary("lcdr-run"), kSourceDir + "/config/scenarios/" + scenario + ".yaml",
                                    "--out", r.dir, "--lcm-url", testing::privateLcmUrl(slot), "--timeout", "240"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
   testing::ChildProcess run(argv, dir.path() + "/" + scenario + ".log");
   EXPECT_TRUE(run.wait(std::chrono::seconds(300), &r.exit_code)) << run.log();
   r.log = run.log();
@@ -212,6 +214,17 @@ TEST(EncoderFaults, FlaggedJumpMidCircleIsExcludedAtOnceAndTheCircleCompletes) {
   EXPECT_EQ(rec.first_degraded_utime, kFaultUtime);
   EXPECT_EQ(rec.degraded, rec.estimates_after);
   EXPECT_GT(rec.reading_spread_after, 10e-3);   // the reading is 20 mm off
+}
+
+// The same in real time (the simulator paced to the wall clock, the loop under SCHED_FIFO as
+// lcdr-run sets it): the fault is in the same samples, the verdict the same.
+TEST(EncoderFaults, FlaggedJumpMidCircleInRealTime) {
+  testing::TempDir dir;
+  const ScenarioRun r = runScenario("fault_encoder_jump", 125, dir, {"--mode", "realtime"});
+  const Recorded rec = expectDegradedAndCompleted(r, 2, "winch 3 jumped by 20 mm, real time");
+  EXPECT_EQ(rec.first_flag_utime, kFaultUtime);
+  EXPECT_EQ(rec.flags_elsewhere, 0);
+  EXPECT_EQ(rec.first_degraded_utime, kFaultUtime);
 }
 
 }  // namespace
