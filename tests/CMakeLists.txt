@@ -19,7 +19,7 @@
 #   95      lcdr-bench-latency smoke test (tools/bench/CMakeLists.txt)
 #   96..98  lcdr-viewer (tests/viewer_test.cpp: 96 circle in chromium, 97 log playback, 98 operator control)
 #   99      faults_test.cpp (the estimator stopped for 50 ms)
-#   120..122, 125  a faulty encoder end to end (tests/encoder_faults_test.cpp; 125 in real time)
+#   120..122, 125, 126  a faulty encoder end to end (tests/encoder_faults_test.cpp; 125 real time, 126 HIL)
 #   123, 124  sim.encoder_fault in lcdr-sim, lockstep and real time (tests/sim_process_test.cpp)
 # lcdr-run without --dds-domain gives its deployment's bridge DDS domain 100 + slot mod 60
 # (experiment::ddsDomainFor): two lcdr-run tests whose slots are equal mod 60 share a domain.
@@ -236,9 +236,9 @@ set_tests_properties(
 add_dependencies(lcdr-test-faults lcdr-run lcdr-fuzz lcdr-launch lcdr-record lcdr-sim lcdr-estimator lcdr-controller
   lcdr-planner lcdr-dds-bridge lcdr-viewer)
 
-# A faulty encoder end to end (slots 120..122, 125): stuck upper, stuck lower, flagged jump, each
-# mid-circle in lockstep (no real-time pacing: they may run beside other tests), and the jump in
-# real time (alone).
+# A faulty encoder end to end (slots 120..122, 125, 126): stuck upper, stuck lower, flagged jump,
+# each mid-circle in lockstep (no real-time pacing: they may run beside other tests), and the jump
+# in real time and on the HIL chain (alone).
 lcdr_add_test(encoder_faults
   SOURCES encoder_faults_test.cpp
   DEPS lcdr::test_support lcdr::lcmtypes lcdr::config PkgConfig::LCM Eigen3::Eigen
@@ -248,10 +248,14 @@ lcdr_add_test(encoder_faults
     EncoderFaults.StuckUpperEncoderMidCircleDegradesAndTheCircleCompletes
     EncoderFaults.StuckLowerEncoderMidCircleDegradesAndTheCircleCompletes
     EncoderFaults.FlaggedJumpMidCircleIsExcludedAtOnceAndTheCircleCompletes
-    EncoderFaults.FlaggedJumpMidCircleInRealTime)
-set_tests_properties(encoder_faults.EncoderFaults.FlaggedJumpMidCircleInRealTime PROPERTIES RUN_SERIAL TRUE)
+    EncoderFaults.FlaggedJumpMidCircleInRealTime
+    EncoderFaults.UnflaggedJumpOnTheHilChainIsExcludedAndTheCircleCompletes)
+set_tests_properties(
+  encoder_faults.EncoderFaults.FlaggedJumpMidCircleInRealTime
+  encoder_faults.EncoderFaults.UnflaggedJumpOnTheHilChainIsExcludedAndTheCircleCompletes
+  PROPERTIES RUN_SERIAL TRUE)
 add_dependencies(lcdr-test-encoder_faults lcdr-run lcdr-launch lcdr-record lcdr-sim lcdr-estimator lcdr-controller
-  lcdr-planner lcdr-dds-bridge lcdr-viewer)
+  lcdr-planner lcdr-dds-bridge lcdr-viewer lcdr-drive-gateway)
 
 # The in-process composition against the multi-process lockstep run (slot 58).
 lcdr_add_test(composition_run

@@ -8,7 +8,7 @@
 // The circle usually starts at ~0.6 s, so the fault comes mid-circle; a chain slow to start can
 // put it before the circle, which then runs with the fault from its start (printed; every
 // assertion holds either way).
-// LCM slots 120..122 and 125 (real time) (tests/CMakeLists.txt).
+// LCM slots 120..122, 125 (real time) and 126 (HIL) (tests/CMakeLists.txt).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -39,13 +39,15 @@ struct ScenarioRun {
 };
 
 ScenarioRun runScenario(const std::string& scenario, int slot, testing::TempDir& dir,
-                        const std::vector<std::string>& extra = {}) {
+                        const std::vector<std::string>& extra = {}, const std::vector<std::string>& prefix = {},
+                        const std::vector<std::string>& env = {}) {
   ScenarioRun r;
   r.dir = dir.path() + "/" + scenario;
-  std::vector<std::string> argv = {testing::binary("lcdr-run"), kSourceDir + "/config/scenarios/" + scenario + ".yaml",
-                                   "--out", r.dir, "--lcm-url", testing::privateLcmUrl(slot), "--timeout", "240"};
+  std::vector<std::string> argv = prefix;
+  argv.insert(argv.end(), {testing::binary("lcdr-run"), kSourceDir + "/config/scenarios/" + scenario + ".yaml", "--out",
+                           r.dir, "--lcm-url", testing::privateLcmUrl(slot), "--timeout", "240"});
   argv.insert(argv.end(), extra.begin(), extra.end());
-  testing::ChildProcess run(argv, dir.path() + "/" + scenario + ".log");
+  testing::ChildProcess run(argv, dir.path() + "/" + scenario + ".log", env);
   EXPECT_TRUE(run.wait(std::chrono::seconds(300), &r.exit_code)) << run.log();
   r.log = run.log();
   r.metrics = testing::readFile(r.dir + "/metrics.json");
@@ -140,7 +142,10 @@ std::pair<std::int64_t, std::int64_t> trajectoryWindow(const std::string& log) {
 
 // The verdict every encoder fault must get: DEGRADED with the right winch, never LOST, the
 // controller tracking on the estimate, the circle completed within the circle's targets.
-Recorded expectDegradedAndCompleted(const ScenarioRun& r, int winch, const char* what) {
+// `on_estimate`: the share of the circle's steps after the fault the controller must answer from
+// the estimate (the rest: late estimates, answered from its own; the HIL chain has a few of those
+// in every run, before the fault too).
+Recorded expectDegradedAndCompleted(const ScenarioRun& r, int winch, const char* what, double on_estimate = 0.99) {
   EXPECT_EQ(r.exit_code, 0) << r.log;
   EXPECT_NE(r.metrics.find("\"mission_completed\": true"), std::string::npos) << r.metrics;
   // The faults list names the excluded winch (1-based, as in the config).
@@ -172,7 +177,7 @@ Recorded expectDegradedAndCompleted(const ScenarioRun& r, int winch, const char*
   // on a loaded host is answered from the controller's own estimate: allowed, rarely).
   EXPECT_GT(rec.statuses_after, 2000);
   EXPECT_EQ(rec.statuses_tracking, rec.statuses_after);
-  EXPECT_GE(rec.statuses_on_estimator, 0.99 * rec.statuses_after);
+  EXPECT_GE(rec.statuses_on_estimator, on_estimate * rec.statuses_after);
   // The circle's targets for a fault: deviation <= 2 mm (completed: within the 0.5 mm path
   // bound), no cable below 15 N; the RMS within the ideal circle's end-to-end bound (50 um; the
   // clean circle is ~1.2 um).
@@ -225,6 +230,24 @@ TEST(EncoderFaults, FlaggedJumpMidCircleInRealTime) {
   EXPECT_EQ(rec.first_flag_utime, kFaultUtime);
   EXPECT_EQ(rec.flags_elsewhere, 0);
   EXPECT_EQ(rec.first_degraded_utime, kFaultUtime);
+}
+
+// On the HIL chain (deploy/hil.yaml: the real drive gateway against lcdr-sim's emulated CiA 402
+// drives, elastic cables whatever the scenario says): the jump is in the drives' position actual
+// value, nobody flags it (the gateway has no encoder warning), and the residual test excludes
+// the winch at the very sample (20 mm is beyond its 12 mm). Under chrt -f 10 where permitted, as
+// the HIL tests run: the chain runs on the wall clock.
+TEST(EncoderFaults, UnflaggedJumpOnTheHilChainIsExcludedAndTheCircleCompletes) {
+  testing::TempDir dir;
+  std::vector<std::string> prefix;
+  std::string out;
+  if (testing::runCommand({"/usr/bin/chrt", "-f", "10", "/bin/true"}, &out) == 0) prefix = {"/usr/bin/chrt", "-f", "10"};
+  const ScenarioRun r = runScenario("fault_encoder_jump", 126, dir, {"--deploy", kSourceDir + "/deploy/hil.yaml"}, prefix,
+                                    {"BUS=unix:" + dir.path() + "/bus.sock"});
+  const Recorded rec = expectDegradedAndCompleted(r, 2, "winch 3 jumped by 20 mm, HIL chain (elastic)", 0.9);
+  EXPECT_EQ(rec.flagged_after + rec.flags_elsewhere, 0);
+  EXPECT_EQ(rec.first_degraded_utime, kFaultUtime);
+  EXPECT_GT(rec.reading_spread_after, 10e-3);
 }
 
 }  // namespace
