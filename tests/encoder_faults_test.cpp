@@ -199,7 +199,9 @@ TEST(EncoderFaults, StuckUpperEncoderMidCircleDegradesAndTheCircleCompletes) {
   const Recorded rec = expectDegradedAndCompleted(r, 1, "winch 2 (upper, closed form) stuck", 0.97, 15.0, 0.005);
   // It really was stuck: the reading moved before the fault (on the circle) and not after;
   // nothing flagged it.
-  if (rec.mid_circle) EXPECT_GT(rec.reading_spread_before, 1e-3);
+  if (rec.mid_circle) {
+    EXPECT_GT(rec.reading_spread_before, 1e-3);
+  }
   EXPECT_EQ(rec.reading_spread_after, 0.0);
   EXPECT_EQ(rec.flagged_after + rec.flags_elsewhere, 0);
 }
@@ -208,7 +210,9 @@ TEST(EncoderFaults, StuckLowerEncoderMidCircleDegradesAndTheCircleCompletes) {
   testing::TempDir dir;
   const ScenarioRun r = runScenario("fault_encoder_stuck_lower", 121, dir);
   const Recorded rec = expectDegradedAndCompleted(r, 4, "winch 5 (lower) stuck", 0.97, 15.0, 0.005);
-  if (rec.mid_circle) EXPECT_GT(rec.reading_spread_before, 1e-3);
+  if (rec.mid_circle) {
+    EXPECT_GT(rec.reading_spread_before, 1e-3);
+  }
   EXPECT_EQ(rec.reading_spread_after, 0.0);
   EXPECT_EQ(rec.flagged_after + rec.flags_elsewhere, 0);
 }

@@ -143,7 +143,9 @@ TEST(Composition, AnEncoderFaultRepeatsBitForBit) {
   std::int64_t first_degraded = -1;
   for (const auto& [utime, h] : ha) {
     if (h.first == pose_estimate_t::HEALTH_DEGRADED && first_degraded < 0) first_degraded = utime;
-    if (h.first == pose_estimate_t::HEALTH_DEGRADED) EXPECT_EQ(h.second, 1) << utime;   // winch 2
+    if (h.first == pose_estimate_t::HEALTH_DEGRADED) {
+      EXPECT_EQ(h.second, 1) << utime;   // winch 2
+    }
     EXPECT_NE(h.first, pose_estimate_t::HEALTH_LOST) << utime;
   }
   std::printf("stuck encoder of winch 2 at 2.500 s: first DEGRADED at %.3f s\n", first_degraded * 1e-6);

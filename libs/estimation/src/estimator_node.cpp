@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include <Eigen/Core>
 
@@ -15,21 +14,6 @@ namespace {
 static_assert(static_cast<int>(Health::kOk) == pose_estimate_t::HEALTH_OK, "Health must match HEALTH_*");
 static_assert(static_cast<int>(Health::kDegraded) == pose_estimate_t::HEALTH_DEGRADED, "Health must match HEALTH_*");
 static_assert(static_cast<int>(Health::kLost) == pose_estimate_t::HEALTH_LOST, "Health must match HEALTH_*");
-
-std::string rejection(const std::string& what) { return "CABLE_STATE rejected: " + what; }
-
-template <class T>
-std::string sizeProblem(const char* name, const std::vector<T>& v, int n) {
-  if (static_cast<int>(v.size()) == n) return "";
-  return rejection(std::string(name) + " has " + std::to_string(v.size()) + " entries, expected " +
-                   std::to_string(n));
-}
-
-std::string valueProblem(const char* name, std::size_t i, double value, const char* rule) {
-  std::ostringstream s;
-  s << name << "[" << i << "] = " << value << ", must be " << rule;
-  return rejection(s.str());
-}
 
 }  // namespace
 
