@@ -137,6 +137,19 @@ estimator:
   compensate_tilt: true               # with compensate_stretch
   model_sigma_m: 0.0                  # unmodelled length error, added in quadrature to the encoder sigma
   elastic_model_sigma_m: 3.0e-4       # model_sigma_m for elastic cables (dynamic tilt, drum oscillation)
+  # Online identification of the cable compliance (with compensate_stretch): the scale
+  # c = EA_model / EA_true of the stretch T L / EA and of the tilt correction, estimated
+  # from the length redundancy (6 winches, 3 coordinates) and the measured tensions by a
+  # scalar Kalman filter beside the fit (docs/model.md §10). A wrong EA otherwise biases the
+  # position by up to ~0.2 mm and destabilises the elastic loop.
+  identify_compliance: true
+  compliance_scale_min: 0.3           # c is kept within [min, max] (min <= 1 <= max)
+  compliance_scale_max: 3.0
+  compliance_prior_sigma: 0.5         # std dev of c = 1 at start-up: EA known to within a factor ~2
+  compliance_walk_per_sqrt_s: 0.01    # random walk of c: EA drifts (temperature, creep), it does not jump
+  compliance_noise_m: 5.0e-6          # residual noise per winch the identification assumes (a few counts:
+                                      # dynamic tilt, drum oscillation); residuals that the scale cannot
+                                      # explain at this level (a stuck encoder) do not feed it
 
 planner:
   check_step_s: 0.002                 # every path is checked (box, tensions) at this interval

@@ -7,6 +7,7 @@ endif()
 
 lcdr_add_library(estimation
   SOURCES
+    src/compliance.cpp
     src/estimator.cpp
     src/estimator_node.cpp
     src/position_filter.cpp
@@ -23,6 +24,7 @@ lcdr_add_library(estimation
 
 lcdr_add_test(estimation
   SOURCES
+    test/compliance_test.cpp
     test/estimator_node_test.cpp
     test/estimator_test.cpp
     test/position_filter_test.cpp

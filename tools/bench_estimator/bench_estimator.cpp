@@ -14,6 +14,12 @@
 //   estimator_stuck the same with winch 4's encoder frozen at its first reading: DEGRADED,
 //                   one refit of the 5 good winches per sample (after one leave-one-out
 //                   search when the fault first shows).
+//   elastic_fixed_ea, elastic_identified
+//                   the elastic robot's work: the pay-outs of cables under 100 N each with
+//                   a stiffness 0.8 x the model's (l = L / (1 + T / (n EA_true))), the
+//                   config with the elastic cable model (stretch and tilt corrections),
+//                   with estimator.identify_compliance off and on: the cost of the online
+//                   compliance identification (docs/model.md §10).
 //
 // Sequence: an accuracy check (estimator vs circle: max error, health counts; exit 2 if the
 // estimate is not OK and within kMaxErrorM everywhere), Google Benchmark (one update per
@@ -64,14 +70,42 @@ constexpr char kQuickMinTimeS[] = "0.02";   // --benchmark_min_time of --quick, 
 struct Samples {
   std::vector<Eigen::Vector3d> p_OM;     // truth
   std::vector<Eigen::VectorXd> length_m; // quantised winch lengths
-  Eigen::VectorXd zero_tension;
+  Eigen::VectorXd tension_n;          // the tensions every sample is given (0: ideal cables)
 };
+
+constexpr double kElasticCableTensionN = 100.0;
+constexpr double kElasticEaScale = 0.8;
+
+// The circle's pay-outs of elastic cables, kElasticCableTensionN each, EA x kElasticEaScale.
+Samples makeElasticCircleSamples(const lcdr::config::LcdrConfig& config, const lcdr::model::RobotModel& model) {
+  const auto circle = lcdr::trajectory::paperCircle();
+  const int count = static_cast<int>(std::lround(circle.duration_s() * kSampleRateHz)) + 1;
+  Samples s;
+  s.tension_n = Eigen::VectorXd::Zero(model.numWinches());
+  for (int w = 0; w < model.numWinches(); ++w) {
+    s.tension_n[w] = kElasticCableTensionN * static_cast<double>(model.winchCables()[static_cast<std::size_t>(w)].size());
+  }
+  const double ea_true = kElasticEaScale * config.robot.cable_axial_stiffness_n;
+  Eigen::VectorXd L;
+  for (int i = 0; i < count; ++i) {
+    const Eigen::Vector3d p = circle.evaluate(i / kSampleRateHz).p_OM;
+    model.winchLengths(p, L);
+    for (int w = 0; w < model.numWinches(); ++w) {
+      const auto& winch = config.robot.winches[static_cast<std::size_t>(w)];
+      const double counts_per_m = winch.encoder_counts_per_rev / (2.0 * M_PI * winch.drum_radius_m);
+      L[w] = std::round(L[w] / (1.0 + kElasticCableTensionN / ea_true) * counts_per_m) / counts_per_m;
+    }
+    s.p_OM.push_back(p);
+    s.length_m.push_back(L);
+  }
+  return s;
+}
 
 Samples makeCircleSamples(const lcdr::config::LcdrConfig& config, const lcdr::model::RobotModel& model) {
   const auto circle = lcdr::trajectory::paperCircle();
   const int count = static_cast<int>(std::lround(circle.duration_s() * kSampleRateHz)) + 1;
   Samples s;
-  s.zero_tension = Eigen::VectorXd::Zero(model.numWinches());
+  s.tension_n = Eigen::VectorXd::Zero(model.numWinches());
   Eigen::VectorXd L;
   for (int i = 0; i < count; ++i) {
     const Eigen::Vector3d p = circle.evaluate(i / kSampleRateHz).p_OM;
@@ -123,7 +157,7 @@ class EstimatorRunner : public Runner {
   EstimatorRunner(const lcdr::config::LcdrConfig& config, const Samples& samples)
       : estimator_(config), samples_(samples) {}
   void step() override {
-    const auto& e = estimator_.update(utime_, samples_.length_m[i_], samples_.zero_tension);
+    const auto& e = estimator_.update(utime_, samples_.length_m[i_], samples_.tension_n);
     benchmark::DoNotOptimize(e.p_OM.data());
     last_solve_time_us_ = e.solve_time_us;
     utime_ += kSamplePeriodUs;
@@ -160,7 +194,7 @@ Accuracy checkAccuracy(const lcdr::config::LcdrConfig& config, const Samples& sa
   std::int64_t utime = 0;
   long iterations = 0;
   for (std::size_t i = 0; i < samples.length_m.size(); ++i, utime += kSamplePeriodUs) {
-    const auto& e = estimator.update(utime, samples.length_m[i], samples.zero_tension);
+    const auto& e = estimator.update(utime, samples.length_m[i], samples.tension_n);
     a.max_error_m = std::max(a.max_error_m, (e.p_OM - samples.p_OM[i]).norm());
     iterations += e.iterations;
     if (e.health == Health::kOk) ++a.ok;
@@ -221,12 +255,19 @@ int main(int argc, char** argv) {
 
   lcdr::config::LcdrConfig config;
   std::unique_ptr<lcdr::model::RobotModel> model;
-  Samples circle, stuck;
+  Samples circle, stuck, elastic;
+  lcdr::config::LcdrConfig elastic_fixed, elastic_identified;
   try {
     config = lcdr::config::loadConfig(options.config_path);
     model = std::make_unique<lcdr::model::RobotModel>(config.robot);
     circle = makeCircleSamples(config, *model);
     stuck = withStuckEncoder(circle, kStuckWinch);
+    elastic = makeElasticCircleSamples(config, *model);
+    elastic_fixed = elastic_identified = config;
+    lcdr::config::applyCableModel(elastic_fixed, lcdr::config::CableModel::kElastic);
+    lcdr::config::applyCableModel(elastic_identified, lcdr::config::CableModel::kElastic);
+    elastic_fixed.estimator.identify_compliance = false;
+    elastic_identified.estimator.identify_compliance = true;
     Estimator probe(config);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "lcdr-bench-estimator: set-up failed: %s\n", e.what());
@@ -260,6 +301,10 @@ int main(int argc, char** argv) {
          return std::unique_ptr<Runner>(new EstimatorRunner(config, circle)); }, kTargetEstimatorUs},
       {"estimator_stuck", "Estimator::update, winch 4 stuck (DEGRADED)", [&] {
          return std::unique_ptr<Runner>(new EstimatorRunner(config, stuck)); }, 0.0},
+      {"elastic_fixed_ea", "Estimator::update, elastic, EA x 0.8, identification off", [&] {
+         return std::unique_ptr<Runner>(new EstimatorRunner(elastic_fixed, elastic)); }, 0.0},
+      {"elastic_identified", "Estimator::update, elastic, EA x 0.8, identification on", [&] {
+         return std::unique_ptr<Runner>(new EstimatorRunner(elastic_identified, elastic)); }, 0.0},
   };
 
   // 2. Google Benchmark.
@@ -280,7 +325,7 @@ int main(int argc, char** argv) {
   const double overhead_ns = lcdr::bench::clockOverheadNs();
   std::fprintf(out, "\nTime per update: each timed with steady_clock, %d pass%s over the circle after one warm-up "
                "pass, clock overhead %.0f ns subtracted\n", passes, passes == 1 ? "" : "es", overhead_ns);
-  std::fprintf(out, "  %-16s %11s %11s %11s %11s   target\n", "method", "median", "mean", "p90", "p99");
+  std::fprintf(out, "  %-18s %11s %11s %11s %11s   target\n", "method", "median", "mean", "p90", "p99");
   bool all_met = true;
   for (const Method& m : methods) {
     const Timing t = timeUpdates(m, circle.length_m.size(), passes, overhead_ns);
@@ -292,12 +337,12 @@ int main(int argc, char** argv) {
       std::snprintf(buffer, sizeof buffer, "<= %.1f us median: %s", m.target_us, met ? "MET" : "MISSED");
       verdict = buffer;
     }
-    std::fprintf(out, "  %-16s %s %s %s %s   %s\n", m.name.c_str(), formatTime(t.median_ns).c_str(),
+    std::fprintf(out, "  %-18s %s %s %s %s   %s\n", m.name.c_str(), formatTime(t.median_ns).c_str(),
                  formatTime(t.mean_ns).c_str(), formatTime(t.p90_ns).c_str(), formatTime(t.p99_ns).c_str(),
                  verdict.c_str());
   }
   const Timing self = selfReported(config, circle);
-  std::fprintf(out, "  %-16s %s %s %s %s   (Estimate::solve_time_us, as published)\n", "self-reported",
+  std::fprintf(out, "  %-18s %s %s %s %s   (Estimate::solve_time_us, as published)\n", "self-reported",
                formatTime(self.median_ns).c_str(), formatTime(self.mean_ns).c_str(), formatTime(self.p90_ns).c_str(),
                formatTime(self.p99_ns).c_str());
   std::fprintf(out, "  overall: %s\n", all_met ? "all targets met" : "some targets MISSED");

@@ -130,7 +130,13 @@ std::string toYaml(const config::LcdrConfig& c, const std::string& header_commen
     << "  compensate_stretch: " << boolean(e.compensate_stretch) << "\n"
     << "  compensate_tilt: " << boolean(e.compensate_tilt) << "\n"
     << "  model_sigma_m: " << num(e.model_sigma_m) << "\n"
-    << "  elastic_model_sigma_m: " << num(e.elastic_model_sigma_m) << "\n\n";
+    << "  elastic_model_sigma_m: " << num(e.elastic_model_sigma_m) << "\n"
+    << "  identify_compliance: " << boolean(e.identify_compliance) << "\n"
+    << "  compliance_scale_min: " << num(e.compliance_scale_min) << "\n"
+    << "  compliance_scale_max: " << num(e.compliance_scale_max) << "\n"
+    << "  compliance_prior_sigma: " << num(e.compliance_prior_sigma) << "\n"
+    << "  compliance_walk_per_sqrt_s: " << num(e.compliance_walk_per_sqrt_s) << "\n"
+    << "  compliance_noise_m: " << num(e.compliance_noise_m) << "\n\n";
 
   const auto& p = c.planner;
   y << "planner:\n"

@@ -423,6 +423,14 @@ EstimatorConfig parseEstimator(MapReader& r) {
   e.compensate_tilt = r.boolean("compensate_tilt");
   e.model_sigma_m = r.nonNegative("model_sigma_m");
   e.elastic_model_sigma_m = r.nonNegative("elastic_model_sigma_m");
+  e.identify_compliance = r.boolean("identify_compliance");
+  e.compliance_scale_min = r.number(
+      "compliance_scale_min", [](double v) { return v > 0.0 && v <= 1.0; }, "in (0, 1] (c = 1 is the model's EA)");
+  e.compliance_scale_max = r.number(
+      "compliance_scale_max", [](double v) { return v >= 1.0 && v <= 100.0; }, "in [1, 100] (c = 1 is the model's EA)");
+  e.compliance_prior_sigma = r.positive("compliance_prior_sigma");
+  e.compliance_walk_per_sqrt_s = r.nonNegative("compliance_walk_per_sqrt_s");
+  e.compliance_noise_m = r.positive("compliance_noise_m");
   return e;
 }
 

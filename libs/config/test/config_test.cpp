@@ -159,6 +159,20 @@ TEST(Config, BooleanMustBeTrueOrFalse) {
               {"estimator.compensate_tilt must be true or false, got 'maybe'"});
 }
 
+TEST(Config, ComplianceIdentificationKeysAreValidated) {
+  expectError("compliance_scale_min: 0.3", "compliance_scale_min: 1.5",
+              {"estimator.compliance_scale_min must be in (0, 1]", "got 1.5"});
+  expectError("compliance_scale_max: 3.0", "compliance_scale_max: 0.9",
+              {"estimator.compliance_scale_max must be in [1, 100]", "got 0.9"});
+  expectError("compliance_prior_sigma: 0.5", "compliance_prior_sigma: 0", {"estimator.compliance_prior_sigma must be > 0"});
+  expectError("compliance_walk_per_sqrt_s: 0.01", "compliance_walk_per_sqrt_s: -1",
+              {"estimator.compliance_walk_per_sqrt_s must be >= 0"});
+  expectError("compliance_noise_m: 5.0e-6", "compliance_noise_m: 0", {"estimator.compliance_noise_m must be > 0"});
+  expectError("identify_compliance: true", "identify_compliance: often",
+              {"estimator.identify_compliance must be true or false"});
+  expectError("  identify_compliance: true\n", "\n", {"estimator.identify_compliance is missing"});
+}
+
 TEST(Config, MissingSection) {
   expectError("\nrates:(.|\n)*", "\n", {"rates is missing"});
   expectError("\nsim:(.|\n)*", "\n", {"sim is missing"});

@@ -23,6 +23,43 @@ double initialSpeedSigma(const config::LcdrConfig& config) {
   return config.limits.max_speed_mps > 0.0 ? config.limits.max_speed_mps : 1.0;
 }
 
+// sigma_w per winch [m]: encoder resolution and unmodelled effects (estimator.model_sigma_m)
+// in quadrature. One count is 2 pi r / counts_per_rev of cable.
+Eigen::VectorXd encoderSigmas(const config::LcdrConfig& config) {
+  const std::size_t n = config.robot.winches.size();
+  Eigen::VectorXd sigma(static_cast<Eigen::Index>(n));
+  for (std::size_t w = 0; w < n; ++w) {
+    const auto& winch = config.robot.winches[w];
+    if (!(winch.drum_radius_m > 0.0) || winch.encoder_counts_per_rev <= 0) {
+      throw std::invalid_argument("robot.winches[" + std::to_string(w + 1) +
+                                  "]: drum_radius_m and encoder_counts_per_rev must be > 0");
+    }
+    sigma[static_cast<Eigen::Index>(w)] =
+        std::hypot(config.estimator.encoder_sigma_counts * 2.0 * M_PI * winch.drum_radius_m /
+                       static_cast<double>(winch.encoder_counts_per_rev),
+                   config.estimator.model_sigma_m);
+  }
+  return sigma;
+}
+
+ComplianceSettings complianceSettings(const config::EstimatorConfig& e) {
+  ComplianceSettings s;
+  s.scale_min = e.compliance_scale_min;
+  s.scale_max = e.compliance_scale_max;
+  s.prior_sigma = e.compliance_prior_sigma;
+  s.walk_per_sqrt_s = e.compliance_walk_per_sqrt_s;
+  s.noise_m = e.compliance_noise_m;
+  return s;
+}
+
+// The encoder part of sigma_w (without model_sigma_m): the identification adds its own
+// noise level (estimator.compliance_noise_m) to it.
+Eigen::VectorXd resolutionSigmas(const config::LcdrConfig& config) {
+  config::LcdrConfig c = config;
+  c.estimator.model_sigma_m = 0.0;
+  return encoderSigmas(c);
+}
+
 }  // namespace
 
 const char* toString(Health health) {
@@ -53,7 +90,9 @@ Estimator::Estimator(const config::LcdrConfig& config)
       initial_speed_sigma_mps_(initialSpeedSigma(config)),
       workspace_centre_(0.5 * (config.limits.workspace_min_m + config.limits.workspace_max_m)),
       filter_(config.estimator.accel_noise_mps2, initial_speed_sigma_mps_),
-      tilt_(model_, config.robot.cable_axial_stiffness_n) {
+      tilt_(model_, config.robot.cable_axial_stiffness_n),
+      identify_(config.estimator.identify_compliance && config.estimator.compensate_stretch),
+      compliance_(model_.numWinches(), resolutionSigmas(config), complianceSettings(config.estimator)) {
   if (!(settings_.encoder_sigma_counts > 0.0) || !std::isfinite(settings_.encoder_sigma_counts)) {
     throw std::invalid_argument("estimator.encoder_sigma_counts must be > 0, got " +
                                 std::to_string(settings_.encoder_sigma_counts));
@@ -68,20 +107,11 @@ Estimator::Estimator(const config::LcdrConfig& config)
         std::to_string(ea_n_));
   }
   if (n_w_ > 32) throw std::invalid_argument("Estimator: at most 32 winches (invalid_winches mask)");
-  sigma_m_.resize(n_w_);
+  sigma_m_ = encoderSigmas(config);
   cables_per_winch_.resize(n_w_);
   length_offset_m_.resize(n_w_);
   for (int w = 0; w < n_w_; ++w) {
     const auto& winch = config.robot.winches[static_cast<std::size_t>(w)];
-    if (!(winch.drum_radius_m > 0.0) || winch.encoder_counts_per_rev <= 0) {
-      throw std::invalid_argument("robot.winches[" + std::to_string(w + 1) +
-                                  "]: drum_radius_m and encoder_counts_per_rev must be > 0");
-    }
-    // One count is 2 pi r / counts_per_rev of cable.
-    // Encoder resolution and unmodelled effects (estimator.model_sigma_m) in quadrature.
-    sigma_m_[w] = std::hypot(settings_.encoder_sigma_counts * 2.0 * M_PI * winch.drum_radius_m /
-                                 static_cast<double>(winch.encoder_counts_per_rev),
-                             settings_.model_sigma_m);
     cables_per_winch_[w] = static_cast<double>(model_.winchCables()[static_cast<std::size_t>(w)].size());
     length_offset_m_[w] = winch.length_offset_m;
   }
@@ -104,6 +134,11 @@ Estimator::Estimator(const config::LcdrConfig& config)
   usable_ = Eigen::VectorXd::Ones(n_w_);
   predicted_m_ = Eigen::VectorXd::Zero(n_w_);
   J_ = Eigen::MatrixX3d::Zero(n_w_, 3);
+  regressor_m_ = Eigen::VectorXd::Zero(n_w_);
+  fault_sigma_m_ = sigma_m_;
+  fit_sigma_m_ = sigma_m_;
+  fit_weight_ = Eigen::VectorXd::Ones(n_w_);
+  in_fit_ = Eigen::VectorXd::Zero(n_w_);
   out_.residual_m = Eigen::VectorXd::Zero(n_w_);
   out_.length_m = Eigen::VectorXd::Zero(n_w_);
   reset();
@@ -121,12 +156,17 @@ void Estimator::reset() {
   last_excluded_ = -1;
   last_p_OM_.setZero();
   last_v_OM_.setZero();
+  compliance_.reset();
+  has_compliance_utime_ = false;
+  compliance_utime_ = 0;
 }
 
 bool Estimator::fitAndCheck(const Eigen::Vector3d& start, int excluded, Attempt& a) {
   a = Attempt{};
   a.excluded = excluded;
-  active_ = usable_;
+  // Weights: the fit's residual of winch w is (L_w - z_w) / sigma_w * active_w, so
+  // active_w = sigma_w / f_w weighs it by the length's whole uncertainty f_w (step 3).
+  active_ = usable_.cwiseProduct(fit_weight_);
   if (excluded >= 0) active_[excluded] = 0.0;
   Eigen::Vector3d p = start;
   const detail::FitResult r = fit_->solve(z_m_, active_, p);
@@ -142,7 +182,7 @@ bool Estimator::fitAndCheck(const Eigen::Vector3d& start, int excluded, Attempt&
   a.cost = 0.0;
   for (int w = 0; w < n_w_; ++w) {
     if (usable_[w] == 0.0) continue;
-    const double sigmas = std::abs(z_m_[w] - predicted_m_[w]) / sigma_m_[w];
+    const double sigmas = std::abs(z_m_[w] - predicted_m_[w]) / fault_sigma_m_[w];
     if (w == excluded) {
       a.excluded_sigmas = sigmas;
       continue;
@@ -162,7 +202,7 @@ bool Estimator::locate(const Eigen::Vector3d& guess, int forced_exclusion, Attem
   // remaining error is a fraction of that small move. One that travelled far may sit
   // anywhere between a bad guess and the solution, where a wrong exclusion can look
   // consistent: exclusions are decided on converged fits only.
-  const double trusted_move_m = kTrustedMoveSigma * sigma_m_.minCoeff();
+  const double trusted_move_m = kTrustedMoveSigma * fit_sigma_m_.minCoeff();   // = sigma_w once c is known
   const auto acceptable = [trusted_move_m](const Attempt& t) {
     return t.consistent && (t.converged || t.moved_m <= trusted_move_m);
   };
@@ -228,20 +268,27 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   has_sample_ = true;
   last_utime_ = utime;
 
-  // 1. Usable readings and stretch compensation: z_w = l_w (1 + T_w / (n_w EA)).
+  // 1. Usable readings and stretch compensation: z_w = l_w (1 + c T_w / (n_w EA)), with the
+  // stretch at the model's EA kept as the regressor g_w = dz_w/dc of the identification.
   const bool sizes_ok = length_m.size() == n_w_ && tension_n.size() == n_w_;
+  const double c = identify_ ? compliance_.scale() : 1.0;
+  out_.compliance_scale = c;
+  out_.compliance_sigma = identify_ ? compliance_.sigma() : 0.0;
   int unusable = 0, forced = -1;
   for (int w = 0; w < n_w_; ++w) {
     // The encoder's zero error (robot.winches[*].length_offset_m, calibrated) first.
     double z = sizes_ok ? length_m[w] - length_offset_m_[w] : std::numeric_limits<double>::quiet_NaN();
+    double g = 0.0;
     if (sizes_ok && settings_.compensate_stretch) {
       const double t_n = tension_n[w];   // a non-finite tension makes the reading unusable
-      z = std::isfinite(t_n) ? model::geometricLength(z, t_n, cables_per_winch_[w], ea_n_)
+      g = std::isfinite(t_n) ? model::geometricLength(z, t_n, cables_per_winch_[w], ea_n_) - z
                              : std::numeric_limits<double>::quiet_NaN();
+      z += c * g;
     }
     const bool ok = ((invalid_winches >> w) & 1u) == 0u && std::isfinite(z) && z > 0.0 && z <= max_length_m_;
     usable_[w] = ok ? 1.0 : 0.0;
     z_m_[w] = ok ? z : 0.0;   // an excluded winch's length never reaches the arithmetic
+    regressor_m_[w] = ok ? g : 0.0;
     out_.length_m[w] = z_m_[w];
     if (!ok) {
       ++unusable;
@@ -268,13 +315,32 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   }
 
   // 2b. Elastic cables: remove the length change of the platform's tilt (docs/model.md §11).
+  // The tilt is the pairs' differential stretch, proportional to 1 / EA: c times the tilt
+  // at the model's EA, trusted up to the same kMaxTiltRad.
   if (settings_.compensate_stretch && settings_.compensate_tilt && sizes_ok && unusable == 0 && guess.allFinite()) {
-    if (tilt_.predict(model_, guess, tension_n)) {
+    if (tilt_.predict(model_, guess, tension_n) && c * tilt_.tilt().norm() <= model::TiltCorrection::kMaxTiltRad) {
       for (int w = 0; w < n_w_; ++w) {
-        z_m_[w] -= tilt_.lengthChange()[w];
+        z_m_[w] -= c * tilt_.lengthChange()[w];
+        regressor_m_[w] -= tilt_.lengthChange()[w];
         out_.length_m[w] = z_m_[w];
       }
-      out_.tilt_rad = tilt_.tilt();
+      out_.tilt_rad = c * tilt_.tilt();
+    }
+  }
+
+  // 2c. The model's uncertainty: the compliance scale's std dev sigma_c times g. In the fit's
+  // weights, per winch (f_w, 1 sigma of each length). In the fault test, per winch s_w:
+  // kComplianceSigmas sigma_c |g| against fault_threshold_sigma encoder sigmas, with |g| the
+  // 2-norm over the usable winches: a fit spreads a common error of the lengths over all of
+  // them, and a least-squares residual (a projection) is never longer than what it projects
+  // (estimator.h, steps 3-4).
+  if (identify_) {
+    const double sc = compliance_.sigma();
+    const double k = kComplianceSigmas * sc * regressor_m_.norm() / settings_.fault_threshold_sigma;
+    for (int w = 0; w < n_w_; ++w) {
+      fault_sigma_m_[w] = std::hypot(sigma_m_[w], k);
+      fit_sigma_m_[w] = std::hypot(sigma_m_[w], sc * regressor_m_[w]);
+      fit_weight_[w] = sigma_m_[w] / fit_sigma_m_[w];
     }
   }
 
@@ -303,7 +369,7 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
     for (int w = 0; w < n_w_; ++w) {
       if (usable_[w] == 0.0 || w == a.excluded) continue;
       const Eigen::RowVector3d row = J_.row(w);
-      info.noalias() += row.transpose() * row / (sigma_m_[w] * sigma_m_[w]);
+      info.noalias() += row.transpose() * row / (fit_sigma_m_[w] * fit_sigma_m_[w]);
     }
     const Eigen::LLT<Eigen::Matrix3d> llt(info);
     if (llt.info() == Eigen::Success) {
@@ -347,6 +413,15 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   }
   writeResiduals(out_.p_OM);
   if (!out_.residual_m.allFinite()) out_.residual_m.setZero();
+
+  // 7. Compliance identification from this fit's residuals (J_ is dL/dp at a.p_OM, step 5).
+  if (identify_ && ok && out_.health != Health::kLost) {
+    for (int w = 0; w < n_w_; ++w) in_fit_[w] = (usable_[w] != 0.0 && w != a.excluded) ? 1.0 : 0.0;
+    const double dt_s = has_compliance_utime_ ? static_cast<double>(utime - compliance_utime_) * 1e-6 : 0.0;
+    compliance_.update(dt_s, out_.residual_m, regressor_m_, J_, in_fit_);
+    has_compliance_utime_ = true;
+    compliance_utime_ = utime;
+  }
   out_.solve_time_us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
   return out_;
 }

@@ -123,6 +123,14 @@ struct EstimatorConfig {
   bool compensate_tilt = true;          ///< with compensate_stretch: remove the tilt's length change
   double model_sigma_m = 0.0;           ///< unmodelled length error per winch, added in quadrature [m]
   double elastic_model_sigma_m = 0.0;   ///< model_sigma_m for elastic cables (the platform tilts) [m]
+  // Online identification of the cable compliance scale c = EA_model / EA_true (with
+  // compensate_stretch; docs/model.md §10, "Compliance identification").
+  bool identify_compliance = true;          ///< estimate c from the redundant winches
+  double compliance_scale_min = 0.3;        ///< c is kept within [min, max]; min <= 1 <= max
+  double compliance_scale_max = 3.0;
+  double compliance_prior_sigma = 0.5;      ///< std dev of c = 1 at start-up (> 0)
+  double compliance_walk_per_sqrt_s = 0.01; ///< random walk of c [1/sqrt(s)] (>= 0)
+  double compliance_noise_m = 5e-6;         ///< residual noise per winch the identification assumes [m] (> 0)
 };
 
 /// Trajectory planner settings (services/planner).

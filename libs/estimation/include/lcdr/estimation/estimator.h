@@ -8,18 +8,28 @@
 //      unstretched pay-out l0; under tension T it is L = l0 (1 + T / EA) long (stiffness
 //      EA / l0). With T = the winch's measured tension / the number of cables it winds
 //      (the cables of a drum share the load equally), the geometric winch length is
-//          z_w = l_w (1 + T_w / (n_w EA)).
+//          z_w = l_w (1 + c T_w / (n_w EA)),
+//      c the identified compliance scale EA_model / EA_true (1 without identification;
+//      step 7). The tilt correction (2b) is proportional to 1 / EA and scaled by c too.
 //   2. Initial guess: at start-up the closed-form forward kinematics (Eq. 10-11, the
 //      trilateration of the fk_winches, lower mirror solution); afterwards the position
 //      the Kalman filter predicts for this sample's time (the previous estimate moved by
 //      its velocity). If that leads nowhere, the closed form (nearer the prediction) is
 //      tried before giving up.
-//   3. Refinement (Ceres): minimise sum_w rho(r_w^2), r_w = (L_w(p_OM) - z_w) / sigma_w,
+//   3. Refinement (Ceres): minimise sum_w rho(r_w^2), r_w = (L_w(p_OM) - z_w) / f_w,
 //      over all usable winches, L_w the inverse kinematics (Eq. 3-9), Cauchy loss rho of
 //      scale robust_loss_scale sigmas, sigma_w = encoder_sigma_counts * 2 pi r_w /
-//      counts_per_rev_w (the encoder's resolution in metres).
+//      counts_per_rev_w (the encoder's resolution in metres; model_sigma_m in quadrature),
+//      f_w^2 = sigma_w^2 + (sigma_c g_w)^2 with the compliance scale's uncertainty (step 7;
+//      f_w = sigma_w without identification, and once the scale is known).
 //   4. Fault isolation. The fit is consistent if every included winch has
-//      |z_w - L_w(p_OM)| <= fault_threshold_sigma * sigma_w. If the fit of all winches is
+//      |z_w - L_w(p_OM)| <= fault_threshold_sigma * s_w, where s_w adds to sigma_w the
+//      length error the compliance scale's own uncertainty can cause:
+//          (fault_threshold_sigma s_w)^2 = (fault_threshold_sigma sigma_w)^2
+//                                          + (kComplianceSigmas sigma_c |g|)^2,
+//      g = dz/dc (per winch: stretch minus tilt change at the model's EA; |g| its 2-norm,
+//      which bounds every winch's share of a least-squares residual of sigma_c g), sigma_c
+//      the scale's std dev: a wrong EA alone never reads as a fault. If the fit of all winches is
 //      not, each winch j is left out in turn (leave-one-out refits from the same guess);
 //      the exclusions after which the others are consistent and winch j itself is not
 //      are the candidates, and the one with the lowest remaining cost wins: DEGRADED,
@@ -27,7 +37,7 @@
 //      excluded at the previous sample is tried first (one refit while it stays faulty)
 //      and re-admitted as soon as all winches are consistent again. An exclusion is only
 //      decided on a converged fit; a fit stopped by Ceres' iteration limit is accepted
-//      as OK only if consistent and within kTrustedMoveSigma of its start (Ceres'
+//      as OK only if consistent and within kTrustedMoveSigma f_w of its start (Ceres'
 //      Cauchy steps converge linearly near a residual at the loss scale, estimator.cpp).
 //      Two faults can occasionally mimic one fault plus a displacement within the
 //      threshold (an observability limit of 6 lengths for 3 unknowns): then DEGRADED
@@ -36,13 +46,20 @@
 //      (kPlausibleLengthFactor), is excluded without a search; two such winches: LOST.
 //   5. Covariance of the fit (Gauss-Newton at the solution, included winches only):
 //          Sigma_p = (J^T W J)^-1,  J = dL/dp_OM (m_w x 3, RobotModel::winchLengthJacobian),
-//          W = diag(1 / sigma_w^2)   (= (J^T J)^-1 sigma^2 for equal encoders).
+//          W = diag(1 / f_w^2)   (= (J^T J)^-1 sigma^2 for equal encoders).
 //   6. Velocity: PositionFilter (constant velocity, white acceleration accel_noise_mps2,
 //      measurement covariance Sigma_p). Its initial velocity std dev is
 //      limits.max_speed_mps. A sample older than the previous one restarts the estimator
 //      (log replay from the start); a gap without fixes longer than kMaxFilterGapS, or
 //      kReacquireAfterLost LOST samples in a row, re-acquire from the closed form as at
 //      start-up (the estimator never stays LOST on healthy data).
+//   7. Compliance identification (estimator.identify_compliance, with compensate_stretch):
+//      after an OK or DEGRADED fit, the residuals of the winches in the fit update the
+//      scale c (ComplianceIdentifier, compliance.h): the length redundancy sees a wrong EA
+//      as a residual pattern along g that no translation explains. An excluded winch does
+//      not feed it, and a sample whose residuals c cannot explain (a fault not yet
+//      isolated) is skipped. The next sample's stretch and tilt use the new c. reset()
+//      (and time going backwards) restarts it at c = 1.
 //
 // LOST: the fit is not used; the filter only predicts. position and velocity repeat the
 // last good ones (zero before any), covariance is the filter's predicted position
@@ -62,6 +79,7 @@
 #include <Eigen/Core>
 
 #include "lcdr/config/config.h"
+#include "lcdr/estimation/compliance.h"
 #include "lcdr/estimation/position_filter.h"
 #include "lcdr/model/elastic.h"
 #include "lcdr/model/robot_model.h"
@@ -92,6 +110,8 @@ struct Estimate {
   int excluded_winch = -1;                                   ///< 0-based, -1 = none
   Eigen::VectorXd residual_m;   ///< per winch: z_w (compensated) - L_w(p_OM) [m]; 0 for an unusable reading
   Eigen::VectorXd length_m;     ///< per winch: z_w, the stretch-compensated lengths used [m]
+  double compliance_scale = 1.0;  ///< c used for this sample's stretch and tilt (1 without identification)
+  double compliance_sigma = 0.0;  ///< its std dev (0 without identification)
   int iterations = 0;           ///< Ceres iterations, summed over this sample's fits
   int fits = 0;                 ///< least-squares solves for this sample (1 when all is well)
   double solve_time_us = 0.0;   ///< wall-clock time of update() [us]
@@ -112,8 +132,13 @@ class Estimator {
   /// unusable (an encoder that wrapped, a garbage tension).
   static constexpr double kPlausibleLengthFactor = 2.0;
   /// A fit stopped by Ceres' iteration limit is used only if it moved less than this
-  /// many encoder sigmas from its start (see estimator.cpp, locate()).
+  /// many of the fit's sigmas (the smallest f_w, step 3) from its start (see estimator.cpp,
+  /// locate()).
   static constexpr double kTrustedMoveSigma = 100.0;
+  /// The fault test allows this many std devs of the compliance scale's length error
+  /// (step 4): the scale's Kalman variance is a Gaussian uncertainty, unlike the encoder
+  /// sigma the fault threshold multiplies.
+  static constexpr double kComplianceSigmas = 4.0;
 
   /// Uses config.robot, config.estimator and config.limits (max_speed_mps, workspace box:
   /// its centre is the guess of last resort). Throws std::invalid_argument for unusable
@@ -142,6 +167,9 @@ class Estimator {
   const Eigen::VectorXd& sigma() const { return sigma_m_; }
   const PositionFilter& filter() const { return filter_; }
   const config::EstimatorConfig& settings() const { return settings_; }
+  /// The compliance identification (its scale stays 1 when it is off).
+  const ComplianceIdentifier& compliance() const { return compliance_; }
+  bool identifiesCompliance() const { return identify_; }
 
  private:
   struct Attempt;
@@ -170,6 +198,15 @@ class Estimator {
   Eigen::VectorXd predicted_m_;     // L_w(p)
   Eigen::MatrixX3d J_;              // dL/dp (m_w x 3)
   Eigen::VectorXd usable_;          // 1 = the winch's reading is usable, 0 = not
+  Eigen::VectorXd regressor_m_;     // g_w = dz_w/dc: stretch minus tilt change at the model's EA
+  Eigen::VectorXd fault_sigma_m_;   // s_w of the fault test (step 4)
+  Eigen::VectorXd fit_sigma_m_;     // f_w, the fit's per-winch sigma (step 3)
+  Eigen::VectorXd fit_weight_;      // sigma_w / f_w
+  Eigen::VectorXd in_fit_;          // winches in the chosen fit (identification input)
+  bool identify_ = false;
+  ComplianceIdentifier compliance_;
+  bool has_compliance_utime_ = false;
+  std::int64_t compliance_utime_ = 0;
 
   // State between samples.
   bool has_fix_ = false;
