@@ -281,9 +281,13 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
     double g = 0.0;
     if (sizes_ok && settings_.compensate_stretch) {
       const double t_n = tension_n[w];   // a non-finite tension makes the reading unusable
-      g = std::isfinite(t_n) ? model::geometricLength(z, t_n, cables_per_winch_[w], ea_n_) - z
-                             : std::numeric_limits<double>::quiet_NaN();
-      z += c * g;
+      if (std::isfinite(t_n)) {
+        g = model::geometricLength(z, t_n, cables_per_winch_[w], ea_n_) - z;
+        // The stiffness EA / c: at c = 1 exactly the model's stretch, bit for bit.
+        z = model::geometricLength(z, t_n, cables_per_winch_[w], ea_n_ / c);
+      } else {
+        z = g = std::numeric_limits<double>::quiet_NaN();
+      }
     }
     const bool ok = ((invalid_winches >> w) & 1u) == 0u && std::isfinite(z) && z > 0.0 && z <= max_length_m_;
     usable_[w] = ok ? 1.0 : 0.0;
@@ -303,6 +307,11 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
     has_fix_ = false;   // start over from the closed form
     lost_streak_ = 0;
   }
+  // With a softer robot than modelled (c > 1) the cable modes are lower, by sqrt(c): the
+  // velocity filter's bandwidth, ~sqrt(sigma_a) at a given fix covariance, is lowered with
+  // them (sigma_a / c), so that it keeps the margin to those modes the config's
+  // accel_noise_mps2 was tuned for (docs/stability.md). A stiffer robot keeps the config's.
+  if (identify_) filter_.setAccelNoise(settings_.accel_noise_mps2 / std::max(1.0, c));
   if (filter_.initialised()) filter_.predict(utime);
   Eigen::Vector3d guess = workspace_centre_;
   bool tracking = false;

@@ -156,6 +156,10 @@ TEST(Compliance, SimulatorsElasticCablesGiveTheirScale) {
     }
     const double c_true = 1.0 / ea_scale;
     EXPECT_NEAR(tracker.compliance().scale(), c_true, 0.01 * c_true) << "EA x " << ea_scale;
+    // The velocity filter follows a softer robot (sigma_a / c for c > 1), not a stiffer one.
+    EXPECT_DOUBLE_EQ(tracker.filter().accelNoise(),
+                     c.estimator.accel_noise_mps2 / std::max(1.0, tracker.last().compliance_scale))
+        << "EA x " << ea_scale;
     std::printf("simulator EA x %.2f: identified scale %.4f (true %.4f), sigma %.2g, %ld used, %ld gated\n", ea_scale,
                 tracker.compliance().scale(), c_true, tracker.compliance().sigma(), tracker.compliance().used(),
                 tracker.compliance().gated());

@@ -31,6 +31,12 @@ class PositionFilter {
   /// Throws std::invalid_argument otherwise.
   PositionFilter(double accel_noise_mps2, double initial_speed_sigma_mps);
 
+  /// Changes sigma_a for the predictions from now on (> 0 and finite; otherwise ignored).
+  void setAccelNoise(double accel_noise_mps2) {
+    if (accel_noise_mps2 > 0.0 && accel_noise_mps2 < 1e300) sigma_a_ = accel_noise_mps2;
+  }
+  double accelNoise() const { return sigma_a_; }
+
   /// Forgets everything; the next fix initialises the filter.
   void reset();
   bool initialised() const { return initialised_; }
