@@ -20,6 +20,9 @@
 //                   config with the elastic cable model (stretch and tilt corrections),
 //                   with estimator.identify_compliance off and on: the cost of the online
 //                   compliance identification (docs/model.md §10).
+//   compliance_update
+//                   ComplianceIdentifier::update alone (the identification's own share of
+//                   elastic_identified), on the circle's Jacobians and stretch pattern.
 //
 // Sequence: an accuracy check (estimator vs circle: max error, health counts; exit 2 if the
 // estimate is not OK and within kMaxErrorM everywhere), Google Benchmark (one update per
@@ -41,11 +44,13 @@
 #include <vector>
 
 #include <benchmark/benchmark.h>
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 
 #include "lcdr/bench/options.h"
 #include "lcdr/bench/timing.h"
 #include "lcdr/config/config.h"
+#include "lcdr/estimation/compliance.h"
 #include "lcdr/estimation/estimator.h"
 #include "lcdr/model/robot_model.h"
 #include "lcdr/trajectory/circle.h"
@@ -171,6 +176,41 @@ class EstimatorRunner : public Runner {
   std::int64_t utime_ = 0;
   std::size_t i_ = 0;
   double last_solve_time_us_ = 0.0;
+};
+
+// The identifier alone: residuals of a scale 5 % off, on each circle sample's Jacobian and
+// stretch pattern (precomputed).
+class ComplianceRunner : public Runner {
+ public:
+  ComplianceRunner(const lcdr::model::RobotModel& model, const Samples& samples)
+      : id_(model.numWinches(), Eigen::VectorXd::Constant(model.numWinches(), 2.2e-6),
+            lcdr::estimation::ComplianceSettings{}),
+        in_fit_(Eigen::VectorXd::Ones(model.numWinches())) {
+    for (std::size_t i = 0; i < samples.p_OM.size(); ++i) {
+      Eigen::MatrixX3d J;
+      model.winchLengthJacobian(samples.p_OM[i], J);
+      Eigen::VectorXd g = samples.length_m[i].cwiseProduct(samples.tension_n) * 1e-5 * 0.5;
+      const Eigen::VectorXd d = 0.05 * g;
+      const Eigen::Vector3d x = (J.transpose() * J).ldlt().solve(J.transpose() * d);
+      J_.push_back(J);
+      g_.push_back(g);
+      r_.push_back(d - J * x);
+    }
+  }
+  void step() override {
+    benchmark::DoNotOptimize(id_.update(1e-3, r_[i_], g_[i_], J_[i_], in_fit_));
+    if (++i_ == J_.size()) {
+      i_ = 0;
+      id_.reset();
+    }
+  }
+
+ private:
+  lcdr::estimation::ComplianceIdentifier id_;
+  Eigen::VectorXd in_fit_;
+  std::vector<Eigen::MatrixX3d> J_;
+  std::vector<Eigen::VectorXd> g_, r_;
+  std::size_t i_ = 0;
 };
 
 struct Method {
@@ -305,6 +345,8 @@ int main(int argc, char** argv) {
          return std::unique_ptr<Runner>(new EstimatorRunner(elastic_fixed, elastic)); }, 0.0},
       {"elastic_identified", "Estimator::update, elastic, EA x 0.8, identification on", [&] {
          return std::unique_ptr<Runner>(new EstimatorRunner(elastic_identified, elastic)); }, 0.0},
+      {"compliance_update", "ComplianceIdentifier::update alone", [&] {
+         return std::unique_ptr<Runner>(new ComplianceRunner(*model, elastic)); }, 0.0},
   };
 
   // 2. Google Benchmark.
