@@ -127,6 +127,8 @@ estimator:
   # Kalman filter process noise (white acceleration). With elastic cables the loop is
   # sensitive to it: 15..25 settle the paper's disturbance in 0.22 s; 10..12 leave a slow
   # tail above 2 % of the peak; <= 2 (lag) or >= 30 (velocity noise) destabilise it.
+  # With identify_compliance, a softer robot than modelled (scale c > 1) gets 20 / c: its
+  # cable modes are lower (docs/stability.md, cable compliance).
   accel_noise_mps2: 20.0
   compensate_stretch: true            # encoder length + T L / EA: the geometric length under tension T
   # Elastic cables on torque-driven drums: the two cables of a pair share a free length, so
