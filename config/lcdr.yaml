@@ -149,8 +149,9 @@ estimator:
   compliance_scale_max: 3.0
   compliance_prior_sigma: 0.5         # std dev of c = 1 at start-up: EA known to within a factor ~2
   compliance_walk_per_sqrt_s: 0.01    # random walk of c: EA drifts (temperature, creep), it does not jump
-  compliance_noise_m: 5.0e-6          # residual noise per winch the identification assumes (a few counts:
-                                      # dynamic tilt, drum oscillation); residuals that the scale cannot
+  compliance_noise_m: 2.0e-5          # residual noise per winch the identification assumes (dynamic tilt,
+                                      # drum oscillation, an unmodelled moment such as a centre-of-mass
+                                      # offset, which leaves ~10..30 um); residuals that the scale cannot
                                       # explain at this level (a stuck encoder) do not feed it
 
 planner:

@@ -167,7 +167,7 @@ TEST(Config, ComplianceIdentificationKeysAreValidated) {
   expectError("compliance_prior_sigma: 0.5", "compliance_prior_sigma: 0", {"estimator.compliance_prior_sigma must be > 0"});
   expectError("compliance_walk_per_sqrt_s: 0.01", "compliance_walk_per_sqrt_s: -1",
               {"estimator.compliance_walk_per_sqrt_s must be >= 0"});
-  expectError("compliance_noise_m: 5.0e-6", "compliance_noise_m: 0", {"estimator.compliance_noise_m must be > 0"});
+  expectError("compliance_noise_m: 2.0e-5", "compliance_noise_m: 0", {"estimator.compliance_noise_m must be > 0"});
   expectError("identify_compliance: true", "identify_compliance: often",
               {"estimator.identify_compliance must be true or false"});
   expectError("  identify_compliance: true\n", "\n", {"estimator.identify_compliance is missing"});

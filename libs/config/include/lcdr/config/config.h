@@ -130,7 +130,7 @@ struct EstimatorConfig {
   double compliance_scale_max = 3.0;
   double compliance_prior_sigma = 0.5;      ///< std dev of c = 1 at start-up (> 0)
   double compliance_walk_per_sqrt_s = 0.01; ///< random walk of c [1/sqrt(s)] (>= 0)
-  double compliance_noise_m = 5e-6;         ///< residual noise per winch the identification assumes [m] (> 0)
+  double compliance_noise_m = 2e-5;         ///< residual noise per winch the identification assumes [m] (> 0)
 };
 
 /// Trajectory planner settings (services/planner).

@@ -35,7 +35,7 @@ struct ComplianceSettings {
   double scale_max = 3.0;
   double prior_sigma = 0.5;         ///< std dev of c = 1 at start-up (> 0)
   double walk_per_sqrt_s = 0.01;    ///< random walk of c [1/sqrt(s)] (>= 0)
-  double noise_m = 5e-6;            ///< residual noise per winch [m] (> 0), with each winch's encoder sigma in quadrature
+  double noise_m = 2e-5;            ///< residual noise per winch [m] (> 0), with each winch's encoder sigma in quadrature
 };
 
 class ComplianceIdentifier {

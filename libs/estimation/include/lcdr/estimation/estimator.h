@@ -52,7 +52,9 @@
 //      limits.max_speed_mps. A sample older than the previous one restarts the estimator
 //      (log replay from the start); a gap without fixes longer than kMaxFilterGapS, or
 //      kReacquireAfterLost LOST samples in a row, re-acquire from the closed form as at
-//      start-up (the estimator never stays LOST on healthy data).
+//      start-up (the estimator never stays LOST on healthy data). With compliance
+//      identification the filter's acceleration noise is accel_noise_mps2 / c for c > 1:
+//      softer cables have lower modes, which the velocity filter must stay below.
 //   7. Compliance identification (estimator.identify_compliance, with compensate_stretch):
 //      after an OK or DEGRADED fit, the residuals of the winches in the fit update the
 //      scale c (ComplianceIdentifier, compliance.h): the length redundancy sees a wrong EA
