@@ -34,6 +34,32 @@ Eigen::Matrix3d randomSpd(std::mt19937_64& rng, double scale) {
 
 constexpr double kRelTol = 1e-12;   // a few dozen flops on O(1)-conditioned matrices
 
+TEST(PositionFilter, ChangedAccelNoiseIsUsedFromTheNextPrediction) {
+  // The estimator lowers sigma_a for a softer robot (docs/model.md §10): each prediction
+  // must use the sigma_a set before it, as the textbook filter with that sigma_a does.
+  std::mt19937_64 rng(37);
+  PositionFilter f(20.0, 0.5);
+  const Eigen::Matrix3d R0 = randomSpd(rng, 1e-6);
+  f.initialise(0, Eigen::Vector3d(0.0, 0.0, -0.4), R0);
+  Eigen::MatrixXd P = Eigen::MatrixXd::Zero(6, 6);
+  P.topLeftCorner(3, 3) = R0;
+  P.bottomRightCorner(3, 3) = 0.25 * Eigen::MatrixXd::Identity(3, 3);
+  std::int64_t utime = 0;
+  for (int k = 0; k < 50; ++k) {
+    const double sigma_a = 20.0 / (1.0 + 0.05 * k);
+    f.setAccelNoise(sigma_a);
+    EXPECT_EQ(f.accelNoise(), sigma_a);
+    utime += 1000;
+    const Reference ref(1e-3, sigma_a);
+    f.predict(utime);
+    P = ref.F * P * ref.F.transpose() + ref.Q;
+    ASSERT_LE((f.covariance() - P).norm(), kRelTol * P.norm()) << "predict " << k;
+  }
+  f.setAccelNoise(0.0);   // refused: the filter keeps its last valid sigma_a
+  f.setAccelNoise(std::nan(""));
+  EXPECT_EQ(f.accelNoise(), 20.0 / (1.0 + 0.05 * 49));
+}
+
 TEST(PositionFilter, PredictAndUpdateMatchTheTextbookFilter) {
   std::mt19937_64 rng(31);
   std::normal_distribution<double> n(0.0, 1.0);
