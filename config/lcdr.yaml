@@ -134,6 +134,8 @@ estimator:
   # Kalman filter process noise (white acceleration). With elastic cables the loop is
   # sensitive to it: 15..25 settle the paper's disturbance in 0.22 s; 10..12 leave a slow
   # tail above 2 % of the peak; <= 2 (lag) or >= 30 (velocity noise) destabilise it.
+  # With identify_compliance, a softer robot than modelled (scale c > 1) gets 20 / c: its
+  # cable modes are lower (docs/stability.md, cable compliance).
   accel_noise_mps2: 20.0
   compensate_stretch: true            # encoder length + T L / EA: the geometric length under tension T
   # Elastic cables on torque-driven drums: the two cables of a pair share a free length, so
@@ -144,6 +146,20 @@ estimator:
   compensate_tilt: true               # with compensate_stretch
   model_sigma_m: 0.0                  # unmodelled length error, added in quadrature to the encoder sigma
   elastic_model_sigma_m: 3.0e-4       # model_sigma_m for elastic cables (dynamic tilt, drum oscillation)
+  # Online identification of the cable compliance (with compensate_stretch): the scale
+  # c = EA_model / EA_true of the stretch T L / EA and of the tilt correction, estimated
+  # from the length redundancy (6 winches, 3 coordinates) and the measured tensions by a
+  # scalar Kalman filter beside the fit (docs/model.md §10). A wrong EA otherwise biases the
+  # position by up to ~0.2 mm and destabilises the elastic loop.
+  identify_compliance: true
+  compliance_scale_min: 0.3           # c is kept within [min, max] (min <= 1 <= max)
+  compliance_scale_max: 3.0
+  compliance_prior_sigma: 0.5         # std dev of c = 1 at start-up: EA known to within a factor ~2
+  compliance_walk_per_sqrt_s: 0.01    # random walk of c: EA drifts (temperature, creep), it does not jump
+  compliance_noise_m: 2.0e-5          # residual noise per winch the identification assumes (dynamic tilt,
+                                      # drum oscillation, an unmodelled moment such as a centre-of-mass
+                                      # offset, which leaves ~10..30 um); residuals that the scale cannot
+                                      # explain at this level (a stuck encoder) do not feed it
 
 planner:
   check_step_s: 0.002                 # every path is checked (box, tensions) at this interval
