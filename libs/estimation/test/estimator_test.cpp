@@ -368,51 +368,67 @@ TEST(Estimator, StretchCompensationUsesTheMeanTensionOfEachDrum) {
 // predicted from the measured winch tensions must remove most of the length error this
 // causes in the translation-only model. The loop is closed on the true pose, so the
 // motion is the same with and without the correction.
-TEST(Estimator, TiltCorrectionRemovesTheElasticPlatformsTiltError) {
-  auto run = [](bool compensate_tilt, double* max_tilt_error) {
-    auto c = defaultConfig();
-    c.estimator.compensate_stretch = true;
-    c.estimator.compensate_tilt = compensate_tilt;
-    c.estimator.model_sigma_m = c.estimator.elastic_model_sigma_m;
-    physics::PlatformSim sim(c, config::CableModel::kElastic);
-    sim.reset(Eigen::Vector3d(0, 0, -0.4), physics::InitialTensions::kStatic);
-    control::Controller controller(c);
-    Estimator est(c);
-    const auto circle = trajectory::paperCircle();
-    controller.setTrajectory(
-        trajectory::PiecewisePolynomial::hermiteFit([&](double t) { return circle.evaluate(t); }, 5.0, 0.01), 0, 1);
-    double sum_sq = 0.0, worst_tilt = 0.0;
-    int n = 0;
-    for (int k = 0; k <= 5000; ++k) {
-      const physics::SensorReading& s = sim.sense();
-      const Estimate& e = est.update(k * 1000, s.length_m, s.tension_n);
-      sum_sq += (e.p_OM - sim.truth().p_OM).squaredNorm();
-      ++n;
-      if (compensate_tilt) {
-        const Eigen::AngleAxisd aa(sim.truth().q_OM);
-        worst_tilt = std::max(worst_tilt, (e.tilt_rad - aa.angle() * aa.axis()).head<2>().norm());
-      }
-      control::Estimate ce;
-      ce.sensor_utime = k * 1000;
-      ce.p_OM = sim.truth().p_OM;
-      ce.v_OM = sim.truth().v_OM;
-      const control::Output& out = controller.step(ce);
-      physics::ActuatorCommand cmd{out.cable_tension_n, out.winch_tension_n, out.winch_speed_ff_mps,
-                                   out.winch_accel_ff_mps2};
-      sim.setCommand(cmd);
-      sim.step();
+// The elastic circle with the loop closed on the true pose: the RMS estimation error, and the
+// worst error of the predicted tilt (about x and y) against the simulator's.
+double tiltCircle(config::LcdrConfig c, bool compensate_tilt, double* max_tilt_error) {
+  c.estimator.compensate_stretch = true;
+  c.estimator.compensate_tilt = compensate_tilt;
+  c.estimator.model_sigma_m = c.estimator.elastic_model_sigma_m;
+  physics::PlatformSim sim(c, config::CableModel::kElastic);
+  sim.reset(Eigen::Vector3d(0, 0, -0.4), physics::InitialTensions::kStatic);
+  control::Controller controller(c);
+  Estimator est(c);
+  const auto circle = trajectory::paperCircle();
+  controller.setTrajectory(
+      trajectory::PiecewisePolynomial::hermiteFit([&](double t) { return circle.evaluate(t); }, 5.0, 0.01), 0, 1);
+  double sum_sq = 0.0, worst_tilt = 0.0;
+  int n = 0;
+  for (int k = 0; k <= 5000; ++k) {
+    const physics::SensorReading& s = sim.sense();
+    const Estimate& e = est.update(k * 1000, s.length_m, s.tension_n);
+    sum_sq += (e.p_OM - sim.truth().p_OM).squaredNorm();
+    ++n;
+    if (compensate_tilt) {
+      const Eigen::AngleAxisd aa(sim.truth().q_OM);
+      worst_tilt = std::max(worst_tilt, (e.tilt_rad - aa.angle() * aa.axis()).head<2>().norm());
     }
-    if (max_tilt_error != nullptr) *max_tilt_error = worst_tilt;
-    return std::sqrt(sum_sq / n);
-  };
+    control::Estimate ce;
+    ce.sensor_utime = k * 1000;
+    ce.p_OM = sim.truth().p_OM;
+    ce.v_OM = sim.truth().v_OM;
+    const control::Output& out = controller.step(ce);
+    physics::ActuatorCommand cmd{out.cable_tension_n, out.winch_tension_n, out.winch_speed_ff_mps,
+                                 out.winch_accel_ff_mps2};
+    sim.setCommand(cmd);
+    sim.step();
+  }
+  if (max_tilt_error != nullptr) *max_tilt_error = worst_tilt;
+  return std::sqrt(sum_sq / n);
+}
+
+TEST(Estimator, TiltCorrectionRemovesTheElasticPlatformsTiltError) {
   double tilt_error = 0.0;
-  const double with = run(true, &tilt_error);
-  const double without = run(false, nullptr);
+  const double with = tiltCircle(defaultConfig(), true, &tilt_error);
+  const double without = tiltCircle(defaultConfig(), false, nullptr);
   std::printf("elastic circle, RMS estimation error: %.3g m with the tilt correction, %.3g m without; "
               "worst tilt prediction error %.3g rad\n", with, without, tilt_error);
   EXPECT_LT(with, 10e-6);            // a few encoder counts
   EXPECT_GT(without, 3.0 * with);    // the correction is what makes the difference
   EXPECT_LT(tilt_error, 2e-4);       // predicted tilt vs the simulator's (about x and y)
+}
+
+// A centre of mass off M (robot.com_offset_m, r_g of Eq. 16) adds the gravity moment r_g x m g
+// that the pairs' tension splits, and so the tilt, must balance. Model and simulator both know
+// it here: the prediction must hold as without it.
+TEST(Estimator, TiltCorrectionBalancesTheConfiguredCentreOfMassOffset) {
+  auto c = defaultConfig();
+  c.robot.p_MG = Eigen::Vector3d(0.01, 0.0, 0.0);
+  double tilt_error = 0.0;
+  const double with = tiltCircle(c, true, &tilt_error);
+  std::printf("elastic circle, CoM 10 mm along x: RMS estimation error %.3g m; worst tilt prediction error %.3g rad\n",
+              with, tilt_error);
+  EXPECT_LT(with, 10e-6);
+  EXPECT_LT(tilt_error, 2e-4);
 }
 
 // ---- Faults -------------------------------------------------------------------------------

@@ -14,9 +14,10 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
                              const Eigen::Ref<const Eigen::VectorXd>& winch_tension_n) {
   // With elastic cables on shared drums the two cables of a pair have one free length,
   // so they can carry the different tensions the moment balance needs only if the
-  // platform tilts by a small rotation phi. Quasi-statically (no external moment, r_g = 0):
+  // platform tilts by a small rotation phi. Quasi-statically (no external moment):
   //   1. split: with t_a,b = T_w / 2 +- d_i for pair i (T_w measured) and the lower
-  //      cables at their measured T_w, the moment rows of W t = 0 give the 3 splits d_i;
+  //      cables at their measured T_w, the moment rows of Eq. 16 (the cables' moments about M
+  //      balance the gravity moment r_g x m g of a centre of mass off M) give the 3 splits d_i;
   //   2. tilt: the pair's length difference L_a - L_b = 2 d_i L / EA equals
   //      E . (phi x (b_a - b_b)) = ((b_a - b_b) x E) . phi, 3 equations for phi;
   //   3. each winch's mean length then changes by mean_k E_k . (phi x b_k).
@@ -47,7 +48,7 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
   if (pair != 3) return false;
   const Eigen::FullPivLU<Eigen::Matrix3d> lu_a(A);
   if (!lu_a.isInvertible()) return false;
-  const Eigen::Vector3d split = lu_a.solve(-moment);
+  const Eigen::Vector3d split = lu_a.solve(-moment - model.comOffset().cross(model.massKg() * model.gravity()));
   for (int i = 0; i < 3; ++i) {
     const int w = pair_winch_[i];
     const int a = model.winchCables()[static_cast<std::size_t>(w)][0];

@@ -27,7 +27,7 @@ class TiltCorrection {
   TiltCorrection(const RobotModel& model, double ea_n);   // sizes only: no reference kept
 
   /// Predicts the tilt of `model`'s platform at position p_OM from the measured winch tensions: each pair i carries
-  /// T_w / 2 +- d_i, the moment rows of W t = 0 give the splits d_i, and the pairs' length
+  /// T_w / 2 +- d_i, the moment rows of Eq. 16 (with the model's r_g) give the splits d_i, and the pairs' length
   /// differences 2 d_i L / EA the tilt phi. False (and nothing changed) if the robot does not
   /// have exactly three pairs, a system is singular, or the tilt is not finite or above
   /// kMaxTiltRad.
