@@ -91,7 +91,13 @@ TEST(Calibration, RecordCalibrateAndRunTheElasticCircleAgainstTheTruth) {
   // 1. Record the calibration mission.
   // The recording is what calibration needs; whether the chain completes the mission on a robot
   // that differs from its config is printed, not asserted (README.md, "Calibration").
-  run(scenario("calibration", nominal_path), d + "/truth.yaml", d + "/calib", 59, d);
+  // Recorded without the online compliance identification: on a robot whose geometry is off by
+  // millimetres it takes the geometry's residuals for compliance, and the chain lost the platform
+  // 10 s into the mission, too early for a calibration (README.md, "Calibration").
+  config::LcdrConfig recording = nominal;
+  recording.estimator.identify_compliance = false;
+  writeText(d + "/recording.yaml", calibration::toYaml(recording, "the chain while it records the calibration mission"));
+  run(scenario("calibration", d + "/recording.yaml"), d + "/truth.yaml", d + "/calib", 59, d);
   ASSERT_TRUE(std::filesystem::exists(d + "/calib/run.lcmlog"));
 
   // 2. Calibrate.

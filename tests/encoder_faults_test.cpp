@@ -236,7 +236,9 @@ TEST(EncoderFaults, FlaggedJumpMidCircleIsExcludedAtOnceAndTheCircleCompletes) {
 TEST(EncoderFaults, FlaggedJumpMidCircleInRealTime) {
   testing::TempDir dir;
   const ScenarioRun r = runScenario("fault_encoder_jump", 125, dir, {"--mode", "realtime"});
-  const Recorded rec = expectDegradedAndCompleted(r, 2, "winch 3 jumped by 20 mm, real time");
+  // In real time the controller also answers a few late estimates from its own (1.3 % in one
+  // run, as without a fault): 95 % on the estimate shows DEGRADED is tracked on.
+  const Recorded rec = expectDegradedAndCompleted(r, 2, "winch 3 jumped by 20 mm, real time", 0.95);
   EXPECT_EQ(rec.first_flag_utime, kFaultUtime);
   EXPECT_EQ(rec.flags_elsewhere, 0);
   EXPECT_EQ(rec.first_degraded_utime, kFaultUtime);
