@@ -128,13 +128,10 @@ TEST(Calibration, RecordCalibrateAndRunTheElasticCircleAgainstTheTruth) {
   const double ea_err = cal_cfg.robot.cable_axial_stiffness_n / truth.robot.cable_axial_stiffness_n - 1.0;
   std::printf("errors after calibration: lower anchors %.4f mm, offsets %.4f mm, EA %+.2f %%\n", worst_anchor * 1e3,
               worst_offset * 1e3, ea_err * 100.0);
-  // Required: lower anchors within 0.1 mm and offsets within 0.02 mm. Met in process
-  // (libs/calibration/test), NOT yet through the real chain: printed here, not asserted,
-  // until the ill-conditioned direction of this recording is understood (README.md,
-  // "Calibration"). EA and the circle below are asserted.
-  if (worst_anchor >= 0.1e-3 || worst_offset >= 0.02e-3) {
-    std::printf("NOT MET: lower anchors within 0.1 mm and offsets within 0.02 mm\n");
-  }
+  // Required: lower anchors within 0.1 mm, offsets within 0.02 mm, EA within 3 % (0.010 mm,
+  // 0.008-0.009 mm and 0.01 % seen).
+  EXPECT_LT(worst_anchor, 0.1e-3);
+  EXPECT_LT(worst_offset, 0.02e-3);
   EXPECT_LT(std::abs(ea_err), 0.03);
 
   // 3. The elastic circle with the nominal and with the calibrated config, against the truth.
@@ -145,10 +142,8 @@ TEST(Calibration, RecordCalibrateAndRunTheElasticCircleAgainstTheTruth) {
   const double rms_after = testing::jsonNumber(after.metrics, "rms_error_m");
   std::printf("elastic circle RMS error against the truth: %.2f um with the nominal config, %.2f um calibrated\n",
               rms_before * 1e6, rms_after * 1e6);
-  // Required: within 20 um after calibration. Printed, not asserted, while the chain's own
-  // nominal elastic circle and the anchors and offsets above are not there yet (README.md,
-  // "Calibration"); what is asserted is that calibration removes most of the error.
-  if (!(rms_after < 20e-6)) std::printf("NOT MET: the elastic circle within 20 um RMS after calibration\n");
+  // Required: within 20 um after calibration (9.1-9.2 um seen, against ~1.5 mm before).
+  EXPECT_LT(rms_after, 20e-6);
   EXPECT_GT(rms_before, 10.0 * rms_after);
 }
 
