@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <random>
 #include <vector>
@@ -363,14 +364,11 @@ TEST(Estimator, StretchCompensationUsesTheMeanTensionOfEachDrum) {
   }
 }
 
-// With elastic cables on shared drums the platform tilts by a few mrad along the circle
-// (the pairs can take the unequal tensions of Eq. 22 only through a tilt). The tilt
-// predicted from the measured winch tensions must remove most of the length error this
-// causes in the translation-only model. The loop is closed on the true pose, so the
-// motion is the same with and without the correction.
-// The elastic circle with the loop closed on the true pose: the RMS estimation error, and the
-// worst error of the predicted tilt (about x and y) against the simulator's.
-double tiltCircle(config::LcdrConfig c, bool compensate_tilt, double* max_tilt_error) {
+// The elastic circle with the loop closed on the true pose, so that the motion is the same
+// whatever the estimator does. `each` sees every estimate (winches in `bad_winches` marked
+// invalid) beside the simulator's truth; it returns false to stop.
+void elasticCircleOnTruth(config::LcdrConfig c, bool compensate_tilt, std::uint32_t bad_winches,
+                          const std::function<bool(const Estimate&, const physics::PlatformSim&)>& each) {
   c.estimator.compensate_stretch = true;
   c.estimator.compensate_tilt = compensate_tilt;
   c.estimator.model_sigma_m = c.estimator.elastic_model_sigma_m;
@@ -381,17 +379,9 @@ double tiltCircle(config::LcdrConfig c, bool compensate_tilt, double* max_tilt_e
   const auto circle = trajectory::paperCircle();
   controller.setTrajectory(
       trajectory::PiecewisePolynomial::hermiteFit([&](double t) { return circle.evaluate(t); }, 5.0, 0.01), 0, 1);
-  double sum_sq = 0.0, worst_tilt = 0.0;
-  int n = 0;
   for (int k = 0; k <= 5000; ++k) {
     const physics::SensorReading& s = sim.sense();
-    const Estimate& e = est.update(k * 1000, s.length_m, s.tension_n);
-    sum_sq += (e.p_OM - sim.truth().p_OM).squaredNorm();
-    ++n;
-    if (compensate_tilt) {
-      const Eigen::AngleAxisd aa(sim.truth().q_OM);
-      worst_tilt = std::max(worst_tilt, (e.tilt_rad - aa.angle() * aa.axis()).head<2>().norm());
-    }
+    if (!each(est.update(k * 1000, s.length_m, s.tension_n, bad_winches), sim)) return;
     control::Estimate ce;
     ce.sensor_utime = k * 1000;
     ce.p_OM = sim.truth().p_OM;
@@ -402,10 +392,28 @@ double tiltCircle(config::LcdrConfig c, bool compensate_tilt, double* max_tilt_e
     sim.setCommand(cmd);
     sim.step();
   }
+}
+
+// The RMS estimation error of the elastic circle, and the worst error of the predicted tilt
+// (about x and y) against the simulator's.
+double tiltCircle(const config::LcdrConfig& c, bool compensate_tilt, double* max_tilt_error) {
+  double sum_sq = 0.0, worst_tilt = 0.0;
+  int n = 0;
+  elasticCircleOnTruth(c, compensate_tilt, 0u, [&](const Estimate& e, const physics::PlatformSim& sim) {
+    sum_sq += (e.p_OM - sim.truth().p_OM).squaredNorm();
+    ++n;
+    const Eigen::AngleAxisd aa(sim.truth().q_OM);
+    if (compensate_tilt) worst_tilt = std::max(worst_tilt, (e.tilt_rad - aa.angle() * aa.axis()).head<2>().norm());
+    return true;
+  });
   if (max_tilt_error != nullptr) *max_tilt_error = worst_tilt;
   return std::sqrt(sum_sq / n);
 }
 
+// With elastic cables on shared drums the platform tilts by a few mrad along the circle
+// (the pairs can take the unequal tensions of Eq. 22 only through a tilt). The tilt
+// predicted from the measured winch tensions must remove most of the length error this
+// causes in the translation-only model.
 TEST(Estimator, TiltCorrectionRemovesTheElasticPlatformsTiltError) {
   double tilt_error = 0.0;
   const double with = tiltCircle(defaultConfig(), true, &tilt_error);
@@ -417,9 +425,9 @@ TEST(Estimator, TiltCorrectionRemovesTheElasticPlatformsTiltError) {
   EXPECT_LT(tilt_error, 2e-4);       // predicted tilt vs the simulator's (about x and y)
 }
 
-// A centre of mass off M (robot.com_offset_m, r_g of Eq. 16) adds the gravity moment r_g x m g
-// that the pairs' tension splits, and so the tilt, must balance. Model and simulator both know
-// it here: the prediction must hold as without it.
+// A centre of mass off M (robot.p_MG, r_g of Eq. 16) adds the gravity moment r_g x m g that
+// the pairs' tension splits, and so the tilt, must balance. Model and simulator both know it
+// here: the prediction must hold as without it.
 TEST(Estimator, TiltCorrectionBalancesTheConfiguredCentreOfMassOffset) {
   auto c = defaultConfig();
   c.robot.p_MG = Eigen::Vector3d(0.01, 0.0, 0.0);
@@ -440,39 +448,17 @@ TEST(Estimator, TiltCorrectionBalancesTheConfiguredCentreOfMassOffset) {
 // estimate it was 0.6 mm off. Here the loop is closed on the true pose, as above.
 TEST(Estimator, AWinchLeftOutForItsEncoderKeepsTheTiltCorrectionForTheOthers) {
   for (int left_out : {1, 4}) {   // an upper (closed-form) and a lower winch
-    auto c = defaultConfig();
-    c.estimator.compensate_stretch = true;
-    c.estimator.compensate_tilt = true;
-    c.estimator.model_sigma_m = c.estimator.elastic_model_sigma_m;
-    physics::PlatformSim sim(c, config::CableModel::kElastic);
-    sim.reset(Eigen::Vector3d(0, 0, -0.4), physics::InitialTensions::kStatic);
-    control::Controller controller(c);
-    Estimator est(c);
-    const auto circle = trajectory::paperCircle();
-    controller.setTrajectory(
-        trajectory::PiecewisePolynomial::hermiteFit([&](double t) { return circle.evaluate(t); }, 5.0, 0.01), 0, 1);
     double sum_sq = 0.0, worst = 0.0;
-    int n = 0, degraded = 0;
-    for (int k = 0; k <= 5000; ++k) {
-      const physics::SensorReading& s = sim.sense();
-      const Estimate& e = est.update(k * 1000, s.length_m, s.tension_n, 1u << left_out);
+    int n = 0, degraded = 0, k = 0;
+    elasticCircleOnTruth(defaultConfig(), true, 1u << left_out, [&](const Estimate& e, const physics::PlatformSim& sim) {
       const double err = (e.p_OM - sim.truth().p_OM).norm();
       sum_sq += err * err;
       worst = std::max(worst, err);
       ++n;
       if (e.health == Health::kDegraded && e.excluded_winch == left_out) ++degraded;
-      EXPECT_GT(e.tilt_rad.norm(), 0.0) << "no tilt correction at step " << k;
-      if (e.tilt_rad.norm() == 0.0) break;
-      control::Estimate ce;
-      ce.sensor_utime = k * 1000;
-      ce.p_OM = sim.truth().p_OM;
-      ce.v_OM = sim.truth().v_OM;
-      const control::Output& out = controller.step(ce);
-      physics::ActuatorCommand cmd{out.cable_tension_n, out.winch_tension_n, out.winch_speed_ff_mps,
-                                   out.winch_accel_ff_mps2};
-      sim.setCommand(cmd);
-      sim.step();
-    }
+      EXPECT_GT(e.tilt_rad.norm(), 0.0) << "no tilt correction at step " << k++;
+      return e.tilt_rad.norm() != 0.0;
+    });
     const double rms = std::sqrt(sum_sq / n);
     std::printf("elastic circle, winch %d left out: RMS estimation error %.3g m, worst %.3g m\n", left_out + 1, rms, worst);
     EXPECT_EQ(degraded, n);
