@@ -81,16 +81,17 @@ struct Samples {
 constexpr double kElasticCableTensionN = 100.0;
 constexpr double kElasticEaScale = 0.8;
 
-// The circle's pay-outs of elastic cables, kElasticCableTensionN each, EA x kElasticEaScale.
-Samples makeElasticCircleSamples(const lcdr::config::LcdrConfig& config, const lcdr::model::RobotModel& model) {
+// The circle's quantised pay-outs, every cable at `cable_tension_n` with stiffness `ea_n`
+// (a tension of 0: ideal cables, the pay-out is the geometric length).
+Samples makeCircleSamples(const lcdr::config::LcdrConfig& config, const lcdr::model::RobotModel& model,
+                          double cable_tension_n = 0.0, double ea_n = 1.0) {
   const auto circle = lcdr::trajectory::paperCircle();
   const int count = static_cast<int>(std::lround(circle.duration_s() * kSampleRateHz)) + 1;
   Samples s;
   s.tension_n = Eigen::VectorXd::Zero(model.numWinches());
   for (int w = 0; w < model.numWinches(); ++w) {
-    s.tension_n[w] = kElasticCableTensionN * static_cast<double>(model.winchCables()[static_cast<std::size_t>(w)].size());
+    s.tension_n[w] = cable_tension_n * static_cast<double>(model.winchCables()[static_cast<std::size_t>(w)].size());
   }
-  const double ea_true = kElasticEaScale * config.robot.cable_axial_stiffness_n;
   Eigen::VectorXd L;
   for (int i = 0; i < count; ++i) {
     const Eigen::Vector3d p = circle.evaluate(i / kSampleRateHz).p_OM;
@@ -98,27 +99,7 @@ Samples makeElasticCircleSamples(const lcdr::config::LcdrConfig& config, const l
     for (int w = 0; w < model.numWinches(); ++w) {
       const auto& winch = config.robot.winches[static_cast<std::size_t>(w)];
       const double counts_per_m = winch.encoder_counts_per_rev / (2.0 * M_PI * winch.drum_radius_m);
-      L[w] = std::round(L[w] / (1.0 + kElasticCableTensionN / ea_true) * counts_per_m) / counts_per_m;
-    }
-    s.p_OM.push_back(p);
-    s.length_m.push_back(L);
-  }
-  return s;
-}
-
-Samples makeCircleSamples(const lcdr::config::LcdrConfig& config, const lcdr::model::RobotModel& model) {
-  const auto circle = lcdr::trajectory::paperCircle();
-  const int count = static_cast<int>(std::lround(circle.duration_s() * kSampleRateHz)) + 1;
-  Samples s;
-  s.tension_n = Eigen::VectorXd::Zero(model.numWinches());
-  Eigen::VectorXd L;
-  for (int i = 0; i < count; ++i) {
-    const Eigen::Vector3d p = circle.evaluate(i / kSampleRateHz).p_OM;
-    model.winchLengths(p, L);
-    for (int w = 0; w < model.numWinches(); ++w) {
-      const auto& winch = config.robot.winches[static_cast<std::size_t>(w)];
-      const double counts_per_m = winch.encoder_counts_per_rev / (2.0 * M_PI * winch.drum_radius_m);
-      L[w] = std::round(L[w] * counts_per_m) / counts_per_m;
+      L[w] = std::round(L[w] / (1.0 + cable_tension_n / ea_n) * counts_per_m) / counts_per_m;
     }
     s.p_OM.push_back(p);
     s.length_m.push_back(L);
@@ -302,7 +283,8 @@ int main(int argc, char** argv) {
     model = std::make_unique<lcdr::model::RobotModel>(config.robot);
     circle = makeCircleSamples(config, *model);
     stuck = withStuckEncoder(circle, kStuckWinch);
-    elastic = makeElasticCircleSamples(config, *model);
+    // Elastic cables, kElasticCableTensionN each, EA x kElasticEaScale.
+    elastic = makeCircleSamples(config, *model, kElasticCableTensionN, kElasticEaScale * config.robot.cable_axial_stiffness_n);
     elastic_fixed = elastic_identified = config;
     lcdr::config::applyCableModel(elastic_fixed, lcdr::config::CableModel::kElastic);
     lcdr::config::applyCableModel(elastic_identified, lcdr::config::CableModel::kElastic);
