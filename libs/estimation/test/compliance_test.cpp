@@ -21,6 +21,7 @@
 #include "lcdr/physics/platform_sim.h"
 #include "lcdr/trajectory/circle.h"
 #include "lcdr/trajectory/piecewise_polynomial.h"
+#include "workspace_points.h"
 
 namespace lcdr::estimation {
 namespace {
@@ -132,17 +133,13 @@ TEST(Compliance, SimulatorsElasticCablesGiveTheirScale) {
     c_sim.sim.tension_noise_n = 0.0;
     physics::PlatformSim sim(c_sim, config::CableModel::kElastic);
     std::mt19937_64 rng(31);
-    std::uniform_real_distribution<double> unit(0.0, 1.0);
     int used = 0;
     std::int64_t utime = 0;
     // One estimator for all poses: each is re-acquired from the closed form (a jump), the
     // scale is kept.
     Estimator tracker(c);
     while (used < 300) {
-      Eigen::Vector3d p;
-      for (int d = 0; d < 3; ++d) {
-        p[d] = c.limits.workspace_min_m[d] + unit(rng) * (c.limits.workspace_max_m[d] - c.limits.workspace_min_m[d]);
-      }
+      const Eigen::Vector3d p = test::randomWorkspacePoint(c, rng);
       try {
         sim.reset(p, physics::InitialTensions::kStatic);
       } catch (const std::invalid_argument&) {

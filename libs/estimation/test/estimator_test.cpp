@@ -21,6 +21,7 @@
 #include "lcdr/physics/platform_sim.h"
 #include "lcdr/trajectory/circle.h"
 #include "lcdr/trajectory/piecewise_polynomial.h"
+#include "workspace_points.h"
 
 namespace lcdr::estimation {
 namespace {
@@ -32,14 +33,7 @@ constexpr double kExactTolM = 1e-9;
 
 config::LcdrConfig defaultConfig() { return config::loadConfig(LCDR_DEFAULT_CONFIG); }
 
-Eigen::Vector3d randomWorkspacePoint(const config::LcdrConfig& c, std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  Eigen::Vector3d p;
-  for (int d = 0; d < 3; ++d) {
-    p[d] = c.limits.workspace_min_m[d] + unit(rng) * (c.limits.workspace_max_m[d] - c.limits.workspace_min_m[d]);
-  }
-  return p;
-}
+using test::randomWorkspacePoint;
 
 // Our own encoder: whole counts of (length + Gaussian noise in counts).
 class Encoders {
