@@ -1,6 +1,7 @@
 #include "lcdr/config/config.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -9,6 +10,9 @@
 
 #include <arpa/inet.h>
 #include <yaml-cpp/yaml.h>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <Eigen/SVD>
 
 namespace lcdr::config {
 namespace {
@@ -199,6 +203,16 @@ void forEachMap(const YAML::Node& list, const std::string& key,
 // Encoder zero offsets above this are not an encoder zero but a wrong config [m].
 constexpr double kMaxEncoderZeroOffsetM = 0.1;
 
+// A drum's cables off an exact parallelogram (docs/model.md §15). The bounds keep the
+// platform's rotation small (a few mrad per mm off) and the pair's rotation well posed.
+constexpr double kMaxCableLengthOffsetM = 0.02;        // |delta_k|: a surveyed pair, not a design
+constexpr double kMaxParallelogramErrorM = 0.01;       // |(a_k - b_k) - (a_k0 - b_k0)|
+constexpr double kMinPairSpacingM = 0.005;             // anchors and attachments of a pair apart
+// R_OM(p) over the workspace box: a pair 2 mm off turns the platform by up to ~0.09 rad at
+// the box's top corners (short, flat upper cables), a few mrad on the paper's circle.
+constexpr double kMaxPlatformRotationRad = 0.15;
+constexpr double kMinPairConditioning = 1e-3;          // smallest / largest singular value
+
 RobotConfig parseRobot(MapReader& r) {
   RobotConfig robot;
   robot.name = r.string("name");
@@ -242,6 +256,14 @@ RobotConfig parseRobot(MapReader& r) {
     cable.winch = winch_1based - 1;
     cable.p_OA = c.vector3("anchor_m");
     cable.p_MB = c.vector3("attachment_m");
+    if (c.has("length_offset_m")) {
+      cable.has_length_offset = true;
+      cable.length_offset_m = c.number(
+          "length_offset_m", [](double v) { return std::abs(v) <= kMaxCableLengthOffsetM; },
+          "within +-" + fmt(kMaxCableLengthOffsetM) + " m (a drum's cables differ by millimetres)");
+    } else {
+      c.child("length_offset_m");
+    }
     robot.cables.push_back(cable);
   });
   const int num_cables = static_cast<int>(robot.cables.size());
@@ -250,29 +272,21 @@ RobotConfig parseRobot(MapReader& r) {
                               std::to_string(num_cables));
   }
 
-  // Every winch winds at least one cable. Cables on one drum have one length, so in a
-  // translating platform they must have the same offset a_k - b_k (a parallelogram).
+  // Every winch winds at least one cable. Its cables need not form an exact parallelogram
+  // (a surveyed geometry): validateDrumGeometry() checks that they can work.
   for (int w = 0; w < num_winches; ++w) {
-    const CableConfig* first = nullptr;
-    for (const auto& cable : robot.cables) {
-      if (cable.winch != w) continue;
-      if (first == nullptr) {
-        first = &cable;
-        continue;
-      }
-      const Eigen::Vector3d d = (cable.p_OA - cable.p_MB) - (first->p_OA - first->p_MB);
-      constexpr double kParallelogramTol = 1e-9;   // m; coordinates are written to ~1e-16
-      if (d.norm() > kParallelogramTol) {
-        fail(r.key("cables"), "'" + cable.name + "' and '" + first->name + "' share winch " +
-                                  std::to_string(w + 1) +
-                                  " but anchor - attachment differs by " + fmt(d.norm()) +
-                                  " m: cables on one drum must form a parallelogram");
-      }
-    }
-    if (first == nullptr) {
+    bool winds = false;
+    for (const auto& cable : robot.cables) winds = winds || cable.winch == w;
+    if (!winds) {
       fail(r.key("winches") + "[" + std::to_string(w) + "]",
            "('" + robot.winches[w].name + "') winds no cable of " + r.key("cables"));
     }
+  }
+  if (r.has("level_position_m")) {
+    robot.p_level = r.vector3("level_position_m");
+    robot.has_level_position = true;
+  } else {
+    r.child("level_position_m");
   }
 
   const YAML::Node fk = r.required("fk_winches");
@@ -664,6 +678,99 @@ void applyCableModel(LcdrConfig& config, CableModel model) {
 
 namespace {
 
+// The drums' cables as they can work (docs/model.md §15). A drum winds one length, so its
+// cables' lengths differ by the constant delta_k and the platform turns by the small
+// rotation those differences impose. Refused: a pair whose cables cross, whose anchors or
+// attachment points (nearly) coincide, that is too far from a parallelogram, whose three
+// pair constraints do not fix the rotation, or that turns the platform by more than
+// kMaxPlatformRotationRad in the workspace box (the first Newton step of RobotModel's
+// rotation solve, from R = I, at the box's corners and centre and at the level position).
+void validateDrumGeometry(RobotConfig& robot, const LimitsConfig& limits) {
+  if (!robot.has_level_position) robot.p_level = 0.5 * (limits.workspace_min_m + limits.workspace_max_m);
+  const int m = static_cast<int>(robot.cables.size());
+  const auto cableKey = [](int k) { return "robot.cables[" + std::to_string(k) + "]"; };
+  std::vector<double> delta(static_cast<std::size_t>(m), 0.0);
+  std::vector<std::array<int, 2>> pairs;
+  bool parallelogram = true;
+  for (int w = 0; w < static_cast<int>(robot.winches.size()); ++w) {
+    int k0 = -1;
+    for (int k = 0; k < m; ++k) {
+      const CableConfig& c = robot.cables[static_cast<std::size_t>(k)];
+      if (c.winch != w) continue;
+      if (k0 < 0) {
+        k0 = k;
+        if (c.has_length_offset) {
+          fail(cableKey(k) + ".length_offset_m",
+               "must not be given for '" + c.name + "', the first cable of winch " + std::to_string(w + 1) +
+                   ": its length is the winch's length (offset 0); give the offsets of the winch's other cables");
+        }
+        continue;
+      }
+      const CableConfig& c0 = robot.cables[static_cast<std::size_t>(k0)];
+      const std::string which = "'" + c.name + "' and '" + c0.name + "' (winch " + std::to_string(w + 1) + ")";
+      const Eigen::Vector3d da = c.p_OA - c0.p_OA;
+      const Eigen::Vector3d db = c.p_MB - c0.p_MB;
+      if (da.norm() < kMinPairSpacingM || db.norm() < kMinPairSpacingM) {
+        fail(cableKey(k), which + " form a degenerate pair: anchors " + fmt(da.norm()) + " m and attachment points " +
+                              fmt(db.norm()) + " m apart, both must be >= " + fmt(kMinPairSpacingM) + " m");
+      }
+      if (!(da.dot(db) > 0.0)) {
+        fail(cableKey(k), which + " cross: their anchors lie in the opposite order to their attachment points");
+      }
+      const double off = (da - db).norm();
+      if (off > kMaxParallelogramErrorM) {
+        fail(cableKey(k), which + " are " + fmt(off) + " m off a parallelogram ((a - b) of the two cables differ by that), must be <= " +
+                              fmt(kMaxParallelogramErrorM) + " m");
+      }
+      if (c.has_length_offset) {
+        delta[static_cast<std::size_t>(k)] = c.length_offset_m;
+      } else if (off > 1e-9) {   // RobotModel's exact-parallelogram tolerance
+        delta[static_cast<std::size_t>(k)] =
+            (robot.p_level + c.p_MB - c.p_OA).norm() - (robot.p_level + c0.p_MB - c0.p_OA).norm();
+      }
+      if (off > 1e-9 || delta[static_cast<std::size_t>(k)] != 0.0) parallelogram = false;
+      pairs.push_back({k0, k});
+    }
+  }
+  if (parallelogram) return;   // R_OM = I everywhere: nothing more to check
+  if (pairs.size() != 3) {
+    fail("robot.cables", "drums whose cables are not an exact parallelogram need exactly 3 pairs (cables beyond "
+                         "the first of their winch) to fix the platform's rotation, got " + std::to_string(pairs.size()));
+  }
+  std::vector<Eigen::Vector3d> points = {robot.p_level, 0.5 * (limits.workspace_min_m + limits.workspace_max_m)};
+  for (int i = 0; i < 8; ++i) {
+    Eigen::Vector3d p;
+    for (int j = 0; j < 3; ++j) p[j] = ((i >> j) & 1) ? limits.workspace_max_m[j] : limits.workspace_min_m[j];
+    points.push_back(p);
+  }
+  for (const Eigen::Vector3d& p : points) {
+    Eigen::Matrix3d A;
+    Eigen::Vector3d r;
+    for (int i = 0; i < 3; ++i) {
+      const CableConfig& c0 = robot.cables[static_cast<std::size_t>(pairs[static_cast<std::size_t>(i)][0])];
+      const CableConfig& c = robot.cables[static_cast<std::size_t>(pairs[static_cast<std::size_t>(i)][1])];
+      const Eigen::Vector3d l0 = p + c0.p_MB - c0.p_OA;
+      const Eigen::Vector3d l = p + c.p_MB - c.p_OA;
+      r[i] = l.norm() - l0.norm() - delta[static_cast<std::size_t>(pairs[static_cast<std::size_t>(i)][1])];
+      A.row(i) = (c.p_MB.cross(l.normalized()) - c0.p_MB.cross(l0.normalized())).transpose();
+    }
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(A);
+    const Eigen::Vector3d sv = svd.singularValues();
+    const std::string at = "at p_OM = [" + fmt(p.x()) + ", " + fmt(p.y()) + ", " + fmt(p.z()) + "] m";
+    if (!(sv[2] > kMinPairConditioning * sv[0])) {
+      fail("robot.cables", "the three pairs do not fix the platform's rotation " + at +
+                               " (a pair's two cables nearly in one line with its spacing, or the pairs parallel): "
+                               "singular-value ratio " + fmt(sv[2] / sv[0]) + ", must be > " + fmt(kMinPairConditioning));
+    }
+    const double angle = (A.inverse() * r).norm();
+    if (!(angle <= kMaxPlatformRotationRad)) {
+      fail("robot.cables", "the pairs' offsets from a parallelogram turn the platform by " + fmt(angle) + " rad " + at +
+                               " (the workspace box's corners and centre are checked), must be <= " +
+                               fmt(kMaxPlatformRotationRad) + " rad");
+    }
+  }
+}
+
 // One required section: parsed by `parse`, then every key it did not read is refused.
 template <class Parse>
 auto section(MapReader& top, const char* name, Parse parse) {
@@ -688,6 +795,7 @@ LcdrConfig parseConfig(const std::string& yaml_text, const std::string& source) 
     MapReader top(root, "");
     config.robot = section(top, "robot", parseRobot);
     config.limits = section(top, "limits", parseLimits);
+    validateDrumGeometry(config.robot, config.limits);
     config.control = section(top, "control", parseControl);
     config.rates = section(top, "rates", parseRates);
     config.actuator = section(top, "actuator", [&](MapReader& r) { return parseActuator(r, config.rates); });

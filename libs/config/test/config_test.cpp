@@ -117,9 +117,84 @@ TEST(Config, WinchOutOfRange) {
   expectError("winch: 4,", "winch: 7,", {"robot.cables[6].winch must name a winch 1..6", "got 7"});
 }
 
-TEST(Config, CablesOnOneDrumMustFormAParallelogram) {
-  expectError("attachment_m: \\[-0.103, 0.0289827534923789, 0.0\\]",
-              "attachment_m: [-0.103, 0.03, 0.0]", {"share winch 1", "parallelogram"});
+// A surveyed geometry: each pair's second anchor 2 mm off the exact parallelogram.
+std::string surveyedText() {
+  std::string text = defaultText();
+  const std::vector<std::pair<std::string, std::string>> moves = {
+      {"anchor_m: [-0.365, 0.0289827534923789, 0.0]", "anchor_m: [-0.363, 0.0289827534923789, 0.0]"},
+      {"anchor_m: [0.157400199203978, -0.33059064912751, 0.0]", "anchor_m: [0.157400199203978, -0.33259064912751, 0.0]"},
+      {"anchor_m: [0.207599800796022, 0.301607895635131, 0.0]", "anchor_m: [0.206185587233649, 0.303022109197504, 0.0]"},
+  };
+  for (const auto& [from, to] : moves) {
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  }
+  return text;
+}
+
+TEST(Config, ASurveyedGeometryIsAccepted) {
+  const LcdrConfig c = parseConfig(surveyedText(), "surveyed.yaml");
+  EXPECT_DOUBLE_EQ(c.robot.cables[1].p_OA.x(), -0.363);
+  // Level by default at the workspace box's centre.
+  EXPECT_FALSE(c.robot.has_level_position);
+  EXPECT_EQ(c.robot.p_level, 0.5 * (c.limits.workspace_min_m + c.limits.workspace_max_m));
+  // An explicit level position and an explicit length offset are read.
+  std::string text = surveyedText();
+  text.replace(text.find("  fk_winches:"), 0, "  level_position_m: [-0.1, 0.0, -0.4]\n");
+  const std::string cable = "attachment_m: [0.0264001992039777, -0.103691993335987, 0.0]}";
+  text.replace(text.find(cable), cable.size(), "attachment_m: [0.0264001992039777, -0.103691993335987, 0.0], length_offset_m: 0.0012}");
+  const LcdrConfig e = parseConfig(text, "surveyed.yaml");
+  EXPECT_TRUE(e.robot.has_level_position);
+  EXPECT_EQ(e.robot.p_level, Eigen::Vector3d(-0.1, 0.0, -0.4));
+  EXPECT_TRUE(e.robot.cables[3].has_length_offset);
+  EXPECT_DOUBLE_EQ(e.robot.cables[3].length_offset_m, 0.0012);
+}
+
+TEST(Config, CrossedPairIsRefusedAsCrossing) {
+  // Both attachment points swapped sides: spacing fine, order reversed.
+  std::string text = defaultText();
+  const std::string a = "attachment_m: [-0.103, -0.0289827534923789, 0.0]";
+  const std::string b = "attachment_m: [-0.103, 0.0289827534923789, 0.0]";
+  const auto at_a = text.find(a);
+  const auto at_b = text.find(b);
+  ASSERT_NE(at_a, std::string::npos);
+  ASSERT_NE(at_b, std::string::npos);
+  text.replace(at_b, b.size(), a);
+  text.replace(at_a, a.size(), b);
+  try {
+    parseConfig(text, "test.yaml");
+    FAIL() << "a crossing pair was accepted";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("robot.cables[1] 'upper_1b' and 'upper_1a' (winch 1) cross"), std::string::npos) << what;
+    EXPECT_NE(what.find("opposite order"), std::string::npos) << what;
+  }
+}
+
+TEST(Config, DegeneratePairIsRefused) {
+  // upper_1b's anchor 2 mm from upper_1a's.
+  expectError("anchor_m: \\[-0.365, 0.0289827534923789, 0.0\\]", "anchor_m: [-0.365, -0.0269827534923789, 0.0]",
+              {"robot.cables[1]", "'upper_1b' and 'upper_1a' (winch 1) form a degenerate pair", "anchors 0.002 m",
+               "must be >= 0.005 m"});
+}
+
+TEST(Config, PairFarOffAParallelogramIsRefused) {
+  expectError("anchor_m: \\[-0.365, 0.0289827534923789, 0.0\\]", "anchor_m: [-0.35, 0.0289827534923789, 0.0]",
+              {"robot.cables[1]", "'upper_1b' and 'upper_1a' (winch 1) are 0.015 m off a parallelogram", "must be <= 0.01 m"});
+}
+
+TEST(Config, LengthOffsetsAreValidated) {
+  const std::string first = "attachment_m: \\[-0.103, -0.0289827534923789, 0.0\\]\\}";
+  expectError(first, "attachment_m: [-0.103, -0.0289827534923789, 0.0], length_offset_m: 0.001}",
+              {"robot.cables[0].length_offset_m must not be given for 'upper_1a', the first cable of winch 1"});
+  const std::string second = "attachment_m: \\[-0.103, 0.0289827534923789, 0.0\\]\\}";
+  expectError(second, "attachment_m: [-0.103, 0.0289827534923789, 0.0], length_offset_m: 0.05}",
+              {"robot.cables[1].length_offset_m must be within +-0.02 m", "got 0.05"});
+  // 15 mm on a 58 mm pair would turn the platform by ~0.25 rad: refused with the pose.
+  expectError(second, "attachment_m: [-0.103, 0.0289827534923789, 0.0], length_offset_m: 0.015}",
+              {"robot.cables the pairs' offsets from a parallelogram turn the platform by", "must be <= 0.15 rad",
+               "at p_OM = ["});
 }
 
 TEST(Config, TensionBoundsOrdered) {

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 
 namespace lcdr::model {
 namespace {
@@ -15,6 +16,24 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
       -v.y(), v.x(), 0.0;
   return S;
 }
+
+// exp([phi]x): the rotation by |phi| about phi.
+Eigen::Matrix3d expRotation(const Eigen::Vector3d& phi) {
+  const double angle = phi.norm();
+  if (!(angle > 0.0)) return Eigen::Matrix3d::Identity();
+  return Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix();
+}
+
+// A drum's cables count as an exact parallelogram when their offsets a_k - b_k agree to
+// this (coordinates are written to ~1e-16 m; a surveyed pair is off by millimetres).
+constexpr double kParallelogramTol = 1e-9;   // m
+// Newton on the pair constraints stops when every one is met to this: far below an
+// encoder count (~7.7 um) and a few hundred times the rounding of a ~1 m length.
+constexpr double kPairResidualTol = 1e-13;   // m
+constexpr int kMaxRotationIterations = 12;   // 2-4 from R = I (quadratic), up to 0.15 rad
+// Gauss-Newton of the general FK stops on a step below this.
+constexpr double kFkStepTol = 1e-12;         // m
+constexpr int kMaxFkIterations = 8;          // converges in 2-3 from the closed form
 
 }  // namespace
 
@@ -53,6 +72,36 @@ RobotModel::RobotModel(const config::RobotConfig& robot)
     }
   }
 
+  // Each cable's length offset delta_k = L_k - s_w (docs/model.md §15). Gauge: the first
+  // cable of each winch has delta = 0, so s_w is that cable's length. The others are given
+  // (robot.cables[k].length_offset_m) or make the platform level at robot.p_level; an
+  // exact parallelogram gives 0 without any arithmetic, so it keeps the closed forms.
+  delta_ = Eigen::VectorXd::Zero(p_OA_.cols());
+  int n_pairs = 0;
+  for (const auto& cables : winch_cables_) {
+    const int k0 = cables.front();
+    for (std::size_t j = 1; j < cables.size(); ++j) {
+      const int k = cables[j];
+      const Eigen::Vector3d d = (p_OA_.col(k) - p_MB_.col(k)) - (p_OA_.col(k0) - p_MB_.col(k0));
+      const bool exact = d.norm() <= kParallelogramTol;
+      const auto& c = robot.cables[static_cast<std::size_t>(k)];
+      if (c.has_length_offset) {
+        delta_[k] = c.length_offset_m;
+      } else if (!exact) {
+        delta_[k] = (robot.p_level + p_MB_.col(k) - p_OA_.col(k)).norm() -
+                    (robot.p_level + p_MB_.col(k0) - p_OA_.col(k0)).norm();
+      }
+      if (!exact || delta_[k] != 0.0) parallelogram_ = false;
+      if (n_pairs < 3) pairs_[static_cast<std::size_t>(n_pairs)] = {k0, k};
+      ++n_pairs;
+    }
+  }
+  if (!parallelogram_ && n_pairs != 3) {
+    throw std::invalid_argument(
+        "RobotModel: drums whose cables are not an exact parallelogram need exactly 3 pair "
+        "constraints to fix the platform's rotation, got " + std::to_string(n_pairs));
+  }
+
   // Eq. 10-11: sphere centres S_i = a_k - b_k (the upper anchor shifted by the
   // platform offset), and the trilateration frame of their plane.
   for (int i = 0; i < 3; ++i) {
@@ -78,6 +127,24 @@ void RobotModel::inverseKinematics(const Eigen::Vector3d& p_OM, InverseKinematic
   const Eigen::Index m = p_OA_.cols();
   out.cable_lengths_m.resize(m);
   out.unit_vectors.resize(3, m);
+  if (!parallelogram_) {
+    // General model (docs/model.md §15): the rotation first, then every cable at it.
+    out.R_OM = solveRotation(p_OM, Eigen::Matrix3d::Identity());
+    for (Eigen::Index k = 0; k < m; ++k) {
+      const Eigen::Vector3d l = p_OM + out.R_OM * p_MB_.col(k) - p_OA_.col(k);
+      const double L = l.norm();
+      out.cable_lengths_m[k] = L;
+      out.unit_vectors.col(k) = l / L;
+    }
+    out.winch_lengths_m.resize(numWinches());
+    for (int w = 0; w < numWinches(); ++w) {
+      double sum = 0.0;
+      for (int k : winch_cables_[static_cast<std::size_t>(w)]) sum += out.cable_lengths_m[k] - delta_[k];
+      out.winch_lengths_m[w] = sum / static_cast<double>(winch_cables_[static_cast<std::size_t>(w)].size());
+    }
+    return;
+  }
+  out.R_OM.setIdentity();
   for (Eigen::Index k = 0; k < m; ++k) {
     // Eq. 3 and 7: L_k = P_m + c_k - r_k (upper) or O'O + P_m + c_k - R_k (lower):
     // both are p_OM + b_k - a_k with the anchors written in {O}.
@@ -102,7 +169,83 @@ InverseKinematics RobotModel::inverseKinematics(const Eigen::Vector3d& p_OM) con
 
 void RobotModel::winchLengths(const Eigen::Vector3d& p_OM, Eigen::VectorXd& winch_lengths_m) const {
   winch_lengths_m.resize(numWinches());
+  if (!parallelogram_) {
+    const Eigen::Matrix3d R = solveRotation(p_OM, Eigen::Matrix3d::Identity());
+    for (int w = 0; w < numWinches(); ++w) winch_lengths_m[w] = winchLengthAt(p_OM, R, w);
+    return;
+  }
   for (int w = 0; w < numWinches(); ++w) winch_lengths_m[w] = winchLength(p_OM, w);
+}
+
+Eigen::Matrix3d RobotModel::platformRotation(const Eigen::Vector3d& p_OM) const {
+  if (parallelogram_) return Eigen::Matrix3d::Identity();
+  return solveRotation(p_OM, Eigen::Matrix3d::Identity());
+}
+
+Eigen::Matrix3d RobotModel::solveRotation(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R0) const {
+  // Newton on the three pair constraints (docs/model.md §15)
+  //   f_i(R) = (L_k - delta_k) - (L_k0 - delta_k0) = 0,   L_k = |p + R b_k - a_k|,
+  // with the update R <- exp([dphi]x) R: dL_k/dphi = ((R b_k) x E_k)^T.
+  Eigen::Matrix3d R = R0;
+  for (int it = 0; it < kMaxRotationIterations; ++it) {
+    Eigen::Matrix3d A;
+    Eigen::Vector3d r;
+    for (int i = 0; i < 3; ++i) {
+      const int k0 = pairs_[static_cast<std::size_t>(i)][0];
+      const int k = pairs_[static_cast<std::size_t>(i)][1];
+      const Eigen::Vector3d c0 = R * p_MB_.col(k0);
+      const Eigen::Vector3d c = R * p_MB_.col(k);
+      const Eigen::Vector3d l0 = p_OM + c0 - p_OA_.col(k0);
+      const Eigen::Vector3d l = p_OM + c - p_OA_.col(k);
+      const double L0 = l0.norm();
+      const double L = l.norm();
+      r[i] = (L - delta_[k]) - (L0 - delta_[k0]);
+      A.row(i) = (c.cross(l / L) - c0.cross(l0 / L0)).transpose();
+    }
+    if (!(r.cwiseAbs().maxCoeff() > kPairResidualTol)) break;   // met (or NaN: give up)
+    const Eigen::Vector3d dphi = -(A.inverse() * r);
+    if (!dphi.allFinite()) break;   // singular: validation refuses such geometry
+    R = expRotation(dphi) * R;
+  }
+  return R;
+}
+
+double RobotModel::winchLengthAt(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R, int w) const {
+  const auto& cables = winch_cables_[static_cast<std::size_t>(w)];
+  double sum = 0.0;
+  for (int k : cables) sum += (p_OM + R * p_MB_.col(k) - p_OA_.col(k)).norm() - delta_[k];
+  return sum / static_cast<double>(cables.size());
+}
+
+Eigen::Matrix3d RobotModel::rotationJacobian(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R) const {
+  // Implicit-function theorem on f(p, phi) = 0: A dphi + D dp = 0 with A = df/dphi
+  // (rows (c_k x E_k - c_k0 x E_k0)^T, c = R b) and D = df/dp (rows (E_k - E_k0)^T).
+  Eigen::Matrix3d A, D;
+  for (int i = 0; i < 3; ++i) {
+    const int k0 = pairs_[static_cast<std::size_t>(i)][0];
+    const int k = pairs_[static_cast<std::size_t>(i)][1];
+    const Eigen::Vector3d c0 = R * p_MB_.col(k0);
+    const Eigen::Vector3d c = R * p_MB_.col(k);
+    const Eigen::Vector3d E0 = (p_OM + c0 - p_OA_.col(k0)).normalized();
+    const Eigen::Vector3d E = (p_OM + c - p_OA_.col(k)).normalized();
+    A.row(i) = (c.cross(E) - c0.cross(E0)).transpose();
+    D.row(i) = (E - E0).transpose();
+  }
+  return -(A.inverse() * D);
+}
+
+Eigen::RowVector3d RobotModel::winchJacobianRow(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R,
+                                                const Eigen::Matrix3d& dphi_dp, int w) const {
+  // ds_w/dp = dL_k/dp + dL_k/dphi dphi/dp = E_k^T + (c_k x E_k)^T dphi/dp, the same for
+  // every cable of the winch once the pair constraints hold (their mean is taken).
+  const auto& cables = winch_cables_[static_cast<std::size_t>(w)];
+  Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
+  for (int k : cables) {
+    const Eigen::Vector3d c = R * p_MB_.col(k);
+    const Eigen::Vector3d E = (p_OM + c - p_OA_.col(k)).normalized();
+    sum += E.transpose() + c.cross(E).transpose() * dphi_dp;
+  }
+  return sum / static_cast<double>(cables.size());
 }
 
 double RobotModel::winchLength(const Eigen::Vector3d& p_OM, int w) const {
@@ -122,6 +265,12 @@ void RobotModel::cableVectors(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d
 
 void RobotModel::winchLengthJacobian(const Eigen::Vector3d& p_OM, Eigen::MatrixX3d& J) const {
   J.resize(numWinches(), 3);
+  if (!parallelogram_) {
+    const Eigen::Matrix3d R = solveRotation(p_OM, Eigen::Matrix3d::Identity());
+    const Eigen::Matrix3d dphi_dp = rotationJacobian(p_OM, R);
+    for (int w = 0; w < numWinches(); ++w) J.row(w) = winchJacobianRow(p_OM, R, dphi_dp, w);
+    return;
+  }
   for (int w = 0; w < numWinches(); ++w) {
     const auto& cables = winch_cables_[static_cast<std::size_t>(w)];
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -171,6 +320,42 @@ ForwardKinematics RobotModel::forwardKinematics(const Eigen::VectorXd& winch_len
     fk.p_OM = (p_a.z() <= p_b.z()) ? p_a : p_b;
   }
 
+  if (!parallelogram_) {
+    // The closed form used each FK winch's first cable as if the platform were level; the
+    // rotation R_OM(p) moves M by up to ~0.1 mm. Gauss-Newton on the three FK winch
+    // lengths with the general inverse kinematics (warm-started rotation) removes that.
+    Eigen::Vector3d p = fk.p_OM;
+    Eigen::Matrix3d R = solveRotation(p, Eigen::Matrix3d::Identity());
+    for (int it = 0; it < kMaxFkIterations; ++it) {
+      const Eigen::Matrix3d dphi_dp = rotationJacobian(p, R);
+      Eigen::Vector3d r;
+      Eigen::Matrix3d J;
+      for (int i = 0; i < 3; ++i) {
+        const int w = fk_winches_[i];
+        r[i] = winchLengthAt(p, R, w) - winch_lengths_m[w];
+        J.row(i) = winchJacobianRow(p, R, dphi_dp, w);
+      }
+      const Eigen::Vector3d step = J.inverse() * r;
+      if (!step.allFinite()) break;
+      p -= step;
+      R = solveRotation(p, R);
+      if (!(step.norm() > kFkStepTol)) break;
+    }
+    if (!p.allFinite()) {
+      fk.status = FkStatus::kInconsistent;
+      return fk;
+    }
+    fk.p_OM = p;
+    double residual2 = 0.0;
+    for (int w = 0; w < numWinches(); ++w) {
+      const double r = winch_lengths_m[w] - winchLengthAt(p, R, w);
+      residual2 += r * r;
+    }
+    fk.residual_rms_m = std::sqrt(residual2 / static_cast<double>(numWinches()));
+    fk.status = FkStatus::kOk;
+    return fk;
+  }
+
   // Winch by winch, with no temporary: the controller runs this in its 1 kHz loop.
   double residual2 = 0.0;
   for (int w = 0; w < numWinches(); ++w) {
@@ -186,6 +371,16 @@ ForwardKinematics RobotModel::forwardKinematics(const Eigen::VectorXd& winch_len
 
 void RobotModel::wrenchMatrix(const Eigen::Vector3d& p_OM, Matrix6Xd& W) const {
   W.resize(6, p_OA_.cols());
+  if (!parallelogram_) {
+    const Eigen::Matrix3d R = solveRotation(p_OM, Eigen::Matrix3d::Identity());
+    for (Eigen::Index k = 0; k < p_OA_.cols(); ++k) {
+      const Eigen::Vector3d c = R * p_MB_.col(k);
+      const Eigen::Vector3d u = -(p_OM + c - p_OA_.col(k)).normalized();
+      W.col(k).head<3>() = u;
+      W.col(k).tail<3>() = c.cross(u);
+    }
+    return;
+  }
   for (Eigen::Index k = 0; k < p_OA_.cols(); ++k) {
     const Eigen::Vector3d u = -(p_OM + p_MB_.col(k) - p_OA_.col(k)).normalized();   // u_k = -E_k
     W.col(k).head<3>() = u;
@@ -227,9 +422,11 @@ Matrix6d RobotModel::cableWrenchDerivative(const Eigen::Vector3d& p_OM,
   //   du/dl = -P/L with P = I - u u^T;  dl/dp = I;  dl/dphi = -[b]x  (R = I);
   //   df/dp = -t P/L,   df/dphi = t P [b]x / L,
   //   dm/dp = [b]x df/dp,   dm/dphi = [f]x [b]x + [b]x df/dphi.
+  // At a rotation R_OM(p) != I the same holds with b replaced by R b (phi on top of R).
+  const Eigen::Matrix3d R = platformRotation(p_OM);
   Matrix6d D = Matrix6d::Zero();
   for (Eigen::Index k = 0; k < p_OA_.cols(); ++k) {
-    const Eigen::Vector3d b = p_MB_.col(k);
+    const Eigen::Vector3d b = parallelogram_ ? Eigen::Vector3d(p_MB_.col(k)) : Eigen::Vector3d(R * p_MB_.col(k));
     const Eigen::Vector3d l = p_OM + b - p_OA_.col(k);
     const double L = l.norm();
     const Eigen::Vector3d u = -l / L;

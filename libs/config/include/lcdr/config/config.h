@@ -29,6 +29,11 @@ struct CableConfig {
   Eigen::Vector3d p_OA;   ///< base anchor a_k, measured from O, in {O} [m]
   Eigen::Vector3d p_MB;   ///< platform attachment b_k, measured from M, in {m} [m]
   int winch = 0;          ///< 0-based index of the winch that winds this cable
+  /// delta_k: this cable's length minus its winch's length (docs/model.md §15), given
+  /// explicitly (robot.cables[k].length_offset_m); else RobotModel derives it so that the
+  /// platform is level at RobotConfig::p_level. Never set for a winch's first cable (0).
+  bool has_length_offset = false;
+  double length_offset_m = 0.0;
 };
 
 struct WinchConfig {
@@ -51,6 +56,12 @@ struct RobotConfig {
   std::vector<CableConfig> cables;
   std::vector<WinchConfig> winches;
   std::array<int, 3> fk_winches{};   ///< 0-based winches used by the closed-form FK
+  /// Where the platform is level (R_OM = I) when a drum's cables are not an exact
+  /// parallelogram (docs/model.md §15): robot.level_position_m, by default the centre of the
+  /// workspace box (limits.workspace_*_m).
+  /// (The LCDR box's centre here; the loader always sets it.)
+  Eigen::Vector3d p_level = Eigen::Vector3d(0.0, 0.0, -0.475);
+  bool has_level_position = false;   ///< robot.level_position_m was given
   double cable_axial_stiffness_n = 0.0;   ///< EA [N]; stiffness of a cable of length L is EA/L
   double cable_damping_ratio = 0.0;       ///< fraction of critical damping
 };

@@ -41,6 +41,8 @@ class TiltCorrection {
 
  private:
   double ea_n_;
+  InverseKinematics ik_;   // at p_OM: R_OM(p_OM), E_k, L_k; the tilt is on top of R_OM(p_OM)
+  Eigen::Matrix3Xd c_;     // R_OM(p_OM) b_k
   Eigen::Matrix3Xd e_;
   Eigen::VectorXd dl_m_;
   Eigen::Vector3d phi_ = Eigen::Vector3d::Zero();

@@ -2,9 +2,12 @@
 //
 // Notation (Drake's monogram notation, used throughout the project):
 //   {O}     fixed frame: origin at the centre of the top plate, z up.
-//   {m}     platform frame, origin at the platform centre M. The LCDR platform only
-//           translates, so {m} has the orientation of {O} (R_OM = I, Eq. 2), except in
-//           the simulator and the functions that take an explicit R_OM.
+//   {m}     platform frame, origin at the platform centre M. With every drum's cables an
+//           exact parallelogram the platform only translates, so {m} has the orientation
+//           of {O} (R_OM = I, Eq. 2). A surveyed geometry (pairs a few mm off a
+//           parallelogram) makes the platform turn by the small R_OM(p_OM) that the
+//           unequal pair lengths impose (docs/model.md §15); the simulator and the
+//           functions that take an explicit R_OM allow any rotation.
 //   p_OM    position of M measured from O, expressed in {O} [m].
 //   p_OA_k  base anchor a_k of cable k, in {O}.
 //   p_MB_k  platform attachment point b_k of cable k, measured from M, in {m}.
@@ -13,8 +16,10 @@
 //   E_k     unit vector l_k / L_k, pointing from the base towards the platform (Eq. 5).
 //   u_k     = -E_k, the direction in which cable k pulls the platform.
 //   t_k     tension of cable k [N], >= 0.
-//   W(p)    6 x m wrench matrix, column k = [u_k ; b_k x u_k] (forces, then moments
-//           about M), so that the cables' wrench on the platform is W t (docs/model.md §5;
+//   delta_k cable k's length minus its winch's length, L_k = s_w + delta_k (0 for the
+//           first cable of each winch, and for every cable of an exact parallelogram).
+//   W(p)    6 x m wrench matrix, column k = [u_k ; (R_OM(p) b_k) x u_k] (forces, then
+//           moments about M), so that the cables' wrench on the platform is W t (docs/model.md §5;
 //           the paper's J of Eq. 17 up to sign).
 //
 // RobotModel is immutable after construction. Functions that run in the control loop
@@ -40,6 +45,7 @@ struct InverseKinematics {
   Eigen::VectorXd cable_lengths_m;   ///< L_k, one per cable (m)
   Eigen::VectorXd winch_lengths_m;   ///< one per winch: the length of the cables it winds
   Eigen::Matrix3Xd unit_vectors;     ///< E_k (3 x m), base -> platform, in {O}
+  Eigen::Matrix3d R_OM = Eigen::Matrix3d::Identity();   ///< the platform's rotation R_OM(p_OM)
 };
 
 enum class FkStatus {
@@ -80,6 +86,14 @@ class RobotModel {
   /// Cables wound by each winch.
   const std::vector<std::vector<int>>& winchCables() const { return winch_cables_; }
   const config::RobotConfig& config() const { return config_; }
+  /// True when every drum's cables form an exact parallelogram with delta_k = 0: then
+  /// R_OM(p) = I everywhere and the closed forms of Eq. 3-11 apply unchanged.
+  bool isParallelogram() const { return parallelogram_; }
+  /// delta_k per cable: L_k = s_w + delta_k (docs/model.md §15).
+  const Eigen::VectorXd& cableLengthOffsets() const { return delta_; }
+  /// The platform's rotation R_OM(p_OM) that the drums' pair constraints impose (the
+  /// identity for a parallelogram robot).
+  Eigen::Matrix3d platformRotation(const Eigen::Vector3d& p_OM) const;
 
   // ---- Inverse kinematics (Eq. 3-9) -------------------------------------------
 
@@ -87,15 +101,17 @@ class RobotModel {
   void inverseKinematics(const Eigen::Vector3d& p_OM, InverseKinematics& out) const;
   InverseKinematics inverseKinematics(const Eigen::Vector3d& p_OM) const;
 
-  /// Winch lengths only (m_w): the mean length of the cables each winch winds (they are
-  /// equal for a translating platform: the cables of a drum form a parallelogram).
+  /// Winch lengths only (m_w): s_w = L_k - delta_k, the same for every cable k the winch
+  /// winds (computed as their mean) at the platform's rotation R_OM(p_OM).
   void winchLengths(const Eigen::Vector3d& p_OM, Eigen::VectorXd& winch_lengths_m) const;
 
   /// Cable vectors l_k (3 x m) for a general pose (p_OM, R_OM); used by the simulator.
   void cableVectors(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R_OM,
                     Eigen::Matrix3Xd& l) const;
 
-  /// d(winch length)/d(p_OM) (m_w x 3): the mean of the E_k^T of each winch's cables.
+  /// d(winch length)/d(p_OM) (m_w x 3), including the rotation's change dR_OM/dp
+  /// (implicit-function theorem, docs/model.md §15); for a parallelogram the mean of the
+  /// E_k^T of each winch's cables.
   void winchLengthJacobian(const Eigen::Vector3d& p_OM, Eigen::MatrixX3d& J) const;
 
   // ---- Forward kinematics (Eq. 10-11) -----------------------------------------
@@ -104,6 +120,9 @@ class RobotModel {
   /// |p_OM - S_i| = L_i with S_i = a_k - b_k (Eq. 11). Of the two mirror solutions it
   /// returns the one nearer `p_near` if given (the paper's rule), else the lower one
   /// (z below the plane of the S_i: the platform hangs below the top plate at start-up).
+  /// For a robot that is not a parallelogram the closed form (from each FK winch's first
+  /// cable) is the initial guess of a Gauss-Newton solve of the three FK winch lengths with
+  /// the general inverse kinematics (docs/model.md §15).
   /// Never throws: problems come back as a status.
   ForwardKinematics forwardKinematics(const Eigen::VectorXd& winch_lengths_m,
                                       const Eigen::Vector3d* p_near = nullptr) const;
@@ -112,7 +131,7 @@ class RobotModel {
 
   // ---- Statics and dynamics (Eq. 12-17) ----------------------------------------
 
-  /// The wrench matrix W(p) (6 x m), column k = [u_k ; b_k x u_k].
+  /// The wrench matrix W(p) (6 x m), column k = [u_k ; (R_OM(p) b_k) x u_k].
   void wrenchMatrix(const Eigen::Vector3d& p_OM, Matrix6Xd& W) const;
   Matrix6Xd wrenchMatrix(const Eigen::Vector3d& p_OM) const;
 
@@ -130,8 +149,9 @@ class RobotModel {
   Vector6d cableWrench(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R_OM,
                        const Eigen::VectorXd& t) const;
 
-  /// d(cable wrench)/d(pose) at (p_OM, R_OM = I) with the tensions t held fixed (6 x 6):
-  /// columns are d/dp (3) and d/dphi (3), phi a small rotation vector (R = exp([phi]x)).
+  /// d(cable wrench)/d(pose) at (p_OM, R_OM(p_OM)) with the tensions t held fixed (6 x 6):
+  /// columns are d/dp (3) and d/dphi (3), phi a small rotation vector applied on top of
+  /// R_OM(p_OM) (R = exp([phi]x) R_OM(p_OM)).
   /// Its negative is the cables' geometric stiffness (docs/model.md §5).
   Matrix6d cableWrenchDerivative(const Eigen::Vector3d& p_OM, const Eigen::VectorXd& t) const;
 
@@ -141,6 +161,12 @@ class RobotModel {
 
  private:
   double winchLength(const Eigen::Vector3d& p_OM, int w) const;   // one winch of winchLengths()
+  // General (non-parallelogram) model, docs/model.md §15. All allocation-free.
+  Eigen::Matrix3d solveRotation(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R0) const;
+  double winchLengthAt(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R, int w) const;
+  Eigen::Matrix3d rotationJacobian(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R) const;
+  Eigen::RowVector3d winchJacobianRow(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R,
+                                      const Eigen::Matrix3d& dphi_dp, int w) const;
   config::RobotConfig config_;
   double mass_kg_ = 0.0;
   Eigen::Vector3d g_;
@@ -149,6 +175,10 @@ class RobotModel {
   Eigen::Matrix3Xd p_MB_;   // b_k (3 x m)
   std::vector<int> cable_winch_;
   std::vector<std::vector<int>> winch_cables_;
+  Eigen::VectorXd delta_;   // delta_k (m)
+  bool parallelogram_ = true;
+  // The three pair constraints (first cable, other cable) of the general model.
+  std::array<std::array<int, 2>, 3> pairs_{};
   // Closed-form FK: sphere centres S_i = a_k - b_k of the three FK winches, and the
   // orthonormal frame of their plane, precomputed.
   std::array<int, 3> fk_winches_{};
