@@ -4,7 +4,8 @@
 // Parameter vector theta (one Ceres block, scaled so that 1 unit is a typical correction and
 // theta = 0 is the nominal config): per winch w its offset delta_w = delta_nom + 1e-3 theta
 // [m]; per winch the shift of its cables' anchors, a_k = a_k,nom + 1e-3 theta [m] (the
-// cables of one drum move together: config/lcdr.yaml keeps every pair a parallelogram);
+// cables of one drum move together, keeping their own anchors relative to each other and
+// their length offsets delta_k, docs/model.md §15: a winch's length is mean_k (L_k - delta_k));
 // EA = EA_nom (1 + 1e-2 theta); per winch rho_w = 1 + 1e-4 theta.
 #include "lcdr/calibration/calibration.h"
 
@@ -50,6 +51,7 @@ struct Shared {
   Eigen::Matrix3Xd p_OA, p_MB;
   std::vector<int> cable_winch;
   std::vector<std::vector<int>> winch_cables;
+  std::vector<double> delta;   // each cable's length offset delta_k (RobotModel)
   Eigen::VectorXd delta_nom, inv_sigma;
   double ea_nom = 0.0, mass = 0.0;
   Eigen::Vector3d g = Eigen::Vector3d::Zero(), p_MG = Eigen::Vector3d::Zero();
@@ -101,7 +103,7 @@ struct SampleResidual {
       const auto& cables = s.winch_cables[static_cast<std::size_t>(w)];
       const double n = static_cast<double>(cables.size());
       T mean(0.0);
-      for (int k : cables) mean += L[k];
+      for (int k : cables) mean += L[k] - s.delta[static_cast<std::size_t>(k)];
       mean /= n;
       const T rho = 1.0 + kRadiusScale * th[lay.radius(w)];
       const T l0 = rho * (sample->length_m[w] - (s.delta_nom[w] + kOffsetScaleM * th[lay.offset(w)]));
@@ -112,7 +114,7 @@ struct SampleResidual {
       }
       r[w] = (mean - l0 * (1.0 + tw / (n * ea))) * s.inv_sigma[w];
       for (int k : cables) {
-        const T t = tw / n + ea * (L[k] - mean) / l0;
+        const T t = tw / n + ea * (L[k] - s.delta[static_cast<std::size_t>(k)] - mean) / l0;
         const T f[3] = {-t * l[k][0] / L[k], -t * l[k][1] / L[k], -t * l[k][2] / L[k]};
         T bxf[3];
         ceres::CrossProduct(b[k], f, bxf);
@@ -182,6 +184,7 @@ Shared makeShared(const config::LcdrConfig& nominal, const model::RobotModel& mo
   sh.p_MB = model.attachments();
   sh.cable_winch = model.cableWinch();
   sh.winch_cables = model.winchCables();
+  sh.delta.assign(model.cableLengthOffsets().data(), model.cableLengthOffsets().data() + model.numCables());
   sh.delta_nom.resize(n_w);
   sh.inv_sigma.resize(n_w);
   for (int w = 0; w < n_w; ++w) {
@@ -597,6 +600,16 @@ CalibrationResult calibrate(const config::LcdrConfig& nominal, const Recording& 
         robot.cables[static_cast<std::size_t>(k)].p_OA[i] +=
             kAnchorScaleM * theta[static_cast<std::size_t>(sh.layout.anchor(w, i))];
       }
+    }
+  }
+  // The calibration kept each cable's length offset; a moved anchor must not re-derive it.
+  for (int w = 0; w < n_w; ++w) {
+    const auto& cables = sh.winch_cables[static_cast<std::size_t>(w)];
+    for (std::size_t j = 1; j < cables.size(); ++j) {
+      const int k = cables[j];
+      if (sh.delta[static_cast<std::size_t>(k)] == 0.0) continue;
+      robot.cables[static_cast<std::size_t>(k)].has_length_offset = true;
+      robot.cables[static_cast<std::size_t>(k)].length_offset_m = sh.delta[static_cast<std::size_t>(k)];
     }
   }
   robot.cable_axial_stiffness_n = params[static_cast<std::size_t>(sh.layout.ea())].estimate;

@@ -60,7 +60,9 @@ std::string toYaml(const config::LcdrConfig& c, const std::string& header_commen
     << "  cables:\n";
   for (const auto& k : r.cables) {
     y << "    - {name: " << quoted(k.name) << ", winch: " << k.winch + 1 << ", anchor_m: " << vec(k.p_OA)
-      << ", attachment_m: " << vec(k.p_MB) << "}\n";
+      << ", attachment_m: " << vec(k.p_MB);
+    if (k.has_length_offset) y << ", length_offset_m: " << num(k.length_offset_m);
+    y << "}\n";
   }
   y << "  winches:\n";
   for (const auto& w : r.winches) {
@@ -69,6 +71,7 @@ std::string toYaml(const config::LcdrConfig& c, const std::string& header_commen
       << ", encoder_counts_per_rev: " << w.encoder_counts_per_rev << ", length_offset_m: " << num(w.length_offset_m)
       << "}\n";
   }
+  if (r.has_level_position) y << "  level_position_m: " << vec(r.p_level) << "\n";
   y << "  fk_winches: [" << r.fk_winches[0] + 1 << ", " << r.fk_winches[1] + 1 << ", " << r.fk_winches[2] + 1 << "]\n"
     << "  cable_axial_stiffness_n: " << num(r.cable_axial_stiffness_n) << "\n"
     << "  cable_damping_ratio: " << num(r.cable_damping_ratio) << "\n\n";

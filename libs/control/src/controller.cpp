@@ -45,6 +45,9 @@ Controller::Controller(const config::LcdrConfig& config)
   out_.winch_speed_ff_mps.setZero(n_w);
   out_.winch_accel_ff_mps2.setZero(n_w);
   out_.mode_reason = mode_reason_;
+  J_ff_.setZero(n_w, 3);
+  J_plus_.setZero(n_w, 3);
+  J_minus_.setZero(n_w, 3);
 }
 
 std::string Controller::setTrajectory(const trajectory::PiecewisePolynomial& trajectory,
@@ -132,8 +135,23 @@ trajectory::Sample Controller::referenceAt(std::int64_t utime) const {
 }
 
 void Controller::feedforward(const trajectory::Sample& desired) {
+  if (!model_.isParallelogram()) {
+    // The winch length s_w(p) includes the platform's rotation R_OM(p) (docs/model.md §15):
+    // ds_w/dt = J_w v and d2s_w/dt2 = J_w a + (dJ_w/dt) v, with dJ/dt from a central
+    // difference of J along the path over +-kDt (its error ~ (v kDt)^2 |d3s/dp3|: nil).
+    constexpr double kDt = 1e-3;   // s
+    model_.winchLengthJacobian(desired.p_OM, J_ff_);
+    model_.winchLengthJacobian(desired.p_OM + kDt * desired.v_OM, J_plus_);
+    model_.winchLengthJacobian(desired.p_OM - kDt * desired.v_OM, J_minus_);
+    for (int w = 0; w < model_.numWinches(); ++w) {
+      out_.winch_speed_ff_mps[w] = J_ff_.row(w).dot(desired.v_OM);
+      out_.winch_accel_ff_mps2[w] = J_ff_.row(w).dot(desired.a_OM) +
+                                    (J_plus_.row(w) - J_minus_.row(w)).dot(desired.v_OM) / (2.0 * kDt);
+    }
+    return;
+  }
   // Cable k along the path: l = p + b_k - a_k, L = |l|, Ld = E.v, Ldd = E.a + (v.v - Ld^2) / L;
-  // a winch pays out the mean of its cables (equal for a parallelogram).
+  // a winch pays out the mean of its cables (equal for a parallelogram, the case here).
   for (int w = 0; w < model_.numWinches(); ++w) {
     const auto& cables = model_.winchCables()[static_cast<std::size_t>(w)];
     double speed = 0.0, accel = 0.0;

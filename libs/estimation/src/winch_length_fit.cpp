@@ -3,6 +3,7 @@
 #include "winch_length_fit.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -43,10 +44,56 @@ struct WinchLengthResidual {
   }
 };
 
+// The same residual for a robot whose pairs are not exact parallelograms (docs/model.md
+// §15): L_w(p_OM) then includes the platform's rotation R_OM(p_OM), solved by Newton inside
+// the model, so the residual and its Jacobian come from RobotModel (winchLengths and the
+// implicit-function winchLengthJacobian) rather than from automatic differentiation.
+// One evaluation serves all winches: the model's lengths and Jacobian at the last p_OM are
+// cached (Ceres evaluates the residual blocks one after another at the same point).
+struct ModelCache {
+  const model::RobotModel* model = nullptr;
+  Eigen::Vector3d p = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::Vector3d p_jacobian = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  Eigen::VectorXd s;
+  Eigen::MatrixX3d J;
+};
+
+class GeneralWinchLengthResidual final : public ceres::SizedCostFunction<1, 3> {
+ public:
+  GeneralWinchLengthResidual(const FitData* data, ModelCache* cache, int winch, double inv_sigma)
+      : data_(data), cache_(cache), winch_(winch), inv_sigma_(inv_sigma) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const Eigen::Vector3d p(parameters[0][0], parameters[0][1], parameters[0][2]);
+    if (!(p == cache_->p)) {
+      cache_->model->winchLengths(p, cache_->s);
+      cache_->p = p;
+    }
+    const double scale = data_->active[winch_] * inv_sigma_;
+    residuals[0] = (cache_->s[winch_] - data_->z_m[winch_]) * scale;
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      if (!(p == cache_->p_jacobian)) {
+        cache_->model->winchLengthJacobian(p, cache_->J);
+        cache_->p_jacobian = p;
+      }
+      for (int j = 0; j < 3; ++j) jacobians[0][j] = cache_->J(winch_, j) * scale;
+    }
+    return std::isfinite(residuals[0]);
+  }
+
+ private:
+  const FitData* data_;
+  ModelCache* cache_;
+  int winch_;
+  double inv_sigma_;
+};
+
 }  // namespace
 
 struct WinchLengthFit::Impl {
   FitData data;
+  std::unique_ptr<model::RobotModel> model;   // a copy, for the general residual
+  ModelCache cache;
   double p_OM[3] = {0.0, 0.0, 0.0};   // the parameter block Ceres reads and writes
   double near_converged_step_m = 0.0;
   ceres::Context* context = nullptr;  // owned (Problem::Options::context does not own)
@@ -84,7 +131,18 @@ WinchLengthFit::WinchLengthFit(const model::RobotModel& model, const Eigen::Vect
   ceres::Problem::Options problem_options;
   problem_options.context = im.context;
   im.problem = std::make_unique<ceres::Problem>(problem_options);
+  if (!model.isParallelogram()) {
+    im.model = std::make_unique<model::RobotModel>(model);
+    im.cache.model = im.model.get();
+    im.cache.s = Eigen::VectorXd::Zero(n_w);
+    im.cache.J = Eigen::MatrixX3d::Zero(n_w, 3);
+  }
   for (int w = 0; w < n_w; ++w) {
+    if (!model.isParallelogram()) {
+      auto* cost = new GeneralWinchLengthResidual(&im.data, &im.cache, w, 1.0 / sigma_m[w]);
+      im.problem->AddResidualBlock(cost, new ceres::CauchyLoss(loss_scale_sigma), im.p_OM);
+      continue;
+    }
     auto* functor = new WinchLengthResidual{&im.data, w, 1.0 / sigma_m[w], {}};
     for (int k : model.winchCables()[static_cast<std::size_t>(w)]) {
       functor->s_O.push_back(model.anchors().col(k) - model.attachments().col(k));

@@ -6,7 +6,7 @@
 //
 //   minimise over p_OM   sum_w  rho( r_w(p_OM)^2 ),   r_w = a_w (L_w(p_OM) - z_w) / sigma_w
 //
-// with L_w the winch length of the inverse kinematics (Eq. 3-9: the mean length of the
+// with L_w the winch length of the inverse kinematics (Eq. 3-9 and docs/model.md §15: the mean length of the
 // cables winch w winds), z_w the measured (stretch-compensated) length, sigma_w the encoder
 // standard deviation [m], a_w = 1 for a winch in the fit and 0 for an excluded one, and rho
 // Ceres' Cauchy loss of scale s (in sigmas): rho(q) = s^2 log(1 + q / s^2).

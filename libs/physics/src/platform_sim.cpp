@@ -159,10 +159,14 @@ void PlatformSim::reset(const Eigen::Vector3d& p_OM, InitialTensions initial) {
     throw std::invalid_argument("PlatformSim::reset: no static tensions within limits at this position");
   }
 
-  const Eigen::Vector3d p_OG = p_OM + p_MG_;   // no rotation
+  // The platform starts at the rotation its drums impose at p_OM: the identity for exact
+  // parallelograms, the small R_OM(p_OM) of a surveyed geometry (docs/model.md §15).
+  const Eigen::Matrix3d R0 = model_.platformRotation(p_OM);
+  const Eigen::Vector3d p_OG = p_OM + R0 * p_MG_;
   dBodySetPosition(ode_->body, p_OG.x(), p_OG.y(), p_OG.z());
-  const dQuaternion q_identity = {1, 0, 0, 0};
-  dBodySetQuaternion(ode_->body, q_identity);
+  const Eigen::Quaterniond q0(R0);
+  const dQuaternion q_start = {q0.w(), q0.x(), q0.y(), q0.z()};
+  dBodySetQuaternion(ode_->body, q_start);
   dBodySetLinearVel(ode_->body, 0, 0, 0);
   dBodySetAngularVel(ode_->body, 0, 0, 0);
   dBodySetForce(ode_->body, 0, 0, 0);
@@ -176,12 +180,14 @@ void PlatformSim::reset(const Eigen::Vector3d& p_OM, InitialTensions initial) {
   for (int k = 0; k < m_; ++k) {
     free_offset_m_[k] = ea_n_ * ik.cable_lengths_m[k] / (ea_n_ + t0[k]);
   }
-  // The encoder reads the drum's pay-out: the mean free length of the cables it winds
-  // (the cables of a pair may carry unequal tensions, hence unequal free lengths).
+  // The encoder reads the drum's pay-out: the mean over the cables it winds of their free
+  // length less their length offset delta_k (docs/model.md §15); the cables of a pair may
+  // carry unequal tensions, hence unequal free lengths.
+  const Eigen::VectorXd& delta = model_.cableLengthOffsets();
   for (int w = 0; w < n_w_; ++w) {
     const auto& cables = model_.winchCables()[static_cast<std::size_t>(w)];
     double sum = 0.0;
-    for (int k : cables) sum += free_offset_m_[k];
+    for (int k : cables) sum += free_offset_m_[k] - delta[k];
     enc_ref_m_[w] = sum / static_cast<double>(cables.size());
   }
 
@@ -377,9 +383,10 @@ const SensorReading& PlatformSim::sense() {
       length = enc_ref_m_[w] + radius_m_[w] * theta_[w];   // pay-out from the drum angle
       speed = radius_m_[w] * theta_dot_[w];
     } else {
+      // The winch's length s_w = L_k - delta_k, averaged over its cables.
       for (int k : cables) {
         const double L = length_[k];
-        length += L;
+        length += L - model_.cableLengthOffsets()[k];
         speed += l_.col(k).dot(v + omega.cross(b_O_.col(k))) / L;
       }
       length /= static_cast<double>(cables.size());

@@ -455,5 +455,70 @@ TEST(PlatformSim, ExtraDelayAppliesACommandWholePeriodsLater) {
   EXPECT_THROW(PlatformSim(half, CableModel::kIdeal), std::invalid_argument);
 }
 
+// A surveyed geometry (docs/model.md §15): each pair's second anchor 2 mm off the exact
+// parallelogram, in the model and the simulator alike.
+config::LcdrConfig surveyedConfig() {
+  config::LcdrConfig c = loadDefault();
+  c.robot.cables[1].p_OA += Eigen::Vector3d(0.002, 0.0, 0.0);
+  c.robot.cables[3].p_OA += Eigen::Vector3d(0.0, -0.002, 0.0);
+  c.robot.cables[5].p_OA += Eigen::Vector3d(-0.0014142135623731, 0.0014142135623731, 0.0);
+  return c;
+}
+
+TEST(PlatformSim, SurveyedGeometryHoldsStillAtTheModelsRotationAndReadsItsWinchLengths) {
+  config::LcdrConfig c = surveyedConfig();
+  c.sim.quantize_encoders = false;
+  const Eigen::Vector3d p(-0.1, 0.05, -0.4);   // off the level position: R(p) != I
+  PlatformSim sim(c, CableModel::kIdeal);
+  ASSERT_FALSE(sim.model().isParallelogram());
+  sim.reset(p, InitialTensions::kStatic);
+  const Eigen::Matrix3d R = sim.model().platformRotation(p);
+  const double angle = Eigen::AngleAxisd(R).angle();
+  std::printf("platform rotation of the surveyed geometry at the hold: %.3f mrad\n", 1e3 * angle);
+  EXPECT_GT(angle, 1e-4);
+  const model::InverseKinematics ik = sim.model().inverseKinematics(p);
+  {
+    const SensorReading& r = sim.sense();
+    for (int w = 0; w < 6; ++w) EXPECT_NEAR(r.length_m[w], ik.winch_lengths_m[w], 1e-12) << w;
+  }
+  double max_turn = 0.0;
+  for (int i = 0; i < 1000; ++i) {
+    sim.step();
+    max_turn = std::max(max_turn, Eigen::AngleAxisd(sim.truth().q_OM.toRotationMatrix() * R.transpose()).angle());
+  }
+  EXPECT_LE((sim.truth().p_OM - p).norm(), 1e-6);
+  EXPECT_LE(max_turn, 1e-6);
+  const SensorReading& r = sim.sense();
+  for (int w = 0; w < 6; ++w) EXPECT_NEAR(r.length_m[w], ik.winch_lengths_m[w], 1e-6) << w;
+}
+
+TEST(PlatformSim, SurveyedGeometryElasticHoldSettlesAtTheModelsRotation) {
+  config::LcdrConfig c = surveyedConfig();
+  c.sim.quantize_encoders = false;
+  const Eigen::Vector3d p(-0.1, 0.05, -0.4);
+  PlatformSim sim(c, CableModel::kElastic);
+  sim.reset(p, InitialTensions::kStatic);
+  const Eigen::Matrix3d R = sim.model().platformRotation(p);
+  const model::InverseKinematics ik = sim.model().inverseKinematics(p);
+  {
+    // The encoders read the unstretched pay-out: the model's winch length less the stretch.
+    const SensorReading& r = sim.sense();
+    for (int w = 0; w < 6; ++w) {
+      const double n = static_cast<double>(sim.model().winchCables()[w].size());
+      EXPECT_NEAR(r.length_m[w] + r.tension_n[w] / n * ik.winch_lengths_m[w] / 1e5, ik.winch_lengths_m[w], 2e-6) << w;
+    }
+  }
+  double max_turn = 0.0;
+  for (int i = 0; i < 1000; ++i) {
+    sim.step();
+    max_turn = std::max(max_turn, Eigen::AngleAxisd(sim.truth().q_OM.toRotationMatrix() * R.transpose()).angle());
+  }
+  // Reset gives each cable the free length of its static tension, so the platform stays at
+  // R(p) as the parallelogram robot stays level (0.1 mrad).
+  EXPECT_LE(max_turn, 1e-4);
+  EXPECT_LE(sim.truth().v_OM.norm(), 1e-4);
+  EXPECT_LE((sim.truth().p_OM - p).norm(), 1e-3);
+}
+
 }  // namespace
 }  // namespace lcdr::physics

@@ -123,6 +123,8 @@ class Controller {
   config::LcdrConfig config_;
   model::RobotModel model_;
   tension::TensionSolver solver_;
+  // Feedforward of a robot that is not a parallelogram: ds/dt = J v, d2s/dt2 = J a + (dJ/dt) v.
+  Eigen::MatrixX3d J_ff_, J_plus_, J_minus_;
   std::int64_t delay_us_ = 0;           // control.actuation_delay_ms
   Mode mode_ = Mode::kHold;
   std::string mode_reason_ = "start-up";
