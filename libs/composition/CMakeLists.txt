@@ -22,4 +22,5 @@ lcdr_add_test(composition SOURCES test/composition_test.cpp
   CASES Composition.SameScenarioGivesBitIdenticalTruth
         Composition.SimConfigChangesOnlyTheRobot
         Composition.AnEncoderFaultRepeatsBitForBit
+        Composition.SurveyedGeometryTracksTheElasticCircleLikeTheNominal
   TIMEOUT 240)

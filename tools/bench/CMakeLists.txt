@@ -41,3 +41,19 @@ add_test(NAME bench_latency_three_hops_smoke
   COMMAND lcdr-bench-latency --hops 3 --count 300 --warmup 50 --rate-hz 2000 --lcm-url "udpm://239.255.76.67:7800?ttl=0")
 set_tests_properties(bench_latency_three_hops_smoke PROPERTIES TIMEOUT 60 LABELS bench
   PASS_REGULAR_EXPRESSION "3 hops, .*\\(0 lost\\).*round_trip_us p50 [0-9.]+ p99")
+
+# lcdr-bench-model: kinematics and statics per call (IK, winch lengths, their Jacobian, W, FK),
+# the shipped parallelogram geometry against a surveyed one (docs/model.md §15).
+lcdr_add_executable(bench-model
+  SOURCES
+    bench_model.cpp
+  DEPS
+    benchmark::benchmark
+    lcdr::bench_common
+    lcdr::config
+    lcdr::model)
+
+# Smoke test: a short run; exits non-zero if the surveyed FK does not invert its IK.
+add_test(NAME bench_model_smoke
+  COMMAND lcdr-bench-model --quick --benchmark_min_time=0.01)
+set_tests_properties(bench_model_smoke PROPERTIES TIMEOUT 60 LABELS bench)

@@ -106,6 +106,52 @@ TEST(Composition, SimConfigChangesOnlyTheRobot) {
   EXPECT_GT(different, a.size() / 2);
 }
 
+// The elastic circle on a surveyed geometry (docs/model.md §15): each pair's second anchor
+// 2 mm off the exact parallelogram, in the chain's config and the simulator's alike. The
+// whole chain (estimator fit, tilt correction, tension distribution, feedforward, planner
+// checks) runs on the general pair model; the tracking error against the truth stays at
+// the nominal robot's level.
+config::LcdrConfig surveyed(config::LcdrConfig c) {
+  c.robot.cables[1].p_OA += Eigen::Vector3d(0.002, 0.0, 0.0);
+  c.robot.cables[3].p_OA += Eigen::Vector3d(0.0, -0.002, 0.0);
+  c.robot.cables[5].p_OA += Eigen::Vector3d(-0.0014142135623731, 0.0014142135623731, 0.0);
+  return c;
+}
+
+TEST(Composition, SurveyedGeometryTracksTheElasticCircleLikeTheNominal) {
+  // Runs: 0 nominal (drawn = built), 1 surveyed in chain and simulator, 2 the chain on the
+  // drawing while the robot is as surveyed (what the general model is for).
+  const char* names[3] = {"nominal", "surveyed", "surveyed robot, drawn config"};
+  double rms[3] = {0.0, 0.0, 0.0};
+  for (int run = 0; run < 3; ++run) {
+    CompositionOptions o;
+    o.scenario = scenario::loadScenario(kScenarios + "paper_circle_elastic.yaml");
+    o.config = config::loadConfig(LCDR_DEFAULT_CONFIG);
+    o.sim_config = run == 0 ? o.config : surveyed(o.config);
+    if (run == 1) o.config = o.sim_config;
+    o.log_path = tempLog("geometry_" + std::to_string(run) + ".lcmlog");
+    const CompositionResult r = runComposition(o);
+    ASSERT_EQ(r.exit_code, 0) << r.message;
+    const runlog::Analysis analysis = runlog::analyzeLog(o.log_path);
+    rms[run] = analysis.metrics.rms_error_m;
+    std::printf("%s: RMS tracking error %.2f um, max %.2f um, estimation %.2f um, min tension %.2f N, "
+                "%lld degraded / %lld lost estimates\n",
+                names[run], 1e6 * analysis.metrics.rms_error_m, 1e6 * analysis.metrics.max_error_m,
+                1e6 * analysis.metrics.rms_estimation_error_m, analysis.metrics.min_tension_n,
+                static_cast<long long>(r.estimates_degraded), static_cast<long long>(r.estimates_lost));
+    if (run == 2) continue;   // the mismatched chain: only its error is of interest
+    EXPECT_EQ(r.missed_deadlines, 0);
+    EXPECT_EQ(r.estimates_lost, 0);
+    EXPECT_EQ(r.estimates_degraded, 0);
+    EXPECT_TRUE(analysis.metrics.mission_completed);
+    EXPECT_GT(analysis.metrics.steps, 4000);
+    EXPECT_GT(analysis.metrics.min_tension_n, 0.0);
+  }
+  // Comparable to nominal (within 25 %), and the drawn model on the surveyed robot is not.
+  EXPECT_LT(rms[1], 1.25 * rms[0]);
+  EXPECT_GT(rms[2], 3.0 * rms[1]);
+}
+
 // POSE_ESTIMATE of a log by sensor_utime: health and excluded winch.
 std::map<std::int64_t, std::pair<int, int>> healthOf(const std::string& path) {
   std::map<std::int64_t, std::pair<int, int>> out;
