@@ -135,10 +135,11 @@ TEST(Composition, SurveyedGeometryTracksTheElasticCircleLikeTheNominal) {
     const runlog::Analysis analysis = runlog::analyzeLog(o.log_path);
     rms[run] = analysis.metrics.rms_error_m;
     std::printf("%s: RMS tracking error %.2f um, max %.2f um, estimation %.2f um, min tension %.2f N, "
-                "%lld degraded / %lld lost estimates\n",
+                "%lld degraded / %lld lost estimates; %.1fx real time per CPU second\n",
                 names[run], 1e6 * analysis.metrics.rms_error_m, 1e6 * analysis.metrics.max_error_m,
                 1e6 * analysis.metrics.rms_estimation_error_m, analysis.metrics.min_tension_n,
-                static_cast<long long>(r.estimates_degraded), static_cast<long long>(r.estimates_lost));
+                static_cast<long long>(r.estimates_degraded), static_cast<long long>(r.estimates_lost),
+                r.cpuRealtimeFactor());
     if (run == 2) continue;   // the mismatched chain: only its error is of interest
     EXPECT_EQ(r.missed_deadlines, 0);
     EXPECT_EQ(r.estimates_lost, 0);

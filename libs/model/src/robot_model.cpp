@@ -17,11 +17,11 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
   return S;
 }
 
-// exp([phi]x): the rotation by |phi| about phi.
-Eigen::Matrix3d expRotation(const Eigen::Vector3d& phi) {
-  const double angle = phi.norm();
-  if (!(angle > 0.0)) return Eigen::Matrix3d::Identity();
-  return Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix();
+// The rotation of a Newton update dphi: the unit quaternion (1, dphi / 2) normalised. It
+// agrees with exp([dphi]x) to second order, so Newton keeps converging quadratically, and it
+// needs no trigonometry.
+Eigen::Matrix3d smallRotation(const Eigen::Vector3d& dphi) {
+  return Eigen::Quaterniond(1.0, 0.5 * dphi.x(), 0.5 * dphi.y(), 0.5 * dphi.z()).normalized().toRotationMatrix();
 }
 
 // A drum's cables count as an exact parallelogram when their offsets a_k - b_k agree to
@@ -30,10 +30,13 @@ constexpr double kParallelogramTol = 1e-9;   // m
 // Newton on the pair constraints stops when every one is met to this: far below an
 // encoder count (~7.7 um) and a few hundred times the rounding of a ~1 m length.
 constexpr double kPairResidualTol = 1e-13;   // m
-constexpr int kMaxRotationIterations = 12;   // 2-4 from R = I (quadratic), up to 0.15 rad
+constexpr int kMaxRotationIterations = 12;   // about 3 from the linear guess (quadratic)
+// A Newton step this small leaves a residual of ~|dphi|^2 x 0.1 m (~1e-17 m): stop after it
+// without evaluating the constraints once more.
+constexpr double kRotationStepTol = 1e-8;    // rad
 // Gauss-Newton of the general FK stops on a step below this.
 constexpr double kFkStepTol = 1e-12;         // m
-constexpr int kMaxFkIterations = 8;          // converges in 2-3 from the closed form
+constexpr int kMaxFkIterations = 10;         // converges in 2-4 from the closed form
 
 }  // namespace
 
@@ -101,6 +104,12 @@ RobotModel::RobotModel(const config::RobotConfig& robot)
         "RobotModel: drums whose cables are not an exact parallelogram need exactly 3 pair "
         "constraints to fix the platform's rotation, got " + std::to_string(n_pairs));
   }
+  if (!parallelogram_) {
+    // Newton's starting point anywhere: R(p) to first order about the level position.
+    p_guess_ = robot.p_level;
+    R_guess_ = solveRotation(p_guess_, Eigen::Matrix3d::Identity());
+    dphi_dp_guess_ = rotationJacobian(p_guess_, R_guess_);
+  }
 
   // Eq. 10-11: sphere centres S_i = a_k - b_k (the upper anchor shifted by the
   // platform offset), and the trilateration frame of their plane.
@@ -129,7 +138,7 @@ void RobotModel::inverseKinematics(const Eigen::Vector3d& p_OM, InverseKinematic
   out.unit_vectors.resize(3, m);
   if (!parallelogram_) {
     // General model (docs/model.md §15): the rotation first, then every cable at it.
-    out.R_OM = solveRotation(p_OM, Eigen::Matrix3d::Identity());
+    out.R_OM = solveRotation(p_OM);
     for (Eigen::Index k = 0; k < m; ++k) {
       const Eigen::Vector3d l = p_OM + out.R_OM * p_MB_.col(k) - p_OA_.col(k);
       const double L = l.norm();
@@ -170,7 +179,7 @@ InverseKinematics RobotModel::inverseKinematics(const Eigen::Vector3d& p_OM) con
 void RobotModel::winchLengths(const Eigen::Vector3d& p_OM, Eigen::VectorXd& winch_lengths_m) const {
   winch_lengths_m.resize(numWinches());
   if (!parallelogram_) {
-    const Eigen::Matrix3d R = solveRotation(p_OM, Eigen::Matrix3d::Identity());
+    const Eigen::Matrix3d R = solveRotation(p_OM);
     for (int w = 0; w < numWinches(); ++w) winch_lengths_m[w] = winchLengthAt(p_OM, R, w);
     return;
   }
@@ -179,7 +188,7 @@ void RobotModel::winchLengths(const Eigen::Vector3d& p_OM, Eigen::VectorXd& winc
 
 Eigen::Matrix3d RobotModel::platformRotation(const Eigen::Vector3d& p_OM) const {
   if (parallelogram_) return Eigen::Matrix3d::Identity();
-  return solveRotation(p_OM, Eigen::Matrix3d::Identity());
+  return solveRotation(p_OM);
 }
 
 Eigen::Matrix3d RobotModel::solveRotation(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R0) const {
@@ -205,9 +214,14 @@ Eigen::Matrix3d RobotModel::solveRotation(const Eigen::Vector3d& p_OM, const Eig
     if (!(r.cwiseAbs().maxCoeff() > kPairResidualTol)) break;   // met (or NaN: give up)
     const Eigen::Vector3d dphi = -(A.inverse() * r);
     if (!dphi.allFinite()) break;   // singular: validation refuses such geometry
-    R = expRotation(dphi) * R;
+    R = smallRotation(dphi) * R;
+    if (!(dphi.norm() > kRotationStepTol)) break;
   }
   return R;
+}
+
+Eigen::Matrix3d RobotModel::solveRotation(const Eigen::Vector3d& p_OM) const {
+  return solveRotation(p_OM, smallRotation(dphi_dp_guess_ * (p_OM - p_guess_)) * R_guess_);
 }
 
 double RobotModel::winchLengthAt(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R, int w) const {
@@ -266,7 +280,7 @@ void RobotModel::cableVectors(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d
 void RobotModel::winchLengthJacobian(const Eigen::Vector3d& p_OM, Eigen::MatrixX3d& J) const {
   J.resize(numWinches(), 3);
   if (!parallelogram_) {
-    const Eigen::Matrix3d R = solveRotation(p_OM, Eigen::Matrix3d::Identity());
+    const Eigen::Matrix3d R = solveRotation(p_OM);
     const Eigen::Matrix3d dphi_dp = rotationJacobian(p_OM, R);
     for (int w = 0; w < numWinches(); ++w) J.row(w) = winchJacobianRow(p_OM, R, dphi_dp, w);
     return;
@@ -324,22 +338,39 @@ ForwardKinematics RobotModel::forwardKinematics(const Eigen::VectorXd& winch_len
     // The closed form used each FK winch's first cable as if the platform were level; the
     // rotation R_OM(p) moves M by up to ~0.1 mm. Gauss-Newton on the three FK winch
     // lengths with the general inverse kinematics (warm-started rotation) removes that.
+    // One Newton solve over (p, phi) of the six equations: the three FK winches' first
+    // cables (delta = 0: their lengths are the winch lengths) and the three pair constraints.
     Eigen::Vector3d p = fk.p_OM;
-    Eigen::Matrix3d R = solveRotation(p, Eigen::Matrix3d::Identity());
+    Eigen::Matrix3d R = solveRotation(p);
     for (int it = 0; it < kMaxFkIterations; ++it) {
-      const Eigen::Matrix3d dphi_dp = rotationJacobian(p, R);
-      Eigen::Vector3d r;
-      Eigen::Matrix3d J;
+      Eigen::Matrix<double, 6, 1> r;
+      Eigen::Matrix<double, 6, 6> J;
       for (int i = 0; i < 3; ++i) {
-        const int w = fk_winches_[i];
-        r[i] = winchLengthAt(p, R, w) - winch_lengths_m[w];
-        J.row(i) = winchJacobianRow(p, R, dphi_dp, w);
+        const int k = winch_cables_[static_cast<std::size_t>(fk_winches_[i])].front();
+        const Eigen::Vector3d c = R * p_MB_.col(k);
+        const Eigen::Vector3d l = p + c - p_OA_.col(k);
+        const double L = l.norm();
+        const Eigen::Vector3d E = l / L;
+        r[i] = L - winch_lengths_m[fk_winches_[i]];
+        J.block<1, 3>(i, 0) = E.transpose();
+        J.block<1, 3>(i, 3) = c.cross(E).transpose();
+        const int ka = pairs_[static_cast<std::size_t>(i)][0];
+        const int kb = pairs_[static_cast<std::size_t>(i)][1];
+        const Eigen::Vector3d ca = R * p_MB_.col(ka);
+        const Eigen::Vector3d cb = R * p_MB_.col(kb);
+        const Eigen::Vector3d la = p + ca - p_OA_.col(ka);
+        const Eigen::Vector3d lb = p + cb - p_OA_.col(kb);
+        const double La = la.norm(), Lb = lb.norm();
+        const Eigen::Vector3d Ea = la / La, Eb = lb / Lb;
+        r[3 + i] = (Lb - delta_[kb]) - (La - delta_[ka]);
+        J.block<1, 3>(3 + i, 0) = (Eb - Ea).transpose();
+        J.block<1, 3>(3 + i, 3) = (cb.cross(Eb) - ca.cross(Ea)).transpose();
       }
-      const Eigen::Vector3d step = J.inverse() * r;
+      const Eigen::Matrix<double, 6, 1> step = J.partialPivLu().solve(r);
       if (!step.allFinite()) break;
-      p -= step;
-      R = solveRotation(p, R);
-      if (!(step.norm() > kFkStepTol)) break;
+      p -= step.head<3>();
+      R = smallRotation(-step.tail<3>()) * R;
+      if (!(step.head<3>().norm() > kFkStepTol) && !(step.tail<3>().norm() > kRotationStepTol)) break;
     }
     if (!p.allFinite()) {
       fk.status = FkStatus::kInconsistent;
@@ -372,7 +403,7 @@ ForwardKinematics RobotModel::forwardKinematics(const Eigen::VectorXd& winch_len
 void RobotModel::wrenchMatrix(const Eigen::Vector3d& p_OM, Matrix6Xd& W) const {
   W.resize(6, p_OA_.cols());
   if (!parallelogram_) {
-    const Eigen::Matrix3d R = solveRotation(p_OM, Eigen::Matrix3d::Identity());
+    const Eigen::Matrix3d R = solveRotation(p_OM);
     for (Eigen::Index k = 0; k < p_OA_.cols(); ++k) {
       const Eigen::Vector3d c = R * p_MB_.col(k);
       const Eigen::Vector3d u = -(p_OM + c - p_OA_.col(k)).normalized();

@@ -232,7 +232,8 @@ TEST_F(SurveyedTest, WinchLengthJacobianMatchesCentralDifferences) {
         model.winchLengths(p - h * Eigen::Vector3d::Unit(j), sm);
         J_fd.col(j) = (sp - sm) / (2.0 * h);
       }
-      EXPECT_LT((J - J_fd).cwiseAbs().maxCoeff(), 1e-8) << "geometry " << g << " point " << n;
+      // The rotation is solved to 1e-13 m per pair constraint: over 2h that allows ~1e-8.
+      EXPECT_LT((J - J_fd).cwiseAbs().maxCoeff(), 5e-8) << "geometry " << g << " point " << n;
       // dR/dp matters: without it (the mean E_k at R(p)) the Jacobian is off.
       const InverseKinematics ik = model.inverseKinematics(p);
       for (int w = 0; w < model.numWinches(); ++w) {

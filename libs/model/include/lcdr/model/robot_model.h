@@ -163,6 +163,7 @@ class RobotModel {
   double winchLength(const Eigen::Vector3d& p_OM, int w) const;   // one winch of winchLengths()
   // General (non-parallelogram) model, docs/model.md §15. All allocation-free.
   Eigen::Matrix3d solveRotation(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R0) const;
+  Eigen::Matrix3d solveRotation(const Eigen::Vector3d& p_OM) const;   // from the linear guess
   double winchLengthAt(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R, int w) const;
   Eigen::Matrix3d rotationJacobian(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R) const;
   Eigen::RowVector3d winchJacobianRow(const Eigen::Vector3d& p_OM, const Eigen::Matrix3d& R,
@@ -179,6 +180,10 @@ class RobotModel {
   bool parallelogram_ = true;
   // The three pair constraints (first cable, other cable) of the general model.
   std::array<std::array<int, 2>, 3> pairs_{};
+  // Newton's initial guess R(p) ~ exp([dphi_dp (p - p_guess)]x) R(p_guess), about p_level.
+  Eigen::Vector3d p_guess_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d R_guess_ = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d dphi_dp_guess_ = Eigen::Matrix3d::Zero();
   // Closed-form FK: sphere centres S_i = a_k - b_k of the three FK winches, and the
   // orthonormal frame of their plane, precomputed.
   std::array<int, 3> fk_winches_{};
