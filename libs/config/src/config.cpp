@@ -686,7 +686,14 @@ namespace {
 // kMaxPlatformRotationRad in the workspace box (the first Newton step of RobotModel's
 // rotation solve, from R = I, at the box's corners and centre and at the level position).
 void validateDrumGeometry(RobotConfig& robot, const LimitsConfig& limits) {
-  if (!robot.has_level_position) robot.p_level = 0.5 * (limits.workspace_min_m + limits.workspace_max_m);
+  if (!robot.has_level_position) {
+    robot.p_level = 0.5 * (limits.workspace_min_m + limits.workspace_max_m);
+  } else if (!((robot.p_level.array() >= limits.workspace_min_m.array()).all() &&
+               (robot.p_level.array() <= limits.workspace_max_m.array()).all())) {
+    fail("robot.level_position_m", "must lie in the workspace box limits.workspace_min_m .. workspace_max_m, got [" +
+                                       fmt(robot.p_level.x()) + ", " + fmt(robot.p_level.y()) + ", " +
+                                       fmt(robot.p_level.z()) + "]");
+  }
   const int m = static_cast<int>(robot.cables.size());
   const auto cableKey = [](int k) { return "robot.cables[" + std::to_string(k) + "]"; };
   std::vector<double> delta(static_cast<std::size_t>(m), 0.0);

@@ -184,6 +184,13 @@ TEST(Config, PairFarOffAParallelogramIsRefused) {
               {"robot.cables[1]", "'upper_1b' and 'upper_1a' (winch 1) are 0.015 m off a parallelogram", "must be <= 0.01 m"});
 }
 
+TEST(Config, LevelPositionLiesInTheWorkspaceBox) {
+  expectError("  fk_winches:", "  level_position_m: [0.0, 0.0, 0.1]\n  fk_winches:",
+              {"robot.level_position_m must lie in the workspace box", "got [0, 0, 0.1]"});
+  expectError("  fk_winches:", "  level_position_m: [0.0, 0.0]\n  fk_winches:",
+              {"robot.level_position_m must be a list of 3 numbers"});
+}
+
 TEST(Config, LengthOffsetsAreValidated) {
   const std::string first = "attachment_m: \\[-0.103, -0.0289827534923789, 0.0\\]\\}";
   expectError(first, "attachment_m: [-0.103, -0.0289827534923789, 0.0], length_offset_m: 0.001}",
