@@ -24,7 +24,14 @@ robot:
   gravity_mps2: [0.0, 0.0, -9.81]
 
   # Each cable: its base anchor a_k (in {O}), its platform attachment point b_k
-  # (relative to M, in {m}), and the winch that winds it.
+  # (relative to M, in {m}), and the winch that winds it. Enter a surveyed robot as measured:
+  # a drum's cables need not form an exact parallelogram (docs/model.md §15). The drum pays out
+  # one length s_w; cable k is s_w + delta_k long (delta = 0 for a winch's first cable), and the
+  # platform takes the small rotation the unequal pair lengths impose. Optional per cable
+  # other than a winch's first: length_offset_m, delta_k as surveyed (within +-0.02 m); absent,
+  # delta_k makes the platform level at robot.level_position_m. Refused: a pair's anchors or
+  # attachment points < 5 mm apart, crossing cables, a pair > 10 mm off a parallelogram, or a
+  # rotation > 0.15 rad at the workspace box's corners (2 mm off: up to ~0.09 rad there).
   cables:
     - {name: upper_1a, winch: 1, anchor_m: [-0.365, -0.0289827534923789, 0.0],            attachment_m: [-0.103, -0.0289827534923789, 0.0]}
     - {name: upper_1b, winch: 1, anchor_m: [-0.365, 0.0289827534923789, 0.0],             attachment_m: [-0.103, 0.0289827534923789, 0.0]}
@@ -47,6 +54,10 @@ robot:
   # Optional per winch: length_offset_m, the winch's length reading minus its true cable length
   # (its encoder's zero error, within +-0.1 m), as lcdr-calibrate measures it; the estimator
   # subtracts it from every reading. Absent: 0.
+
+  # Optional: where the platform is level when pairs are not exact parallelograms (see
+  # robot.cables); absent, the centre of the workspace box (limits.workspace_*_m).
+  # level_position_m: [0.0, 0.0, -0.475]
 
   # The three winches whose lengths give the closed-form forward kinematics
   # (trilateration, Eq. 10-11): the upper drums.
