@@ -111,6 +111,50 @@ TEST(Estimator, NoiseFreeLengthsGiveTheExactPoseWhileTracking) {
   }
 }
 
+// A surveyed geometry (docs/model.md §15: each pair's second anchor 2 mm off): the fit on
+// the general pair model, from the closed form and while tracking.
+config::LcdrConfig surveyedConfig() {
+  config::LcdrConfig c = defaultConfig();
+  c.robot.cables[1].p_OA += Eigen::Vector3d(0.002, 0.0, 0.0);
+  c.robot.cables[3].p_OA += Eigen::Vector3d(0.0, -0.002, 0.0);
+  c.robot.cables[5].p_OA += Eigen::Vector3d(-0.0014142135623731, 0.0014142135623731, 0.0);
+  return c;
+}
+
+TEST(Estimator, NoiseFreeLengthsOfASurveyedGeometryGiveTheExactPose) {
+  const auto c = surveyedConfig();
+  const model::RobotModel model(c.robot);
+  ASSERT_FALSE(model.isParallelogram());
+  Estimator est(c);
+  std::mt19937_64 rng(20261217);
+  Eigen::VectorXd L;
+  for (int i = 0; i < 500; ++i) {
+    const Eigen::Vector3d p = randomWorkspacePoint(c, rng);
+    model.winchLengths(p, L);
+    est.reset();
+    const Estimate& e = est.update(0, L, zeros6());
+    ASSERT_EQ(e.health, Health::kOk) << "at " << p.transpose();
+    ASSERT_LE((e.p_OM - p).norm(), kExactTolM) << "at " << p.transpose();
+    EXPECT_LE(e.residual_m.cwiseAbs().maxCoeff(), kExactTolM);
+  }
+  // While tracking: a random walk, each sample from the filter's prediction.
+  std::uniform_real_distribution<double> step(-0.5e-3, 0.5e-3);
+  Eigen::Vector3d p(0.0, 0.0, -0.4);
+  est.reset();
+  for (int i = 0; i < 1000; ++i) {
+    for (int d = 0; d < 3; ++d) p[d] = std::clamp(p[d] + step(rng), c.limits.workspace_min_m[d], c.limits.workspace_max_m[d]);
+    model.winchLengths(p, L);
+    const Estimate& e = est.update(i * kPeriodUs, L, zeros6());
+    ASSERT_EQ(e.health, Health::kOk) << "sample " << i;
+    ASSERT_LE((e.p_OM - p).norm(), kExactTolM) << "sample " << i;
+  }
+  // The drawn (parallelogram) model misreads the same lengths by far more.
+  Estimator drawn(defaultConfig());
+  model.winchLengths(Eigen::Vector3d(-0.2, 0.1, -0.3), L);
+  const Estimate& e = drawn.update(0, L, zeros6());
+  EXPECT_GT((e.p_OM - Eigen::Vector3d(-0.2, 0.1, -0.3)).norm() + e.residual_m.cwiseAbs().maxCoeff(), 1e-5);
+}
+
 TEST(Estimator, RandomJumpsAreReacquiredExactly) {
   // Not physical (1 kHz samples of a robot do not jump), but the re-acquisition path
   // (closed form after a fit from the prediction fails) must find the pose.
