@@ -34,7 +34,7 @@ constexpr int kMaxRotationIterations = 12;   // about 3 from the linear guess (q
 // A Newton step this small leaves a residual of ~|dphi|^2 x 0.1 m (~1e-17 m): stop after it
 // without evaluating the constraints once more.
 constexpr double kRotationStepTol = 1e-8;    // rad
-// Gauss-Newton of the general FK stops on a step below this.
+// The general FK's Newton solve over (p, phi) stops on a step below this.
 constexpr double kFkStepTol = 1e-12;         // m
 constexpr int kMaxFkIterations = 10;         // converges in 2-4 from the closed form
 
@@ -335,11 +335,11 @@ ForwardKinematics RobotModel::forwardKinematics(const Eigen::VectorXd& winch_len
   }
 
   if (!parallelogram_) {
-    // The closed form used each FK winch's first cable as if the platform were level; the
-    // rotation R_OM(p) moves M by up to ~0.1 mm. Gauss-Newton on the three FK winch
-    // lengths with the general inverse kinematics (warm-started rotation) removes that.
-    // One Newton solve over (p, phi) of the six equations: the three FK winches' first
-    // cables (delta = 0: their lengths are the winch lengths) and the three pair constraints.
+    // The closed form used each FK winch's first cable as if the platform were level, so it
+    // misses p by about the rotation R_OM(p) times the attachment radius (up to millimetres
+    // at the box's top corners). One Newton solve over (p, phi) of six equations removes
+    // that: the three FK winches' first cables (delta = 0: their lengths are the winch
+    // lengths) and the three pair constraints.
     Eigen::Vector3d p = fk.p_OM;
     Eigen::Matrix3d R = solveRotation(p);
     for (int it = 0; it < kMaxFkIterations; ++it) {

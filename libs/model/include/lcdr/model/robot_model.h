@@ -121,8 +121,8 @@ class RobotModel {
   /// returns the one nearer `p_near` if given (the paper's rule), else the lower one
   /// (z below the plane of the S_i: the platform hangs below the top plate at start-up).
   /// For a robot that is not a parallelogram the closed form (from each FK winch's first
-  /// cable) is the initial guess of a Gauss-Newton solve of the three FK winch lengths with
-  /// the general inverse kinematics (docs/model.md §15).
+  /// cable) is the initial guess of a Newton solve over (p_OM, rotation) of the three FK
+  /// winch lengths and the three pair constraints (docs/model.md §15).
   /// Never throws: problems come back as a status.
   ForwardKinematics forwardKinematics(const Eigen::VectorXd& winch_lengths_m,
                                       const Eigen::Vector3d* p_near = nullptr) const;
