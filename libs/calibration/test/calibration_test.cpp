@@ -190,6 +190,41 @@ TEST(Calibration, ModelResidualsAreSmallAtTheTruth) {
   EXPECT_LT(worst.segment<3>(9).maxCoeff(), 0.01);
 }
 
+// The same on a surveyed robot (docs/model.md §15: each pair's second anchor 2 mm off, in the
+// truth and the config alike): each cable's own anchor and length offset delta_k are in the
+// calibration's model, so its residuals at the true poses stay as small (ignoring delta_k
+// leaves 0.49 mm and a moment residual of 11 N m).
+TEST(Calibration, ModelResidualsOfASurveyedRobotAreSmallAtTheTruth) {
+  config::LcdrConfig nominal = nominalConfig();
+  nominal.robot.cables[1].p_OA += Eigen::Vector3d(0.002, 0.0, 0.0);
+  nominal.robot.cables[3].p_OA += Eigen::Vector3d(0.0, -0.002, 0.0);
+  nominal.robot.cables[5].p_OA += Eigen::Vector3d(-0.0014142135623731, 0.0014142135623731, 0.0);
+  Truth truth = perturbed(nominal, 3u);
+  std::vector<TruePose> poses;
+  const Recording rec = record(truth, nominal, excitationPath(), 0.1, &poses);
+  config::LcdrConfig told = truth.config;
+  for (int w = 0; w < 6; ++w) told.robot.winches[static_cast<std::size_t>(w)].length_offset_m = truth.offset[static_cast<std::size_t>(w)];
+  Eigen::VectorXd worst = Eigen::VectorXd::Zero(12);
+  std::vector<std::int64_t> slack;   // as calibrate(): near slack the model does not hold
+  for (const Sample& smp : rec.samples) {
+    for (int w = 0; w < 6; ++w) {
+      if (smp.tension_n[w] / (w < 3 ? 2.0 : 1.0) < kMinTensionFraction * nominal.limits.t_min_n) slack.push_back(smp.utime);
+    }
+  }
+  for (std::size_t s = 0; s < rec.samples.size(); s += 997) {
+    bool near = false;
+    for (std::int64_t t : slack) near = near || std::abs(t - rec.samples[s].utime) <= kSlackWindowS * 1e6;
+    if (near) continue;
+    const Eigen::VectorXd r = sampleResidual(told, rec.samples[s], poses[s].p_OM, poses[s].phi, config::CableModel::kElastic);
+    worst = worst.cwiseMax(r.cwiseAbs());
+  }
+  std::printf("surveyed robot, worst residual at the truth: lengths %.2f um, force %.4f N, moment %.5f N m\n", worst.head(6).maxCoeff() * 1e6,
+              worst.segment<3>(6).maxCoeff(), worst.segment<3>(9).maxCoeff());
+  EXPECT_LT(worst.head(6).maxCoeff(), 10e-6);
+  EXPECT_LT(worst.segment<3>(6).maxCoeff(), 0.5);
+  EXPECT_LT(worst.segment<3>(9).maxCoeff(), 0.01);
+}
+
 TEST(Calibration, TheCalibrationMissionIsAcceptedByThePlanner) {
   const config::LcdrConfig nominal = nominalConfig();
   const scenario::Scenario sc = scenario::loadScenario(std::string(LCDR_SOURCE_DIR) + "/config/scenarios/calibration.yaml");
@@ -251,6 +286,22 @@ TEST(Calibration, FreedUpperAnchorsReportTheGaugeAsNotIdentified) {
   EXPECT_GE(r.fixed_directions.size(), 1u);
   EXPECT_LT(r.rank, r.free_parameters);
   EXPECT_NO_THROW(config::parseConfig(toYaml(r.calibrated), "calibrated.yaml"));
+}
+
+TEST(Calibration, YamlKeepsTheCablesLengthOffsetsAndTheLevelPosition) {
+  config::LcdrConfig c = nominalConfig();
+  c.robot.cables[1].p_OA += Eigen::Vector3d(0.002, 0.0, 0.0);
+  c.robot.cables[3].has_length_offset = true;
+  c.robot.cables[3].length_offset_m = 0.0004;
+  c.robot.has_level_position = true;
+  c.robot.p_level = Eigen::Vector3d(-0.1, 0.0, -0.4);
+  const config::LcdrConfig back = config::parseConfig(toYaml(c, ""), "round_trip.yaml");
+  EXPECT_EQ(back.robot.cables[1].p_OA, c.robot.cables[1].p_OA);
+  EXPECT_FALSE(back.robot.cables[1].has_length_offset);
+  EXPECT_TRUE(back.robot.cables[3].has_length_offset);
+  EXPECT_EQ(back.robot.cables[3].length_offset_m, 0.0004);
+  EXPECT_TRUE(back.robot.has_level_position);
+  EXPECT_EQ(back.robot.p_level, c.robot.p_level);
 }
 
 TEST(Calibration, YamlOfTheDefaultConfigLoadsToTheSameValues) {
