@@ -21,6 +21,12 @@ robot:
   mass_kg: 2.0                              # platform plus tool (Table 1)
   inertia_kgm2: [5.0e-4, 20.0e-4, 8.0e-4]   # Ixx, Iyy, Izz about the centre of mass (Table 1)
   com_offset_m: [0.0, 0.0, 0.0]             # r_g: centre of mass relative to M, in {m}
+  # How far the true centre of mass may be from com_offset_m (a tool, a cable clamp, wear) [choice].
+  # The controller cannot set how a drum's two cables share its tension: the moment balance
+  # does, so an unknown offset moves tension from one to the other (~6 N per 10 mm here). The
+  # tension distribution, the planner's check and the stop law raise the pair cables' lower
+  # bound by the most an offset within this radius can move (docs/model.md §9, "Pair margins"). 0: r_g exact.
+  com_uncertainty_m: 0.01
   gravity_mps2: [0.0, 0.0, -9.81]
 
   # Each cable: its base anchor a_k (in {O}), its platform attachment point b_k

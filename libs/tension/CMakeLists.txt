@@ -1,11 +1,13 @@
 lcdr_add_library(tension
   SOURCES
+    src/cable_bounds.cpp
     src/tension_solver.cpp
   DEPS
     Eigen3::Eigen)
 
 lcdr_add_test(tension
   SOURCES
+    test/cable_bounds_test.cpp
     test/reference_solver.cpp
     test/tension_solver_test.cpp
   DEPS

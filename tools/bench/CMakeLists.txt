@@ -36,6 +36,19 @@ add_test(NAME bench_latency_smoke
           --chain-us 200,400)
 set_tests_properties(bench_latency_smoke PROPERTIES TIMEOUT 60 LABELS bench
   PASS_REGULAR_EXPRESSION "round_trip_us p50 [0-9.]+ p99 [0-9.]+ max [0-9.]+ mean [0-9.]+.*chain p50 200.0 us = [0-9.]+ x")
+# lcdr-bench-wake: how late the host wakes a thread at the loop's rate (cyclictest-like), the
+# scheduling floor under every process of the chain. No LCM: no slot.
+lcdr_add_executable(bench-wake
+  SOURCES
+    bench_wake.cpp
+  DEPS
+    lcdr::bench_common
+    CLI11::CLI11
+    Threads::Threads)
+add_test(NAME bench_wake_smoke COMMAND lcdr-bench-wake --seconds 0.5 --rate-hz 2000)
+set_tests_properties(bench_wake_smoke PROPERTIES TIMEOUT 30 LABELS bench
+  PASS_REGULAR_EXPRESSION "cpu 0: 1000 wakes, late p50 [0-9.]+ p99 [0-9.]+ p99.9 [0-9.]+ max [0-9.]+ us.*wake_late_us all")
+
 # The deployed loop's three hops (simulator -> estimator -> controller -> simulator), slot 100.
 add_test(NAME bench_latency_three_hops_smoke
   COMMAND lcdr-bench-latency --hops 3 --count 300 --warmup 50 --rate-hz 2000 --lcm-url "udpm://239.255.76.67:7800?ttl=0")

@@ -162,7 +162,9 @@ ActuatorContract::ActuatorContract(const config::LcdrConfig& config, const model
       omega_(config.actuator.stop_bandwidth_radps),
       max_jerk_mps3_(config.actuator.stop_jerk_mps3),
       period_s_(1.0 / config.rates.control_rate_hz),
-      solver_(model.numCables(), config.limits.t_min_n, config.limits.t_max_n) {
+      solver_(model.numCables(), config.limits.t_min_n, config.limits.t_max_n),
+      bounds_(model.numCables(), model.winchCables(), config.limits.t_min_n, config.limits.t_max_n,
+              model.massKg() * model.gravity(), config.robot.com_uncertainty_m) {
   const int m = model.numCables(), n_w = model.numWinches();
   for (Setpoint* s : {&pending_, &applied_, &stop_}) {
     s->cable_tension_n.setZero(m);
@@ -294,7 +296,12 @@ const Setpoint& ActuatorContract::stopSetpoint(const Eigen::VectorXd& winch_leng
   if (da.norm() > da_max) a = a_last_ + da * (da_max / da.norm());
   a_last_ = a;
   model_.wrenchMatrix(p, W_);
-  tension::Result r = solver_.solve(W_, model_.requiredWrench(a), t_);
+  const model::Vector6d w = model_.requiredWrench(a);
+  if (bounds_.active()) {
+    bounds_.update(W_);
+    solver_.setBounds(bounds_.lower(), bounds_.upper());
+  }
+  tension::Result r = solver_.solve(W_, w, t_);
   if (!r.ok()) r = solver_.solve(W_, model_.requiredWrench(Eigen::Vector3d::Zero()), t_);   // static balance
   if (r.ok()) {
     stop_.cable_tension_n = t_;

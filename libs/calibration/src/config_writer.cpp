@@ -56,6 +56,7 @@ std::string toYaml(const config::LcdrConfig& c, const std::string& header_commen
     << "  mass_kg: " << num(r.mass_kg) << "\n"
     << "  inertia_kgm2: " << vec(r.inertia_kgm2) << "\n"
     << "  com_offset_m: " << vec(r.p_MG) << "\n"
+    << "  com_uncertainty_m: " << num(r.com_uncertainty_m) << "\n"
     << "  gravity_mps2: " << vec(r.gravity_mps2) << "\n"
     << "  cables:\n";
   for (const auto& k : r.cables) {

@@ -211,6 +211,10 @@ RobotConfig parseRobot(MapReader& r) {
   if (!(robot.p_MG.norm() <= kMaxComOffsetM)) {
     fail(r.key("com_offset_m"), "must have a length <= " + fmt(kMaxComOffsetM) + " m, got " + fmt(robot.p_MG.norm()));
   }
+  // How far the true centre of mass may be from com_offset_m: the tension distribution keeps
+  // the pair cables taut for any offset within it (docs/model.md §9, "Pair margins"). Up to the same bound.
+  robot.com_uncertainty_m = r.number("com_uncertainty_m", [](double v) { return v >= 0.0 && v <= kMaxComOffsetM; },
+                                     "a length in [0, " + fmt(kMaxComOffsetM) + "] m");
   robot.gravity_mps2 = r.vector3("gravity_mps2");
 
   forEachMap(r.child("winches"), r.key("winches"), [&](MapReader& w) {

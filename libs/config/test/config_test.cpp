@@ -87,6 +87,17 @@ TEST(Config, ComOffsetWithinThePlatform) {
   EXPECT_DOUBLE_EQ(parseConfig(text, "test.yaml").robot.p_MG.z(), -0.005);
 }
 
+TEST(Config, ComUncertaintyIsALengthWithinThePlatform) {
+  expectError("com_uncertainty_m: 0.01", "com_uncertainty_m: -0.001",
+              {"robot.com_uncertainty_m must be a length in [0, 0.05] m, got -0.001"});
+  expectError("com_uncertainty_m: 0.01", "com_uncertainty_m: 0.2",
+              {"robot.com_uncertainty_m must be a length in [0, 0.05] m, got 0.2"});
+  expectError("  com_uncertainty_m: 0.01[^\n]*\n", "", {"robot.com_uncertainty_m is missing"});
+  const std::string text = std::regex_replace(defaultText(), std::regex("com_uncertainty_m: 0.01"), "com_uncertainty_m: 0");
+  EXPECT_EQ(parseConfig(text, "test.yaml").robot.com_uncertainty_m, 0.0);
+  EXPECT_DOUBLE_EQ(parseConfig(defaultText(), "test.yaml").robot.com_uncertainty_m, 0.01);
+}
+
 TEST(Config, ExtraDelayInRange) {
   expectError("extra_delay_ms: 0.0", "extra_delay_ms: -1", {"sim.extra_delay_ms must be in [0, 100], got -1"});
   expectError("extra_delay_ms: 0.0", "extra_delay_ms: 101", {"sim.extra_delay_ms must be in [0, 100], got 101"});

@@ -35,6 +35,8 @@ Controller::Controller(const config::LcdrConfig& config)
     : config_(config),
       model_(config.robot),
       solver_(model_.numCables(), config.limits.t_min_n, config.limits.t_max_n),
+      bounds_(model_.numCables(), model_.winchCables(), config.limits.t_min_n, config.limits.t_max_n,
+              model_.massKg() * model_.gravity(), config.robot.com_uncertainty_m),
       delay_us_(static_cast<std::int64_t>(std::llround(config.control.actuation_delay_ms * 1e3))) {
   const int m = model_.numCables(), n_w = model_.numWinches();
   W_.resize(6, m);
@@ -220,6 +222,10 @@ const Output& Controller::step(const Estimate& estimate) {
   // Eq. 16 and 22 at the estimated position.
   model_.wrenchMatrix(p, W_);
   const model::Vector6d w = model_.requiredWrench(a);
+  if (bounds_.active()) {
+    bounds_.update(W_);
+    solver_.setBounds(bounds_.lower(), bounds_.upper());
+  }
   const auto t0 = std::chrono::steady_clock::now();
   const tension::Result r = solver_.solve(W_, w, t_);
   out_.solve_time_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();

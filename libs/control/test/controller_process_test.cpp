@@ -91,8 +91,8 @@ TEST_F(ControllerProcess, AnswersEachEstimateAndTracksATrajectory) {
   ASSERT_NE(c, nullptr) << proc_->log();
   EXPECT_EQ(c->mode, cable_cmd_t::MODE_HOLD);
   EXPECT_EQ(c->num_cables, 9);
-  EXPECT_NEAR(c->cable_tension_n[0], 20.0, 1e-9);
-  EXPECT_NEAR(c->winch_tension_n[0], 40.0, 1e-9);
+  EXPECT_GE(c->cable_tension_n[0], 20.0);   // t_min plus the pair margin (controller_test)
+  EXPECT_NEAR(c->winch_tension_n[0], c->cable_tension_n[0] + c->cable_tension_n[1], 1e-9);
   EXPECT_EQ(c->solve_status, cable_cmd_t::SOLVE_OK);
 
   // A 1 s move 5 cm along -x as one quintic segment: x(tau) = -0.05 (10 s^3 - 15 s^4 + 6 s^5).

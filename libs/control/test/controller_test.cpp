@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "lcdr/physics/platform_sim.h"
+#include "lcdr/tension/cable_bounds.h"
 #include "lcdr/trajectory/circle.h"
 
 namespace lcdr::control {
@@ -87,7 +88,10 @@ double rms(const std::vector<double>& v) {
 }
 
 TEST(Controller, HoldAtTheCircleStartCommandsTheStaticTensions) {
-  Controller c(loadDefault());
+  // The model document's figures (docs/model.md §5) hold for an exactly known centre of mass.
+  config::LcdrConfig exact = loadDefault();
+  exact.robot.com_uncertainty_m = 0.0;
+  Controller c(exact);
   Estimate e;
   e.p_OM = kStart;
   const Output& out = c.step(e);
@@ -97,6 +101,26 @@ TEST(Controller, HoldAtTheCircleStartCommandsTheStaticTensions) {
   for (int k = 6; k < 9; ++k) EXPECT_NEAR(out.cable_tension_n[k], 38.461, 1e-3);
   EXPECT_NEAR(out.winch_tension_n[0], 40.0, 1e-9);
   EXPECT_EQ(out.winch_speed_ff_mps.norm(), 0.0);
+}
+
+TEST(Controller, PairCablesKeepTheMarginForAnUnknownCentreOfMass) {
+  // The shipped config allows for a centre of mass 10 mm off: at rest the pair cables sit on
+  // their raised bound (tension::CableBounds), each drum commanding its pair's sum.
+  const config::LcdrConfig config = loadDefault();
+  ASSERT_GT(config.robot.com_uncertainty_m, 0.0);
+  const model::RobotModel model(config.robot);
+  tension::CableBounds bounds(model.numCables(), model.winchCables(), config.limits.t_min_n, config.limits.t_max_n,
+                              model.massKg() * model.gravity(), config.robot.com_uncertainty_m);
+  ASSERT_TRUE(bounds.update(model.wrenchMatrix(kStart)));
+  Controller c(config);
+  Estimate e;
+  e.p_OM = kStart;
+  const Output& out = c.step(e);
+  ASSERT_EQ(out.solve_status, SolveStatus::kOk);
+  for (int k = 0; k < 9; ++k) EXPECT_GE(out.cable_tension_n[k], bounds.lower()[k] - 1e-9) << k;
+  for (int k = 0; k < 6; ++k) EXPECT_GT(bounds.lower()[k], config.limits.t_min_n + 4.0) << k;
+  EXPECT_NEAR(out.winch_tension_n[0], out.cable_tension_n[0] + out.cable_tension_n[1], 1e-9);
+  EXPECT_EQ(out.min_tension_n, out.cable_tension_n.minCoeff());
 }
 
 TEST(Controller, TracksThePaperCircleWithIdealCables) {
@@ -262,7 +286,7 @@ TEST(Controller, DisabledCommandsNoTension) {
   EXPECT_EQ(out.mode, Mode::kDisabled);
   EXPECT_EQ(out.cable_tension_n.norm(), 0.0);
   c.requestMode(Mode::kHold, "operator");
-  EXPECT_EQ(c.step(e).cable_tension_n[0], 20.0);
+  EXPECT_GE(c.step(e).cable_tension_n[0], 20.0);   // taut again (20 N plus its pair margin)
 }
 
 TEST(Controller, NoEstimateYetMeansDisabled) {

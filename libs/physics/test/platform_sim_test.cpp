@@ -54,7 +54,10 @@ TEST(PlatformSim, IdealStaticHoldDriftsLessThanOneMicrometrePerSecond) {
   }
   EXPECT_LE((sim.truth().p_OM - kHold).norm(), 1e-6);
   EXPECT_LE(max_rotation, 1e-6);
-  EXPECT_NEAR(sim.truth().cable_tension_n[0], 20.0, 1e-9);
+  Eigen::VectorXd t0;
+  ASSERT_TRUE(sim.staticTensions(kHold, t0));
+  EXPECT_NEAR(sim.truth().cable_tension_n[0], t0[0], 1e-9);
+  EXPECT_GT(t0[0], 20.0);   // t_min plus the pair margin of the shipped config
 }
 
 TEST(PlatformSim, ElasticStaticHoldSettlesWithoutRotation) {
@@ -68,9 +71,20 @@ TEST(PlatformSim, ElasticStaticHoldSettlesWithoutRotation) {
   EXPECT_LE(max_rotation, 1e-4);   // 0.1 mrad
   EXPECT_LE(sim.truth().v_OM.norm(), 1e-4);
   EXPECT_LE((sim.truth().p_OM - kHold).norm(), 1e-3);
-  // The cables carry the static tensions (20 N upper, 38.461 N lower).
-  EXPECT_NEAR(sim.truth().cable_tension_n[0], 20.0, 0.5);
-  EXPECT_NEAR(sim.truth().cable_tension_n[6], 38.461, 0.5);
+  // The cables carry the static tensions they started with (the stack's static hold).
+  Eigen::VectorXd t0;
+  ASSERT_TRUE(sim.staticTensions(kHold, t0));
+  for (int k = 0; k < 9; ++k) EXPECT_NEAR(sim.truth().cable_tension_n[k], t0[k], 0.5) << k;
+}
+
+TEST(PlatformSim, StaticTensionsAreTheModelDocumentsForAnExactCentreOfMass) {
+  config::LcdrConfig exact = loadDefault();
+  exact.robot.com_uncertainty_m = 0.0;
+  PlatformSim sim(exact, CableModel::kElastic);
+  Eigen::VectorXd t0;
+  ASSERT_TRUE(sim.staticTensions(kHold, t0));
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(t0[k], 20.0, 1e-9) << k;   // 20 N upper, 38.461 N lower (docs/model.md §5)
+  for (int k = 6; k < 9; ++k) EXPECT_NEAR(t0[k], 38.461, 1e-3) << k;
 }
 
 // A small torque about x: the ideal cables' geometric stiffness (8.4 N m/rad about x,

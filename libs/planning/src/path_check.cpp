@@ -46,6 +46,8 @@ PathChecker::PathChecker(const config::LcdrConfig& config)
       t_lo_n_(bandLow(config)),
       t_hi_n_(config.limits.t_max_n - config.limits.tension_margin_n),
       solver_(model_.numCables(), t_lo_n_, t_hi_n_),
+      bounds_(model_.numCables(), model_.winchCables(), t_lo_n_, t_hi_n_,
+              model_.massKg() * model_.gravity(), config.robot.com_uncertainty_m),
       W_(6, model_.numCables()),
       tensions_(Eigen::VectorXd::Zero(model_.numCables())) {}
 
@@ -122,7 +124,12 @@ PathCheckResult PathChecker::check(const trajectory::PiecewisePolynomial& path,
                       num(limits.max_accel_mps2) + " m/s^2 (at p = " + vec(s.p_OM) + " m)");
     }
     model_.wrenchMatrix(s.p_OM, W_);
-    const tension::Result solved = solver_.solve(W_, model_.requiredWrench(s.a_OM), tensions_);
+    const model::Vector6d w = model_.requiredWrench(s.a_OM);
+    if (bounds_.active()) {
+      bounds_.update(W_);
+      solver_.setBounds(bounds_.lower(), bounds_.upper());
+    }
+    const tension::Result solved = solver_.solve(W_, w, tensions_);
     if (!solved.ok()) {
       std::string why;
       if (solved.status == tension::Status::kInfeasible) {

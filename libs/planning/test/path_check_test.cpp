@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "lcdr/tension/cable_bounds.h"
 #include "lcdr/trajectory/circle.h"
 #include "test_helpers.h"
 
@@ -93,6 +94,8 @@ TEST_F(PathCheckTest, WarmStartingGivesTheSameVerdictAsColdSolvesAtEverySample) 
   const model::RobotModel& model = checker_.model();
   tension::TensionSolver cold(9, 21.0, 1999.0);
   cold.setWarmStartEnabled(false);
+  tension::CableBounds bounds(9, model.winchCables(), 21.0, 1999.0, model.massKg() * model.gravity(),
+                              config_.robot.com_uncertainty_m);
   Eigen::VectorXd t;
   for (const double T : {0.3, 0.6, 1.5}) {
     const PiecewisePolynomial path = quintic(Eigen::Vector3d(-0.2, -0.1, -0.45), Eigen::Vector3d(0.25, 0.1, -0.35), T);
@@ -101,7 +104,9 @@ TEST_F(PathCheckTest, WarmStartingGivesTheSameVerdictAsColdSolvesAtEverySample) 
     const double h = config_.planner.check_step_s;
     for (int k = 0; k * h <= T; ++k) {
       const trajectory::Sample s = path.evaluate(k * h);
-      if (!cold.solve(model.wrenchMatrix(s.p_OM), model.requiredWrench(s.a_OM), t).ok()) {
+      const model::Matrix6Xd W = model.wrenchMatrix(s.p_OM);
+      if (bounds.update(W)) cold.setBounds(bounds.lower(), bounds.upper());
+      if (!cold.solve(W, model.requiredWrench(s.a_OM), t).ok()) {
         first_bad = k * h;
         break;
       }

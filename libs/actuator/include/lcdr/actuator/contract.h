@@ -56,6 +56,7 @@
 #include "lcdr/cable_cmd_t.hpp"
 #include "lcdr/config/config.h"
 #include "lcdr/model/robot_model.h"
+#include "lcdr/tension/cable_bounds.h"
 #include "lcdr/tension/tension_solver.h"
 
 namespace lcdr::actuator {
@@ -177,6 +178,7 @@ class ActuatorContract {
   std::string last_rejection_;
   // Safe stop.
   tension::TensionSolver solver_;
+  tension::CableBounds bounds_;   // the controller's band (the stop keeps the same margins)
   bool stop_started_ = false;
   Eigen::Vector3d p_stop_ = Eigen::Vector3d::Zero(), p_last_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d a_last_ = Eigen::Vector3d::Zero();   // the braking acceleration of the previous step

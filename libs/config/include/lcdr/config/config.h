@@ -47,6 +47,7 @@ struct RobotConfig {
   double mass_kg = 0.0;
   Eigen::Vector3d inertia_kgm2 = Eigen::Vector3d::Zero();   ///< Ixx, Iyy, Izz about the CoM, in {m}
   Eigen::Vector3d p_MG = Eigen::Vector3d::Zero();           ///< r_g: centre of mass from M, in {m} [m]
+  double com_uncertainty_m = 0.0;   ///< how far the true centre of mass may be from r_g [m]
   Eigen::Vector3d gravity_mps2 = Eigen::Vector3d::Zero();   ///< g in {O}
   std::vector<CableConfig> cables;
   std::vector<WinchConfig> winches;

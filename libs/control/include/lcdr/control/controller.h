@@ -43,6 +43,7 @@
 
 #include "lcdr/config/config.h"
 #include "lcdr/model/robot_model.h"
+#include "lcdr/tension/cable_bounds.h"
 #include "lcdr/tension/tension_solver.h"
 #include "lcdr/trajectory/piecewise_polynomial.h"
 
@@ -123,6 +124,7 @@ class Controller {
   config::LcdrConfig config_;
   model::RobotModel model_;
   tension::TensionSolver solver_;
+  tension::CableBounds bounds_;   // [t_min, t_max], pair cables raised for the CoM uncertainty
   std::int64_t delay_us_ = 0;           // control.actuation_delay_ms
   Mode mode_ = Mode::kHold;
   std::string mode_reason_ = "start-up";

@@ -138,8 +138,8 @@ class PlatformSim {
   config::CableModel cableModel() const { return cable_model_; }
   const model::RobotModel& model() const { return model_; }
 
-  /// Static-hold tensions (Eq. 22 at rest) at p_OM with the configured limits;
-  /// returns false if infeasible.
+  /// Static-hold tensions (Eq. 22 at rest) at p_OM with the configured limits and the
+  /// controller's pair margins (tension::CableBounds); returns false if infeasible.
   bool staticTensions(const Eigen::Vector3d& p_OM, Eigen::VectorXd& t) const;
 
  private:

@@ -30,6 +30,7 @@
 
 #include "lcdr/config/config.h"
 #include "lcdr/model/robot_model.h"
+#include "lcdr/tension/cable_bounds.h"
 #include "lcdr/tension/tension_solver.h"
 #include "lcdr/trajectory/piecewise_polynomial.h"
 
@@ -97,6 +98,7 @@ class PathChecker {
   double t_lo_n_ = 0.0;
   double t_hi_n_ = 0.0;
   tension::TensionSolver solver_;
+  tension::CableBounds bounds_;   // the controller's band, the pair cables raised alike
   model::Matrix6Xd W_;        // wrench matrix W (6 x m), scratch
   Eigen::VectorXd tensions_;  // t (m), scratch
   std::vector<double> times_; // sample times, scratch
