@@ -94,8 +94,11 @@ TEST(Calibration, RecordCalibrateAndRunTheElasticCircleAgainstTheTruth) {
   // Recorded without the online compliance identification: on a robot whose geometry is off by
   // millimetres it takes the geometry's residuals for compliance, and the chain lost the platform
   // 10 s into the mission, too early for a calibration (README.md, "Calibration").
+  // Recorded without the pair margins for an unknown centre of mass too: with them the encoder
+  // zeros came out 0.025-0.036 mm off (0.003-0.009 mm without), README.md, "Calibration".
   config::LcdrConfig recording = nominal;
   recording.estimator.identify_compliance = false;
+  recording.robot.com_uncertainty_m = 0.0;
   writeText(d + "/recording.yaml", calibration::toYaml(recording, "the chain while it records the calibration mission"));
   run(scenario("calibration", d + "/recording.yaml"), d + "/truth.yaml", d + "/calib", 59, d);
   ASSERT_TRUE(std::filesystem::exists(d + "/calib/run.lcmlog"));
