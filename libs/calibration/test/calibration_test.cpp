@@ -162,15 +162,17 @@ TEST(Calibration, RecoversARobotThatDiffersFromItsConfig) {
   EXPECT_GT(std::filesystem::file_size(dir + "/residuals.png"), 1000u);
 }
 
-TEST(Calibration, ModelResidualsAreSmallAtTheTruth) {
-  const config::LcdrConfig nominal = nominalConfig();
+// The worst residuals of the calibration's model at the true poses of a recording of the
+// excitation path (robot `nominal` with seeded errors, the config told the truth): lengths (6),
+// force (3), moment (3). Samples near slack are left out, as calibrate() does.
+Eigen::VectorXd worstResidualAtTheTruth(const config::LcdrConfig& nominal) {
   Truth truth = perturbed(nominal, 3u);
   std::vector<TruePose> poses;
   const Recording rec = record(truth, nominal, excitationPath(), 0.1, &poses);
   config::LcdrConfig told = truth.config;
   for (int w = 0; w < 6; ++w) told.robot.winches[static_cast<std::size_t>(w)].length_offset_m = truth.offset[static_cast<std::size_t>(w)];
   Eigen::VectorXd worst = Eigen::VectorXd::Zero(12);
-  std::vector<std::int64_t> slack;   // as calibrate(): near slack the model does not hold
+  std::vector<std::int64_t> slack;
   for (const Sample& smp : rec.samples) {
     for (int w = 0; w < 6; ++w) {
       if (smp.tension_n[w] / (w < 3 ? 2.0 : 1.0) < kMinTensionFraction * nominal.limits.t_min_n) slack.push_back(smp.utime);
@@ -183,11 +185,19 @@ TEST(Calibration, ModelResidualsAreSmallAtTheTruth) {
     const Eigen::VectorXd r = sampleResidual(told, rec.samples[s], poses[s].p_OM, poses[s].phi, config::CableModel::kElastic);
     worst = worst.cwiseMax(r.cwiseAbs());
   }
-  std::printf("worst residual at the truth: lengths %.2f um, force %.4f N, moment %.5f N m\n", worst.head(6).maxCoeff() * 1e6,
-              worst.segment<3>(6).maxCoeff(), worst.segment<3>(9).maxCoeff());
+  return worst;
+}
+
+void expectSmallResiduals(const Eigen::VectorXd& worst, const char* what) {
+  std::printf("%sworst residual at the truth: lengths %.2f um, force %.4f N, moment %.5f N m\n", what,
+              worst.head(6).maxCoeff() * 1e6, worst.segment<3>(6).maxCoeff(), worst.segment<3>(9).maxCoeff());
   EXPECT_LT(worst.head(6).maxCoeff(), 10e-6);
   EXPECT_LT(worst.segment<3>(6).maxCoeff(), 0.5);
   EXPECT_LT(worst.segment<3>(9).maxCoeff(), 0.01);
+}
+
+TEST(Calibration, ModelResidualsAreSmallAtTheTruth) {
+  expectSmallResiduals(worstResidualAtTheTruth(nominalConfig()), "");
 }
 
 // The same on a surveyed robot (docs/model.md §15: each pair's second anchor 2 mm off, in the
@@ -199,30 +209,7 @@ TEST(Calibration, ModelResidualsOfASurveyedRobotAreSmallAtTheTruth) {
   nominal.robot.cables[1].p_OA += Eigen::Vector3d(0.002, 0.0, 0.0);
   nominal.robot.cables[3].p_OA += Eigen::Vector3d(0.0, -0.002, 0.0);
   nominal.robot.cables[5].p_OA += Eigen::Vector3d(-0.0014142135623731, 0.0014142135623731, 0.0);
-  Truth truth = perturbed(nominal, 3u);
-  std::vector<TruePose> poses;
-  const Recording rec = record(truth, nominal, excitationPath(), 0.1, &poses);
-  config::LcdrConfig told = truth.config;
-  for (int w = 0; w < 6; ++w) told.robot.winches[static_cast<std::size_t>(w)].length_offset_m = truth.offset[static_cast<std::size_t>(w)];
-  Eigen::VectorXd worst = Eigen::VectorXd::Zero(12);
-  std::vector<std::int64_t> slack;   // as calibrate(): near slack the model does not hold
-  for (const Sample& smp : rec.samples) {
-    for (int w = 0; w < 6; ++w) {
-      if (smp.tension_n[w] / (w < 3 ? 2.0 : 1.0) < kMinTensionFraction * nominal.limits.t_min_n) slack.push_back(smp.utime);
-    }
-  }
-  for (std::size_t s = 0; s < rec.samples.size(); s += 997) {
-    bool near = false;
-    for (std::int64_t t : slack) near = near || std::abs(t - rec.samples[s].utime) <= kSlackWindowS * 1e6;
-    if (near) continue;
-    const Eigen::VectorXd r = sampleResidual(told, rec.samples[s], poses[s].p_OM, poses[s].phi, config::CableModel::kElastic);
-    worst = worst.cwiseMax(r.cwiseAbs());
-  }
-  std::printf("surveyed robot, worst residual at the truth: lengths %.2f um, force %.4f N, moment %.5f N m\n", worst.head(6).maxCoeff() * 1e6,
-              worst.segment<3>(6).maxCoeff(), worst.segment<3>(9).maxCoeff());
-  EXPECT_LT(worst.head(6).maxCoeff(), 10e-6);
-  EXPECT_LT(worst.segment<3>(6).maxCoeff(), 0.5);
-  EXPECT_LT(worst.segment<3>(9).maxCoeff(), 0.01);
+  expectSmallResiduals(worstResidualAtTheTruth(nominal), "surveyed robot, ");
 }
 
 TEST(Calibration, TheCalibrationMissionIsAcceptedByThePlanner) {

@@ -174,8 +174,9 @@ TEST(Controller, ElasticCablesTrackTheCircle) {
   EXPECT_GT(r.min_tension_n, 0.0);   // no slack cable
 }
 
-TEST(Controller, FeedforwardMatchesFiniteDifferencesOfWinchLengths) {
-  const config::LcdrConfig config = loadDefault();
+// The feedforward of the paper's circle against central differences of the model's winch
+// lengths along the path.
+void expectFeedforwardMatchesFiniteDifferences(const config::LcdrConfig& config) {
   const model::RobotModel model(config.robot);
   const auto traj = paperCircle();
   Controller c(config);
@@ -202,6 +203,10 @@ TEST(Controller, FeedforwardMatchesFiniteDifferencesOfWinchLengths) {
   }
 }
 
+TEST(Controller, FeedforwardMatchesFiniteDifferencesOfWinchLengths) {
+  expectFeedforwardMatchesFiniteDifferences(loadDefault());
+}
+
 // The same for a surveyed geometry (docs/model.md §15: each pair's second anchor 2 mm off),
 // whose winch lengths include the platform's rotation R_OM(p).
 TEST(Controller, FeedforwardOfASurveyedGeometryMatchesFiniteDifferencesOfWinchLengths) {
@@ -209,31 +214,8 @@ TEST(Controller, FeedforwardOfASurveyedGeometryMatchesFiniteDifferencesOfWinchLe
   config.robot.cables[1].p_OA += Eigen::Vector3d(0.002, 0.0, 0.0);
   config.robot.cables[3].p_OA += Eigen::Vector3d(0.0, -0.002, 0.0);
   config.robot.cables[5].p_OA += Eigen::Vector3d(-0.0014142135623731, 0.0014142135623731, 0.0);
-  const model::RobotModel model(config.robot);
-  ASSERT_FALSE(model.isParallelogram());
-  const auto traj = paperCircle();
-  Controller c(config);
-  Estimate e;
-  e.p_OM = kStart;
-  c.step(e);
-  c.setTrajectory(traj, 0, 7);
-  ASSERT_EQ(c.mode(), Mode::kTrack);
-  constexpr double h = 1e-4;   // s; central differences, error ~ h^2 L''''
-  Eigen::VectorXd lp, l0, lm;
-  for (double t = 0.3; t < 4.8; t += 0.37) {
-    e.sensor_utime = static_cast<std::int64_t>(std::llround(t * 1e6));
-    const double ts = e.sensor_utime * 1e-6;
-    e.p_OM = traj.evaluate(ts).p_OM;
-    const Output& out = c.step(e);
-    model.winchLengths(traj.evaluate(ts + h).p_OM, lp);
-    model.winchLengths(traj.evaluate(ts).p_OM, l0);
-    model.winchLengths(traj.evaluate(ts - h).p_OM, lm);
-    const Eigen::VectorXd speed = (lp - lm) / (2 * h);
-    const Eigen::VectorXd accel = (lp - 2 * l0 + lm) / (h * h);
-    EXPECT_LT((out.winch_speed_ff_mps - speed).cwiseAbs().maxCoeff(), 1e-6) << t;
-    EXPECT_LT((out.winch_accel_ff_mps2 - accel).cwiseAbs().maxCoeff(), 1e-3) << t;
-    EXPECT_EQ(out.trajectory_id, 7);
-  }
+  ASSERT_FALSE(model::RobotModel(config.robot).isParallelogram());
+  expectFeedforwardMatchesFiniteDifferences(config);
 }
 
 TEST(Controller, InfeasibleKeepsTheLastFeasibleTensionsAndFreezesTheIntegrator) {
