@@ -433,15 +433,21 @@ void elasticCircleOnTruth(config::LcdrConfig c, bool compensate_tilt, std::uint3
 }
 
 // The RMS estimation error of the elastic circle, and the worst error of the predicted tilt
-// (about x and y) against the simulator's.
+// (about x and y) against the simulator's. The tilt is compared from 0.1 s on: the simulator
+// starts at the bare static hold and the controller's first command adds the pair margins
+// (tension::CableBounds), a step the pairs ring out from in a few tens of ms, while the
+// prediction is quasi-static.
 double tiltCircle(const config::LcdrConfig& c, bool compensate_tilt, double* max_tilt_error) {
+  constexpr double kSettledS = 0.1;
   double sum_sq = 0.0, worst_tilt = 0.0;
   int n = 0;
   elasticCircleOnTruth(c, compensate_tilt, 0u, [&](const Estimate& e, const physics::PlatformSim& sim) {
     sum_sq += (e.p_OM - sim.truth().p_OM).squaredNorm();
     ++n;
     const Eigen::AngleAxisd aa(sim.truth().q_OM);
-    if (compensate_tilt) worst_tilt = std::max(worst_tilt, (e.tilt_rad - aa.angle() * aa.axis()).head<2>().norm());
+    if (compensate_tilt && sim.truth().time_s >= kSettledS) {
+      worst_tilt = std::max(worst_tilt, (e.tilt_rad - aa.angle() * aa.axis()).head<2>().norm());
+    }
     return true;
   });
   if (max_tilt_error != nullptr) *max_tilt_error = worst_tilt;

@@ -7,7 +7,6 @@
 
 #include <ode/ode.h>
 
-#include "lcdr/tension/cable_bounds.h"
 #include "lcdr/tension/tension_solver.h"
 
 namespace lcdr::physics {
@@ -149,16 +148,9 @@ void PlatformSim::checkStability(const config::LcdrConfig& config) const {
 }
 
 bool PlatformSim::staticTensions(const Eigen::Vector3d& p_OM, Eigen::VectorXd& t) const {
-  // The static hold the stack commands at this pose (the controller's bounds, pair margins
-  // included): a robot that starts at rest under it starts without a tension step.
-  const model::Matrix6Xd W = model_.wrenchMatrix(p_OM);
   tension::TensionSolver solver(m_, config_.limits.t_min_n, config_.limits.t_max_n);
-  tension::CableBounds bounds(m_, model_.winchCables(), config_.limits.t_min_n, config_.limits.t_max_n,
-                              model_.massKg() * model_.gravity(), config_.robot.com_uncertainty_m);
-  if (bounds.active() && bounds.update(W)) solver.setBounds(bounds.lower(), bounds.upper());
-  return solver.solve(W, model_.requiredWrench(Eigen::Vector3d::Zero()), t).ok();
+  return solver.solve(model_.wrenchMatrix(p_OM), model_.requiredWrench(Eigen::Vector3d::Zero()), t).ok();
 }
-
 void PlatformSim::reset(const Eigen::Vector3d& p_OM, InitialTensions initial) {
   if (!p_OM.allFinite()) throw std::invalid_argument("PlatformSim::reset: non-finite position");
   Eigen::VectorXd t0 = Eigen::VectorXd::Zero(m_);

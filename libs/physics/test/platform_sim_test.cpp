@@ -57,7 +57,6 @@ TEST(PlatformSim, IdealStaticHoldDriftsLessThanOneMicrometrePerSecond) {
   Eigen::VectorXd t0;
   ASSERT_TRUE(sim.staticTensions(kHold, t0));
   EXPECT_NEAR(sim.truth().cable_tension_n[0], t0[0], 1e-9);
-  EXPECT_GT(t0[0], 20.0);   // t_min plus the pair margin of the shipped config
 }
 
 TEST(PlatformSim, ElasticStaticHoldSettlesWithoutRotation) {
@@ -77,10 +76,10 @@ TEST(PlatformSim, ElasticStaticHoldSettlesWithoutRotation) {
   for (int k = 0; k < 9; ++k) EXPECT_NEAR(sim.truth().cable_tension_n[k], t0[k], 0.5) << k;
 }
 
-TEST(PlatformSim, StaticTensionsAreTheModelDocumentsForAnExactCentreOfMass) {
-  config::LcdrConfig exact = loadDefault();
-  exact.robot.com_uncertainty_m = 0.0;
-  PlatformSim sim(exact, CableModel::kElastic);
+// The simulator starts at the bare static hold, without the controller's pair margins (see
+// staticTensions): the model document's figures.
+TEST(PlatformSim, StaticTensionsAreTheModelDocuments) {
+  PlatformSim sim(loadDefault(), CableModel::kElastic);
   Eigen::VectorXd t0;
   ASSERT_TRUE(sim.staticTensions(kHold, t0));
   for (int k = 0; k < 6; ++k) EXPECT_NEAR(t0[k], 20.0, 1e-9) << k;   // 20 N upper, 38.461 N lower (docs/model.md §5)

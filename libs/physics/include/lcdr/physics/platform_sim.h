@@ -138,8 +138,11 @@ class PlatformSim {
   config::CableModel cableModel() const { return cable_model_; }
   const model::RobotModel& model() const { return model_; }
 
-  /// Static-hold tensions (Eq. 22 at rest) at p_OM with the configured limits and the
-  /// controller's pair margins (tension::CableBounds); returns false if infeasible.
+  /// Static-hold tensions (Eq. 22 at rest) at p_OM within [t_min, t_max] for every cable;
+  /// returns false if infeasible. Not the controller's pair margins (tension::CableBounds):
+  /// the elastic start cuts each cable to its start tension, and a pair cut to unequal
+  /// tensions would keep unequal free lengths for the whole run, which no real drum has
+  /// (lcdr-calibrate then missed the encoder zeros by 0.016-0.025 mm).
   bool staticTensions(const Eigen::Vector3d& p_OM, Eigen::VectorXd& t) const;
 
  private:
