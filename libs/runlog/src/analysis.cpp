@@ -62,6 +62,15 @@ const char* modeName(int mode) {
   }
 }
 
+const char* feedbackName(int feedback) {
+  switch (feedback) {
+    case controller_status_t::FEEDBACK_ESTIMATOR: return "the estimator";
+    case controller_status_t::FEEDBACK_KINEMATICS: return "own kinematics";
+    case controller_status_t::FEEDBACK_EXTRAPOLATED: return "extrapolated";
+    default: return "?";
+  }
+}
+
 const char* healthName(int health) {
   switch (health) {
     case pose_estimate_t::HEALTH_OK: return "OK";
@@ -161,6 +170,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
   bool seen_track = false;
   std::int64_t last_stale = -1;
   bool stale_rising = false;
+  int last_feedback = controller_status_t::FEEDBACK_ESTIMATOR;
   int last_health = -2;
   int last_excluded = -1;   // 0-based winch of the last DEGRADED estimate, -1: none
   std::map<std::string, int> last_state;   // HEARTBEAT name/pid -> state
@@ -299,6 +309,13 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
           last_reason = m.mode_reason;
           if (mode_changes.size() < 10 * scenario::kMaxFaults)
             mode_changes.emplace_back(m.sensor_utime, std::string(modeName(m.mode)) + ": " + cut(m.mode_reason));
+        }
+        // Where the feedback came from, every step: a ride-through shorter than a HEARTBEAT
+        // period shows here even when no HEARTBEAT saw the controller DEGRADED.
+        if (m.feedback != last_feedback) {
+          faults.add(m.sensor_utime, "controller",
+                     std::string("feedback from ") + feedbackName(m.feedback) + " (was " + feedbackName(last_feedback) + ")");
+          last_feedback = m.feedback;
         }
         // Stale estimates the controller counted: one event per run of them.
         if (last_stale >= 0 && m.stale_estimates > last_stale) {
