@@ -253,6 +253,9 @@ struct MissionRun {
   std::function<Eigen::Vector3d(std::int64_t)> force = [](std::int64_t) -> Eigen::Vector3d { return Eigen::Vector3d::Zero(); };
   std::function<int(std::int64_t)> health = [](std::int64_t) { return static_cast<int>(pose_estimate_t::HEALTH_OK); };
   std::function<int(std::int64_t)> excluded = [](std::int64_t) { return -1; };   // POSE_ESTIMATE.excluded_winch
+  std::function<int(std::int64_t)> feedback = [](std::int64_t) {   // CONTROLLER_STATUS.feedback
+    return static_cast<int>(controller_status_t::FEEDBACK_ESTIMATOR);
+  };
   std::optional<std::int64_t> planned_disturbance;
   std::string scenario = "synthetic_move";
   // Extra events: called after each step's messages.
@@ -322,6 +325,7 @@ struct MissionRun {
       cs.sensor_utime = u;
       cs.mode = static_cast<std::int8_t>(mode(u));
       cs.mode_reason = reason(u);
+      cs.feedback = static_cast<std::int8_t>(feedback(u));
       cs.trajectory_id = u >= 50'000 ? 7 : 0;
       // The controller's setpoint: the path in TRACK, the hold point (frozen) otherwise.
       if (cs.mode == controller_status_t::MODE_TRACK) hold = path(u);
@@ -525,6 +529,29 @@ TEST(Verdict, TheFaultsListHasEveryHealthStateAndModeChange) {
   EXPECT_EQ(a.metrics.faults_total, 7);
   EXPECT_FALSE(a.metrics.mission_completed);   // it held, even if it resumed
   EXPECT_GE(a.rejected_messages, 4);            // the spoofed heartbeats
+}
+
+// A ride-through shorter than a HEARTBEAT period: the controller answers 30 ms from its own
+// kinematics and 2 ms extrapolated, in TRACK throughout, and no HEARTBEAT sees it DEGRADED. The
+// feedback source of CONTROLLER_STATUS, published every step, still puts it in the faults list.
+TEST(Verdict, AShortRideThroughIsInTheFaultsListFromTheFeedbackSource) {
+  testing::TempDir dir;
+  MissionRun run;
+  run.feedback = [](std::int64_t u) {
+    if (u >= 150'000 && u < 180'000) return static_cast<int>(controller_status_t::FEEDBACK_KINEMATICS);
+    if (u >= 180'000 && u < 182'000) return static_cast<int>(controller_status_t::FEEDBACK_EXTRAPOLATED);
+    return static_cast<int>(controller_status_t::FEEDBACK_ESTIMATOR);
+  };
+  const Analysis a = analyzeLog(run.write(dir.path() + "/ride.lcmlog"));
+  std::vector<std::string> got;
+  for (const auto& f : a.metrics.faults) got.push_back(std::to_string(f.utime) + " " + f.process + ": " + f.reason);
+  const std::vector<std::string> expected = {
+      "150000 controller: feedback from own kinematics (was the estimator)",
+      "180000 controller: feedback from extrapolated (was own kinematics)",
+      "182000 controller: feedback from the estimator (was extrapolated)",
+  };
+  EXPECT_EQ(got, expected);
+  EXPECT_TRUE(a.metrics.mission_completed);   // ridden through: the mission still counts
 }
 
 TEST(Verdict, TheOnsetAndTheSettlingTimeComeFromSimTruth) {
