@@ -37,9 +37,20 @@ class Operations : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::TempDir();
     run_dir_ = dir_->path() + "/run";
+    // The config, but with the controller waiting up to 500 ms for an estimate: with the
+    // shipped 20 ms a host stall makes the live controller answer a sample from its own
+    // estimate (by design, on the wall clock), which a replay cannot reproduce; this host
+    // stalls a process for up to ~100 ms now and then (docs/architecture.md, "Real time on
+    // this host").
+    const std::string config = dir_->path() + "/lcdr.yaml";
+    const std::string shipped = readFile(kSourceDir + "/config/lcdr.yaml");
+    const std::string patient = std::regex_replace(shipped, std::regex("estimate_wait_ms: 20\\.0"), "estimate_wait_ms: 500.0");
+    ASSERT_NE(patient, shipped) << "control.estimate_wait_ms not found in config/lcdr.yaml";
+    std::ofstream(config) << patient;
     // A short scenario: the paper's circle in 2 s (a quicker version of paper_circle).
     const std::string scenario = dir_->path() + "/short_circle.yaml";
     std::ofstream(scenario) << "name: short_circle\n"
+                               "config: " << config << "\n"
                                "description: the paper's circle, faster, for the operations tests\n"
                                "cable_model: ideal\n"
                                "start_pos_m: [0, 0, -0.4]\n"
