@@ -196,12 +196,12 @@ Recorded expectDegradedAndCompleted(const ScenarioRun& r, int winch, const char*
   return rec;
 }
 
-TEST(EncoderFaults, StuckUpperEncoderMidCircleDegradesAndTheCircleCompletes) {
+// A stuck encoder: the verdict above, and it really was stuck (the reading moved before the
+// fault, on the circle, and not after) with nothing flagging it.
+void expectStuck(const char* scenario, int slot, int winch, const char* what) {
   testing::TempDir dir;
-  const ScenarioRun r = runScenario("fault_encoder_stuck", 120, dir);
-  const Recorded rec = expectDegradedAndCompleted(r, 1, "winch 2 (upper, closed form) stuck", 0.97, 15.0, 0.005);
-  // It really was stuck: the reading moved before the fault (on the circle) and not after;
-  // nothing flagged it.
+  const ScenarioRun r = runScenario(scenario, slot, dir);
+  const Recorded rec = expectDegradedAndCompleted(r, winch, what, 0.97, 15.0, 0.005);
   if (rec.mid_circle) {
     EXPECT_GT(rec.reading_spread_before, 1e-3);
   }
@@ -209,15 +209,12 @@ TEST(EncoderFaults, StuckUpperEncoderMidCircleDegradesAndTheCircleCompletes) {
   EXPECT_EQ(rec.flagged_after + rec.flags_elsewhere, 0);
 }
 
+TEST(EncoderFaults, StuckUpperEncoderMidCircleDegradesAndTheCircleCompletes) {
+  expectStuck("fault_encoder_stuck", 120, 1, "winch 2 (upper, closed form) stuck");
+}
+
 TEST(EncoderFaults, StuckLowerEncoderMidCircleDegradesAndTheCircleCompletes) {
-  testing::TempDir dir;
-  const ScenarioRun r = runScenario("fault_encoder_stuck_lower", 121, dir);
-  const Recorded rec = expectDegradedAndCompleted(r, 4, "winch 5 (lower) stuck", 0.97, 15.0, 0.005);
-  if (rec.mid_circle) {
-    EXPECT_GT(rec.reading_spread_before, 1e-3);
-  }
-  EXPECT_EQ(rec.reading_spread_after, 0.0);
-  EXPECT_EQ(rec.flagged_after + rec.flags_elsewhere, 0);
+  expectStuck("fault_encoder_stuck_lower", 121, 4, "winch 5 (lower) stuck");
 }
 
 TEST(EncoderFaults, FlaggedJumpMidCircleIsExcludedAtOnceAndTheCircleCompletes) {
