@@ -148,12 +148,13 @@ estimator:
   robust_loss_scale: 3.0              # Cauchy loss scale, in encoder sigmas
   max_iterations: 10                  # Ceres iterations per update
   fault_threshold_sigma: 40.0         # residual beyond this many sigmas: that winch is excluded (stuck/jumping encoder)
-  # Kalman filter process noise (white acceleration). With elastic cables the loop is
-  # sensitive to it: 15..25 settle the paper's disturbance in 0.22 s; 10..12 leave a slow
-  # tail above 2 % of the peak; <= 2 (lag) or >= 30 (velocity noise) destabilise it.
-  # With identify_compliance, a softer robot than modelled (scale c > 1) gets 20 / c: its
-  # cable modes are lower (docs/stability.md, cable compliance).
-  accel_noise_mps2: 20.0
+  # The velocity filter (Kalman: position, velocity, unexplained acceleration d) is driven by
+  # the acceleration the measured winch tensions give the platform (W t / m + g); the position
+  # fixes correct it. d (an external force, a mass error) is a random walk. The loop holds for
+  # a walk of 5..50 (docs/stability.md, "The velocity filter"); with identify_compliance a
+  # softer robot (scale c > 1) gets walk / c^1.5, for its lower cable modes.
+  tension_sigma_n: 0.5                # std dev of a winch's tension measurement (the load cell's noise)
+  disturbance_walk_mps2_per_sqrt_s: 20.0
   compensate_stretch: true            # encoder length + T L / EA: the geometric length under tension T
   # Elastic cables on torque-driven drums: the two cables of a pair share a free length, so
   # they carry the different tensions the moment balance needs only through a small tilt of

@@ -9,6 +9,7 @@ lcdr_add_executable(bench-estimator
     lcdr::config
     lcdr::estimation
     lcdr::model
+    lcdr::tension
     lcdr::trajectory)
 
 # Smoke test: a short run; exits non-zero only if set-up or the accuracy check fails.

@@ -3,8 +3,10 @@
 // Samples, precomputed before any timing: the paper's circle (Eq. 23-26, docs/model.md §7)
 // at 1 kHz over its 5 s (5001 samples, in trajectory order as the estimator meets them at
 // the control rate), winch lengths of the inverse kinematics (Eq. 3-9) quantised to whole
-// encoder counts (robot.winches[*].encoder_counts_per_rev, drum radius). Tensions are 0
-// (ideal cables: the stretch compensation multiplies by 1, at the same cost).
+// encoder counts (robot.winches[*].encoder_counts_per_rev, drum radius). The tensions are
+// those that give the circle's acceleration (Eq. 16, solved by the controller's tension
+// distribution), as the chain's load cells read them: the velocity filter's input
+// (docs/model.md §10, step 6) is then what it is on the robot.
 //
 // Methods:
 //   closed_form     RobotModel::forwardKinematics (trilateration, Eq. 10-11) of the three
@@ -15,8 +17,8 @@
 //                   one refit of the 5 good winches per sample (after one leave-one-out
 //                   search when the fault first shows).
 //   elastic_fixed_ea, elastic_identified
-//                   the elastic robot's work: the pay-outs of cables under 100 N each with
-//                   a stiffness 0.8 x the model's (l = L / (1 + T / (n EA_true))), the
+//                   the elastic robot's work: the pay-outs of the cables under those
+//                   tensions with a stiffness 0.8 x the model's (l = L / (1 + T / (n EA_true))), the
 //                   config with the elastic cable model (stretch and tilt corrections),
 //                   with estimator.identify_compliance off and on: the cost of the online
 //                   compliance identification (docs/model.md §10).
@@ -40,6 +42,7 @@
 #include <exception>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -53,6 +56,7 @@
 #include "lcdr/estimation/compliance.h"
 #include "lcdr/estimation/estimator.h"
 #include "lcdr/model/robot_model.h"
+#include "lcdr/tension/tension_solver.h"
 #include "lcdr/trajectory/circle.h"
 
 namespace {
@@ -75,34 +79,38 @@ constexpr char kQuickMinTimeS[] = "0.02";   // --benchmark_min_time of --quick, 
 struct Samples {
   std::vector<Eigen::Vector3d> p_OM;     // truth
   std::vector<Eigen::VectorXd> length_m; // quantised winch lengths
-  Eigen::VectorXd tension_n;          // the tensions every sample is given (0: ideal cables)
+  std::vector<Eigen::VectorXd> tension_n; // winch tensions of the motion
 };
 
-constexpr double kElasticCableTensionN = 100.0;
 constexpr double kElasticEaScale = 0.8;
 
-// The circle's quantised pay-outs, every cable at `cable_tension_n` with stiffness `ea_n`
-// (a tension of 0: ideal cables, the pay-out is the geometric length).
+// The circle's quantised pay-outs and the tensions of its motion. With a stiffness `ea_n`
+// (> 0: elastic cables) each cable's pay-out is its length shortened by its stretch; without,
+// the pay-out is the geometric length (ideal cables).
 Samples makeCircleSamples(const lcdr::config::LcdrConfig& config, const lcdr::model::RobotModel& model,
-                          double cable_tension_n = 0.0, double ea_n = 1.0) {
+                          double ea_n = 0.0) {
   const auto circle = lcdr::trajectory::paperCircle();
   const int count = static_cast<int>(std::lround(circle.duration_s() * kSampleRateHz)) + 1;
+  lcdr::tension::TensionSolver solver(model.numCables(), config.limits.t_min_n, config.limits.t_max_n);
   Samples s;
-  s.tension_n = Eigen::VectorXd::Zero(model.numWinches());
-  for (int w = 0; w < model.numWinches(); ++w) {
-    s.tension_n[w] = cable_tension_n * static_cast<double>(model.winchCables()[static_cast<std::size_t>(w)].size());
-  }
-  Eigen::VectorXd L;
+  Eigen::VectorXd L, t = Eigen::VectorXd::Zero(model.numCables()), T;
   for (int i = 0; i < count; ++i) {
-    const Eigen::Vector3d p = circle.evaluate(i / kSampleRateHz).p_OM;
-    model.winchLengths(p, L);
+    const auto c = circle.evaluate(i / kSampleRateHz);
+    if (!solver.solve(model.wrenchMatrix(c.p_OM), model.requiredWrench(c.a_OM), t).ok()) {
+      throw std::runtime_error("no tensions for the circle at sample " + std::to_string(i));
+    }
+    model.winchTensions(t, T);
+    model.winchLengths(c.p_OM, L);
     for (int w = 0; w < model.numWinches(); ++w) {
       const auto& winch = config.robot.winches[static_cast<std::size_t>(w)];
       const double counts_per_m = winch.encoder_counts_per_rev / (2.0 * M_PI * winch.drum_radius_m);
-      L[w] = std::round(L[w] / (1.0 + cable_tension_n / ea_n) * counts_per_m) / counts_per_m;
+      const double n_w = static_cast<double>(model.winchCables()[static_cast<std::size_t>(w)].size());
+      const double stretch = ea_n > 0.0 ? 1.0 + T[w] / (n_w * ea_n) : 1.0;
+      L[w] = std::round(L[w] / stretch * counts_per_m) / counts_per_m;
     }
-    s.p_OM.push_back(p);
+    s.p_OM.push_back(c.p_OM);
     s.length_m.push_back(L);
+    s.tension_n.push_back(T);
   }
   return s;
 }
@@ -143,7 +151,7 @@ class EstimatorRunner : public Runner {
   EstimatorRunner(const lcdr::config::LcdrConfig& config, const Samples& samples)
       : estimator_(config), samples_(samples) {}
   void step() override {
-    const auto& e = estimator_.update(utime_, samples_.length_m[i_], samples_.tension_n);
+    const auto& e = estimator_.update(utime_, samples_.length_m[i_], samples_.tension_n[i_]);
     benchmark::DoNotOptimize(e.p_OM.data());
     last_solve_time_us_ = e.solve_time_us;
     utime_ += kSamplePeriodUs;
@@ -170,7 +178,7 @@ class ComplianceRunner : public Runner {
     for (std::size_t i = 0; i < samples.p_OM.size(); ++i) {
       Eigen::MatrixX3d J;
       model.winchLengthJacobian(samples.p_OM[i], J);
-      Eigen::VectorXd g = samples.length_m[i].cwiseProduct(samples.tension_n) * 1e-5 * 0.5;
+      Eigen::VectorXd g = samples.length_m[i].cwiseProduct(samples.tension_n[i]) * 1e-5 * 0.5;
       const Eigen::VectorXd d = 0.05 * g;
       const Eigen::Vector3d x = (J.transpose() * J).ldlt().solve(J.transpose() * d);
       J_.push_back(J);
@@ -215,7 +223,7 @@ Accuracy checkAccuracy(const lcdr::config::LcdrConfig& config, const Samples& sa
   std::int64_t utime = 0;
   long iterations = 0;
   for (std::size_t i = 0; i < samples.length_m.size(); ++i, utime += kSamplePeriodUs) {
-    const auto& e = estimator.update(utime, samples.length_m[i], samples.tension_n);
+    const auto& e = estimator.update(utime, samples.length_m[i], samples.tension_n[i]);
     a.max_error_m = std::max(a.max_error_m, (e.p_OM - samples.p_OM[i]).norm());
     iterations += e.iterations;
     if (e.health == Health::kOk) ++a.ok;
@@ -280,11 +288,14 @@ int main(int argc, char** argv) {
   lcdr::config::LcdrConfig elastic_fixed, elastic_identified;
   try {
     config = lcdr::config::loadConfig(options.config_path);
+    // Ideal cables for the ideal methods: their encoders read the geometric lengths, so the
+    // readings are not stretch-compensated (the rule the estimator process applies too).
+    lcdr::config::applyCableModel(config, lcdr::config::CableModel::kIdeal);
     model = std::make_unique<lcdr::model::RobotModel>(config.robot);
     circle = makeCircleSamples(config, *model);
     stuck = withStuckEncoder(circle, kStuckWinch);
-    // Elastic cables, kElasticCableTensionN each, EA x kElasticEaScale.
-    elastic = makeCircleSamples(config, *model, kElasticCableTensionN, kElasticEaScale * config.robot.cable_axial_stiffness_n);
+    // Elastic cables, EA x kElasticEaScale.
+    elastic = makeCircleSamples(config, *model, kElasticEaScale * config.robot.cable_axial_stiffness_n);
     elastic_fixed = elastic_identified = config;
     lcdr::config::applyCableModel(elastic_fixed, lcdr::config::CableModel::kElastic);
     lcdr::config::applyCableModel(elastic_identified, lcdr::config::CableModel::kElastic);

@@ -153,6 +153,12 @@ class MapReader {
     fail(key(name), "is no longer read: set " + now_at + " instead (one set of keys for the actuator layer)");
   }
 
+  void removed(const std::string& name, const std::string& why) {
+    if (!has(name)) return;
+    read_.insert(name);
+    fail(key(name), "is no longer read: " + why);
+  }
+
   // Throws on any key of the map that no reader asked for.
   void rejectUnknownKeys() const {
     for (const auto& kv : node_) {
@@ -481,7 +487,15 @@ EstimatorConfig parseEstimator(MapReader& r) {
   e.robust_loss_scale = r.positive("robust_loss_scale");
   e.max_iterations = r.integer("max_iterations", 1);
   e.fault_threshold_sigma = r.positive("fault_threshold_sigma");
-  e.accel_noise_mps2 = r.positive("accel_noise_mps2");
+  // The process noise of the filter that had no input: its meaning is gone with it, so it is
+  // refused by name rather than ignored.
+  r.removed("accel_noise_mps2",
+            "the velocity filter is driven by the measured tensions: set estimator.tension_sigma_n and "
+            "estimator.disturbance_walk_mps2_per_sqrt_s instead (docs/model.md §10)");
+  e.tension_sigma_n = r.number(
+      "tension_sigma_n", [](double v) { return v >= 0.0 && v <= 100.0; }, "in [0, 100] N");
+  e.disturbance_walk_mps2_per_sqrt_s = r.number(
+      "disturbance_walk_mps2_per_sqrt_s", [](double v) { return v > 0.0 && v <= 1e4; }, "in (0, 1e4]");
   e.compensate_stretch = r.boolean("compensate_stretch");
   e.compensate_tilt = r.boolean("compensate_tilt");
   e.model_sigma_m = r.nonNegative("model_sigma_m");

@@ -266,6 +266,19 @@ TEST(Config, ComplianceIdentificationKeysAreValidated) {
   expectError("  identify_compliance: true\n", "\n", {"estimator.identify_compliance is missing"});
 }
 
+TEST(Config, VelocityFilterKeysAreValidated) {
+  const LcdrConfig c = loadConfig(LCDR_DEFAULT_CONFIG);
+  EXPECT_GT(c.estimator.disturbance_walk_mps2_per_sqrt_s, 0.0);
+  EXPECT_GE(c.estimator.tension_sigma_n, 0.0);
+  expectError("tension_sigma_n: 0.5 ", "tension_sigma_n: -0.1 ", {"estimator.tension_sigma_n must be in [0, 100] N", "got -0.1"});
+  expectError("disturbance_walk_mps2_per_sqrt_s: 20.0", "disturbance_walk_mps2_per_sqrt_s: 0",
+              {"estimator.disturbance_walk_mps2_per_sqrt_s must be in (0, 1e4]", "got 0"});
+  expectError("  disturbance_walk_mps2_per_sqrt_s: 20.0\n", "\n", {"estimator.disturbance_walk_mps2_per_sqrt_s is missing"});
+  // The filter without an input had a process noise; a config that still sets it is told why.
+  expectError("  tension_sigma_n: 0.5 ", "  accel_noise_mps2: 20.0\n  tension_sigma_n: 0.5 ",
+              {"estimator.accel_noise_mps2 is no longer read", "estimator.disturbance_walk_mps2_per_sqrt_s"});
+}
+
 TEST(Config, MissingSection) {
   expectError("\nrates:(.|\n)*", "\n", {"rates is missing"});
   expectError("\nsim:(.|\n)*", "\n", {"sim is missing"});

@@ -24,6 +24,11 @@ double initialSpeedSigma(const config::LcdrConfig& config) {
   return config.limits.max_speed_mps > 0.0 ? config.limits.max_speed_mps : 1.0;
 }
 
+// The unexplained acceleration d at start-up: no command exceeds max_accel_mps2, a 1-sigma prior of that size.
+double initialDisturbanceSigma(const config::LcdrConfig& config) {
+  return config.limits.max_accel_mps2 > 0.0 ? config.limits.max_accel_mps2 : 10.0;
+}
+
 // sigma_w per winch [m]: encoder resolution and unmodelled effects (estimator.model_sigma_m)
 // in quadrature. One count is 2 pi r / counts_per_rev of cable.
 Eigen::VectorXd encoderSigmas(const config::LcdrConfig& config) {
@@ -90,7 +95,8 @@ Estimator::Estimator(const config::LcdrConfig& config)
       ea_n_(config.robot.cable_axial_stiffness_n),
       initial_speed_sigma_mps_(initialSpeedSigma(config)),
       workspace_centre_(0.5 * (config.limits.workspace_min_m + config.limits.workspace_max_m)),
-      filter_(config.estimator.accel_noise_mps2, initial_speed_sigma_mps_),
+      filter_(config.estimator.disturbance_walk_mps2_per_sqrt_s, initial_speed_sigma_mps_,
+              initialDisturbanceSigma(config)),
       tilt_(model_, config.robot.cable_axial_stiffness_n),
       identify_(config.estimator.identify_compliance && config.estimator.compensate_stretch),
       compliance_(model_.numWinches(), resolutionSigmas(config), complianceSettings(config.estimator)) {
@@ -128,7 +134,8 @@ Estimator::Estimator(const config::LcdrConfig& config)
     model_.winchLengths(p, corner_lengths);
     max_length_m_ = std::max(max_length_m_, kPlausibleLengthFactor * corner_lengths.maxCoeff());
   }
-  // The tilt needs every winch's tension, in the bounds every reader of CABLE_STATE applies.
+  // The tilt and the filter's input need every winch's tension, in the bounds every reader of
+  // CABLE_STATE applies.
   max_tension_n_ = contract::boundsFor(config).max_winch_tension_n;
   fit_ = std::make_unique<detail::WinchLengthFit>(model_, sigma_m_, settings_.robust_loss_scale,
                                                   settings_.max_iterations);
@@ -144,6 +151,8 @@ Estimator::Estimator(const config::LcdrConfig& config)
   in_fit_ = Eigen::VectorXd::Zero(n_w_);
   out_.residual_m = Eigen::VectorXd::Zero(n_w_);
   out_.length_m = Eigen::VectorXd::Zero(n_w_);
+  W_ = model::Matrix6Xd::Zero(6, model_.numCables());
+  cable_t_ = Eigen::VectorXd::Zero(model_.numCables());
   reset();
 }
 
@@ -159,6 +168,9 @@ void Estimator::reset() {
   last_excluded_ = -1;
   last_p_OM_.setZero();
   last_v_OM_.setZero();
+  has_accel_ = false;
+  accel_.setZero();
+  accel_cov_.setZero();
   compliance_.reset();
   has_compliance_utime_ = false;
   compliance_utime_ = 0;
@@ -250,6 +262,56 @@ bool Estimator::locate(const Eigen::Vector3d& guess, int forced_exclusion, Attem
   return true;
 }
 
+void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const Eigen::VectorXd>& tension_n,
+                                    bool tensions_ok) {
+  // The acceleration of this sample's tensions, a = W t / m + g, cable k carrying its winch's
+  // tension / n_w (docs/model.md §10, step 6), at the filter's last position (the platform
+  // moves < 1 mm in a sample; W hardly changes). Its covariance: each winch's measurement
+  // independent, of std dev tension_sigma_n, along the mean direction u_w of its cables:
+  // Q_a = (sigma_T / m)^2 sum_w u_w u_w^T.
+  if (tensions_ok) {
+    const Eigen::Vector3d p = filter_.initialised() ? filter_.position() : last_p_OM_;
+    model_.wrenchMatrix(p, W_);
+    for (int k = 0; k < model_.numCables(); ++k) {
+      const int w = model_.cableWinch()[static_cast<std::size_t>(k)];
+      cable_t_[k] = tension_n[w] / cables_per_winch_[w];
+    }
+    const double m = model_.massKg();
+    const Eigen::Vector3d a_now = W_.topRows<3>() * cable_t_ / m + model_.gravity();
+    Eigen::Matrix3d cov_now = Eigen::Matrix3d::Zero();
+    for (int w = 0; w < n_w_; ++w) {
+      Eigen::Vector3d u = Eigen::Vector3d::Zero();
+      for (int k : model_.winchCables()[static_cast<std::size_t>(w)]) u += W_.col(k).head<3>();
+      u /= cables_per_winch_[w];
+      cov_now.noalias() += u * u.transpose();
+    }
+    cov_now *= (settings_.tension_sigma_n / m) * (settings_.tension_sigma_n / m);
+    // Over the interval since the last sample the tensions went from the last sample's to
+    // this one's: their mean (and, the two independent, a quarter of the summed covariance).
+    if (has_accel_) {
+      input_accel_ = 0.5 * (accel_ + a_now);
+      input_accel_cov_ = 0.25 * (accel_cov_ + cov_now);
+    } else {
+      input_accel_ = a_now;
+      input_accel_cov_ = cov_now;
+    }
+    accel_ = a_now;
+    accel_cov_ = cov_now;
+    has_accel_ = true;
+  } else {
+    // No usable tension in this sample: the last sample's acceleration is held (the tensions
+    // change little in a sample; what they do change, d and the fixes take up).
+    input_accel_ = accel_;
+    input_accel_cov_ = accel_cov_;
+  }
+  if (!filter_.initialised()) return;
+  if (has_accel_) {
+    filter_.predict(utime, input_accel_, input_accel_cov_);
+  } else {
+    filter_.predict(utime);
+  }
+}
+
 void Estimator::writeResiduals(const Eigen::Vector3d& p_OM) {
   model_.winchLengths(p_OM, predicted_m_);
   for (int w = 0; w < n_w_; ++w) {
@@ -310,12 +372,20 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
     has_fix_ = false;   // start over from the closed form
     lost_streak_ = 0;
   }
-  // With a softer robot than modelled (c > 1) the cable modes are lower, by sqrt(c): the
-  // velocity filter's bandwidth, ~sqrt(sigma_a) at a given fix covariance, is lowered with
-  // them (sigma_a / c), so that it keeps the margin to those modes the config's
-  // accel_noise_mps2 was tuned for (docs/stability.md). A stiffer robot keeps the config's.
-  if (identify_) filter_.setAccelNoise(settings_.accel_noise_mps2 / std::max(1.0, c));
-  if (filter_.initialised()) filter_.predict(utime);
+  // The tilt (2b) and the filter's input need every winch's tension, in the bounds every
+  // reader of CABLE_STATE applies.
+  bool tensions_ok = sizes_ok;
+  for (int w = 0; sizes_ok && w < n_w_; ++w) {
+    tensions_ok = tensions_ok && std::isfinite(tension_n[w]) && tension_n[w] >= 0.0 && tension_n[w] <= max_tension_n_[w];
+  }
+  // With a softer robot than modelled (c > 1) the cable modes are lower, by sqrt(c). The
+  // filter's bandwidth is ~ (sigma_d^2 / R)^(1/6), so sigma_d / c^1.5 lowers it with them and
+  // keeps the margin to those modes the config's walk was chosen for (docs/stability.md). A
+  // stiffer robot keeps the config's.
+  if (identify_) {
+    filter_.setDisturbanceWalk(settings_.disturbance_walk_mps2_per_sqrt_s / std::pow(std::max(1.0, c), 1.5));
+  }
+  predictWithTensions(utime, tension_n, tensions_ok);
   Eigen::Vector3d guess = workspace_centre_;
   bool tracking = false;
   if (has_fix_) {
@@ -332,10 +402,6 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   // 0.6 mm off); it is lost only with a tension that cannot be used. The tilt is the pairs'
   // differential stretch, proportional to 1 / EA: c times the tilt at the model's EA, trusted
   // up to the same kMaxTiltRad.
-  bool tensions_ok = sizes_ok;
-  for (int w = 0; sizes_ok && w < n_w_; ++w) {
-    tensions_ok = tensions_ok && std::isfinite(tension_n[w]) && tension_n[w] >= 0.0 && tension_n[w] <= max_tension_n_[w];
-  }
   if (settings_.compensate_stretch && settings_.compensate_tilt && tensions_ok && unusable <= 1 && guess.allFinite()) {
     if (tilt_.predict(model_, guess, tension_n) && c * tilt_.tilt().norm() <= model::TiltCorrection::kMaxTiltRad) {
       for (int w = 0; w < n_w_; ++w) {

@@ -8,16 +8,25 @@
 
 namespace lcdr::estimation {
 
-PositionFilter::PositionFilter(double accel_noise_mps2, double initial_speed_sigma_mps)
-    : sigma_a_(accel_noise_mps2), initial_speed_sigma_(initial_speed_sigma_mps) {
-  if (!(std::isfinite(sigma_a_) && sigma_a_ > 0.0)) {
-    throw std::invalid_argument("PositionFilter: accel noise must be finite and > 0, got " +
-                                std::to_string(sigma_a_));
+namespace {
+
+void requirePositive(double value, const char* what) {
+  if (!(std::isfinite(value) && value > 0.0)) {
+    throw std::invalid_argument(std::string("PositionFilter: ") + what + " must be finite and > 0, got " +
+                                std::to_string(value));
   }
-  if (!(std::isfinite(initial_speed_sigma_) && initial_speed_sigma_ > 0.0)) {
-    throw std::invalid_argument("PositionFilter: initial speed sigma must be finite and > 0, got " +
-                                std::to_string(initial_speed_sigma_));
-  }
+}
+
+}  // namespace
+
+PositionFilter::PositionFilter(double disturbance_walk, double initial_speed_sigma_mps,
+                               double initial_disturbance_sigma_mps2)
+    : sigma_d_(disturbance_walk),
+      initial_speed_sigma_(initial_speed_sigma_mps),
+      initial_disturbance_sigma_(initial_disturbance_sigma_mps2) {
+  requirePositive(sigma_d_, "disturbance walk");
+  requirePositive(initial_speed_sigma_, "initial speed sigma");
+  requirePositive(initial_disturbance_sigma_, "initial disturbance sigma");
 }
 
 void PositionFilter::reset() {
@@ -29,53 +38,66 @@ void PositionFilter::reset() {
 
 void PositionFilter::initialise(std::int64_t utime, const Eigen::Vector3d& z, const Eigen::Matrix3d& R) {
   utime_ = utime;
+  x_.setZero();
   x_.head<3>() = z;
-  x_.tail<3>().setZero();
   P_.setZero();
   P_.topLeftCorner<3, 3>() = R;
-  P_.bottomRightCorner<3, 3>() =
-      Eigen::Matrix3d::Identity() * (initial_speed_sigma_ * initial_speed_sigma_);
+  P_.block<3, 3>(3, 3).diagonal().setConstant(initial_speed_sigma_ * initial_speed_sigma_);
+  P_.bottomRightCorner<3, 3>().diagonal().setConstant(initial_disturbance_sigma_ * initial_disturbance_sigma_);
   initialised_ = true;
 }
 
 void PositionFilter::predict(std::int64_t utime) {
+  predict(utime, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Zero());
+}
+
+void PositionFilter::predict(std::int64_t utime, const Eigen::Vector3d& accel_mps2, const Eigen::Matrix3d& accel_cov) {
   if (!initialised_ || utime <= utime_) return;
   const double dt = static_cast<double>(utime - utime_) * 1e-6;
-  utime_ = utime;
-  // x = F x with F = [I dt I ; 0 I].
-  x_.head<3>() += dt * x_.tail<3>();
-  // P = F P F^T, written out by blocks (P = [A B ; B^T C]):
-  //   A' = A + dt (B + B^T) + dt^2 C,   B' = B + dt C,   C' = C.
-  const Eigen::Matrix3d A = P_.topLeftCorner<3, 3>();
-  const Eigen::Matrix3d B = P_.topRightCorner<3, 3>();
-  const Eigen::Matrix3d C = P_.bottomRightCorner<3, 3>();
-  const Eigen::Matrix3d B_new = B + dt * C;
-  P_.topLeftCorner<3, 3>() = A + dt * (B + B.transpose()) + (dt * dt) * C;
-  P_.topRightCorner<3, 3>() = B_new;
-  P_.bottomLeftCorner<3, 3>() = B_new.transpose();
-  // + Q, the discrete white noise acceleration (Bar-Shalom et al. 2001, §6.3.3).
-  const double q = sigma_a_ * sigma_a_;
   const double dt2 = dt * dt;
-  P_.topLeftCorner<3, 3>().diagonal().array() += q * dt2 * dt2 / 4.0;
-  P_.topRightCorner<3, 3>().diagonal().array() += q * dt2 * dt / 2.0;
-  P_.bottomLeftCorner<3, 3>().diagonal().array() += q * dt2 * dt / 2.0;
-  P_.bottomRightCorner<3, 3>().diagonal().array() += q * dt2;
+  utime_ = utime;
+  // x = F x + G a.
+  const Eigen::Vector3d v = x_.segment<3>(3);
+  const Eigen::Vector3d a = accel_mps2 + x_.tail<3>();
+  x_.head<3>() += dt * v + (0.5 * dt2) * a;
+  x_.segment<3>(3) += dt * a;
+  // P = F P F^T + Q. F has identity blocks on its diagonal, so this is a few 3x3 products;
+  // the general form is cheap enough at 9 x 9 and leaves nothing to get wrong.
+  Matrix9d F = Matrix9d::Identity();
+  F.block<3, 3>(0, 3).diagonal().setConstant(dt);
+  F.block<3, 3>(0, 6).diagonal().setConstant(0.5 * dt2);
+  F.block<3, 3>(3, 6).diagonal().setConstant(dt);
+  Matrix9d P = F * P_ * F.transpose();
+  // The input's noise, through G = [dt^2/2 I ; dt I ; 0].
+  P.topLeftCorner<3, 3>() += (0.25 * dt2 * dt2) * accel_cov;
+  P.block<3, 3>(0, 3) += (0.5 * dt2 * dt) * accel_cov;
+  P.block<3, 3>(3, 0) += (0.5 * dt2 * dt) * accel_cov;
+  P.block<3, 3>(3, 3) += dt2 * accel_cov;
+  // d's random walk, integrated over the interval (the Wiener process acceleration model).
+  const double q = sigma_d_ * sigma_d_;
+  const double blocks[3][3] = {{dt2 * dt2 * dt / 20.0, dt2 * dt2 / 8.0, dt2 * dt / 6.0},
+                               {dt2 * dt2 / 8.0, dt2 * dt / 3.0, dt2 / 2.0},
+                               {dt2 * dt / 6.0, dt2 / 2.0, dt}};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) P.block<3, 3>(3 * i, 3 * j).diagonal().array() += q * blocks[i][j];
+  }
+  P_ = 0.5 * (P + P.transpose());
 }
 
 bool PositionFilter::update(const Eigen::Vector3d& z, const Eigen::Matrix3d& R) {
   if (!initialised_) return false;
-  // H = [I 0]: innovation y = z - p, S = P_pp + R, K = P H^T S^-1 = P.leftCols(3) S^-1.
+  // H = [I 0 0]: innovation y = z - p, S = P_pp + R, K = P H^T S^-1 = P.leftCols(3) S^-1.
   const Eigen::Vector3d y = z - x_.head<3>();
   const Eigen::Matrix3d S = P_.topLeftCorner<3, 3>() + R;
   const Eigen::LLT<Eigen::Matrix3d> llt(S);
   if (llt.info() != Eigen::Success) return false;
-  const Eigen::Matrix<double, 6, 3> PHt = P_.leftCols<3>();
-  const Eigen::Matrix<double, 6, 3> K = llt.solve(PHt.transpose()).transpose();
-  const Vector6d x_new = x_ + K * y;
+  const Eigen::Matrix<double, 9, 3> PHt = P_.leftCols<3>();
+  const Eigen::Matrix<double, 9, 3> K = llt.solve(PHt.transpose()).transpose();
+  const Vector9d x_new = x_ + K * y;
   // Joseph form: P = (I - K H) P (I - K H)^T + K R K^T.
-  Matrix6d IKH = Matrix6d::Identity();
+  Matrix9d IKH = Matrix9d::Identity();
   IKH.leftCols<3>() -= K;
-  Matrix6d P_new = IKH * P_ * IKH.transpose() + K * R * K.transpose();
+  Matrix9d P_new = IKH * P_ * IKH.transpose() + K * R * K.transpose();
   P_new = 0.5 * (P_new + P_new.transpose()).eval();
   if (!x_new.allFinite() || !P_new.allFinite()) return false;
   x_ = x_new;

@@ -153,9 +153,10 @@ TEST(Compliance, SimulatorsElasticCablesGiveTheirScale) {
     }
     const double c_true = 1.0 / ea_scale;
     EXPECT_NEAR(tracker.compliance().scale(), c_true, 0.01 * c_true) << "EA x " << ea_scale;
-    // The velocity filter follows a softer robot (sigma_a / c for c > 1), not a stiffer one.
-    EXPECT_DOUBLE_EQ(tracker.filter().accelNoise(),
-                     c.estimator.accel_noise_mps2 / std::max(1.0, tracker.last().compliance_scale))
+    // The velocity filter follows a softer robot (sigma_d / c^1.5 for c > 1), not a stiffer one.
+    EXPECT_DOUBLE_EQ(tracker.filter().disturbanceWalk(),
+                     c.estimator.disturbance_walk_mps2_per_sqrt_s /
+                         std::pow(std::max(1.0, tracker.last().compliance_scale), 1.5))
         << "EA x " << ea_scale;
     std::printf("simulator EA x %.2f: identified scale %.4f (true %.4f), sigma %.2g, %ld used, %ld gated\n", ea_scale,
                 tracker.compliance().scale(), c_true, tracker.compliance().sigma(), tracker.compliance().used(),

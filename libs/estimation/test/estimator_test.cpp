@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <limits>
 #include <random>
@@ -19,6 +20,7 @@
 #include "lcdr/estimation/estimator.h"
 #include "lcdr/model/robot_model.h"
 #include "lcdr/physics/platform_sim.h"
+#include "lcdr/tension/tension_solver.h"
 #include "lcdr/trajectory/circle.h"
 #include "lcdr/trajectory/piecewise_polynomial.h"
 #include "workspace_points.h"
@@ -721,24 +723,61 @@ struct VelocityErrors {
   double within_3_sigma = 0.0;   // fraction with every axis within 3 sqrt(cov_v_ii)
 };
 
-VelocityErrors circleVelocityErrors(const config::LcdrConfig& c) {
-  // The paper's circle (peak speed 0.24 m/s, peak acceleration ~0.5 m/s^2) with
-  // quantised encoders at 1 kHz, after the filter's start-up transient (0.1 s).
-  const auto circle = trajectory::paperCircle();
+struct MotionSample {
+  Eigen::Vector3d p_OM, v_OM, a_OM;
+};
+using Motion = std::function<MotionSample(double t)>;
+
+Motion paperCircleMotion() {
+  return [circle = trajectory::paperCircle()](double t) {
+    const auto s = circle.evaluate(t);
+    return MotionSample{s.p_OM, s.v_OM, s.a_OM};
+  };
+}
+
+// 5 mm at 5 Hz along x and 3 mm at 3 Hz along z: up to 4.9 m/s^2, ten times the circle's.
+Motion shakeMotion() {
+  return [](double t) {
+    const Eigen::Vector3d centre(-0.1, 0.0, -0.4);
+    const double wx = 2.0 * M_PI * 5.0, wz = 2.0 * M_PI * 3.0;
+    const Eigen::Vector3d p = centre + Eigen::Vector3d(5e-3 * std::sin(wx * t), 0.0, 3e-3 * std::sin(wz * t));
+    const Eigen::Vector3d v(5e-3 * wx * std::cos(wx * t), 0.0, 3e-3 * wz * std::cos(wz * t));
+    const Eigen::Vector3d a(-5e-3 * wx * wx * std::sin(wx * t), 0.0, -3e-3 * wz * wz * std::sin(wz * t));
+    return MotionSample{p, v, a};
+  };
+}
+
+// A motion (default: the paper's circle, peak speed 0.24 m/s, peak acceleration ~0.5 m/s^2)
+// with quantised encoders at 1 kHz for 5 s, after the filter's start-up transient (0.1 s).
+// The tensions read: none (zero: to the filter, a platform in free fall, which its unexplained
+// acceleration d must take up from the fixes), or those that give the motion's acceleration
+// (Eq. 16, solved by the tension distribution), as a robot's load cells would read them.
+enum class Tensions { kZero, kOfTheMotion };
+
+VelocityErrors circleVelocityErrors(config::LcdrConfig c, Tensions tensions = Tensions::kZero,
+                                    const Motion& motion = paperCircleMotion()) {
+  c.estimator.compensate_stretch = false;   // ideal encoders: the readings are the geometric lengths
   Estimator est(c);
   Encoders enc(c, 0.0, 7);
+  const model::RobotModel& model = est.model();
+  tension::TensionSolver solver(model.numCables(), c.limits.t_min_n, c.limits.t_max_n);
+  Eigen::VectorXd t = Eigen::VectorXd::Zero(model.numCables()), T = zeros6();
   double sq_filter = 0.0, sq_diff = 0.0, along = 0.0;
   int n = 0, within = 0, n_along = 0;
   Eigen::Vector3d p_prev = Eigen::Vector3d::Zero();
   for (int i = 0; i <= 5000; ++i) {
-    const auto s = circle.evaluate(i * 1e-3);
-    const Estimate& e = est.update(i * kPeriodUs, enc.read(s.p_OM), zeros6());
+    const MotionSample s = motion(i * 1e-3);
+    if (tensions == Tensions::kOfTheMotion) {
+      EXPECT_TRUE(solver.solve(model.wrenchMatrix(s.p_OM), model.requiredWrench(s.a_OM), t).ok());
+      model.winchTensions(t, T);
+    }
+    const Estimate& e = est.update(i * kPeriodUs, enc.read(s.p_OM), T);
     EXPECT_EQ(e.health, Health::kOk);
     if (i >= 100) {
       const Eigen::Vector3d err = e.v_OM - s.v_OM;
       sq_filter += err.squaredNorm();
       const Eigen::Vector3d v_diff = (e.p_OM - p_prev) / 1e-3;
-      sq_diff += (v_diff - circle.evaluate((i - 0.5) * 1e-3).v_OM).squaredNorm();
+      sq_diff += (v_diff - motion((i - 0.5) * 1e-3).v_OM).squaredNorm();
       bool in = true;
       for (int d = 0; d < 3; ++d) in = in && std::abs(err[d]) <= 3.0 * std::sqrt(e.cov_v_OM(d, d));
       within += in ? 1 : 0;
@@ -759,24 +798,30 @@ VelocityErrors circleVelocityErrors(const config::LcdrConfig& c) {
 }
 
 TEST(Estimator, FilterVelocityTracksAMovingPlatform) {
-  // Default config (accel_noise_mps2 = 20: a filter that follows 10 m/s^2 disturbances
-  // within a few ms, and so smooths little at 1 kHz): consistent with its own
-  // covariance, no lag, a few mm/s of noise.
+  // Default config, no tensions to go by: d takes up the whole acceleration from the fixes.
+  // Consistent with its own covariance, no lag, a few mm/s of noise, far better than raw
+  // differencing.
   const VelocityErrors r = circleVelocityErrors(defaultConfig());
   EXPECT_GE(r.within_3_sigma, 0.99);
   EXPECT_LT(std::abs(r.mean_along), 1e-3);   // no lag: < 0.5 % of the peak speed
   EXPECT_LT(r.rms_filter, 0.05 * 0.24);      // 5 % of the peak speed
+  EXPECT_LT(r.rms_filter, 0.5 * r.rms_diff) << "filter " << r.rms_filter << " m/s, differencing " << r.rms_diff << " m/s";
 }
 
-TEST(Estimator, FilterVelocitySmoothsWithAModelThatFitsTheMotion) {
-  // With process noise matched to the circle (1 m/s^2 against its 0.5 m/s^2 peak) the
-  // filter is far better than raw differencing, still without lag.
+TEST(Estimator, FilterVelocityFollowsTheTensionsAcceleration) {
+  // A fast shake and a slow walk (0.5 m/s^2/sqrt(s)): from the fixes alone d follows the
+  // changing acceleration late, and the velocity errs. With the tensions of the motion as the
+  // input nothing is left for d to learn: several times less error, and no lag.
   auto c = defaultConfig();
-  c.estimator.accel_noise_mps2 = 1.0;
-  const VelocityErrors r = circleVelocityErrors(c);
-  EXPECT_LT(r.rms_filter, 0.5 * r.rms_diff) << "filter " << r.rms_filter << " m/s, differencing " << r.rms_diff << " m/s";
-  EXPECT_GE(r.within_3_sigma, 0.99);
-  EXPECT_LT(std::abs(r.mean_along), 1e-3);
+  c.estimator.disturbance_walk_mps2_per_sqrt_s = 0.5;
+  const VelocityErrors without = circleVelocityErrors(c, Tensions::kZero, shakeMotion());
+  const VelocityErrors with = circleVelocityErrors(c, Tensions::kOfTheMotion, shakeMotion());
+  std::printf("shake, velocity RMS error: %.3g m/s with the tensions, %.3g m/s without; mean along the motion %.2g m/s\n",
+              with.rms_filter, without.rms_filter, with.mean_along);
+  EXPECT_LT(with.rms_filter, 0.3 * without.rms_filter)
+      << "with tensions " << with.rms_filter << " m/s, without " << without.rms_filter << " m/s";
+  EXPECT_LT(std::abs(with.mean_along), 1e-4);   // 0.05 % of the peak speed
+  EXPECT_GE(with.within_3_sigma, 0.99);
 }
 
 TEST(Estimator, TimeGoingBackwardsRestarts) {

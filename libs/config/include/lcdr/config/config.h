@@ -151,7 +151,10 @@ struct EstimatorConfig {
   double robust_loss_scale = 0.0;       ///< Cauchy loss scale, in units of the encoder sigma
   int max_iterations = 0;               ///< Ceres iterations per update
   double fault_threshold_sigma = 0.0;   ///< a winch whose residual exceeds this many sigma is excluded
-  double accel_noise_mps2 = 0.0;        ///< Kalman filter process noise (white acceleration) [m/s^2]
+  // The velocity filter (docs/model.md §10, step 6): driven by the acceleration of the
+  // measured tensions; what they leave unexplained is a random walk.
+  double tension_sigma_n = 0.0;         ///< std dev of a winch's tension measurement [N] (>= 0)
+  double disturbance_walk_mps2_per_sqrt_s = 0.0;   ///< random walk of the unexplained acceleration (> 0)
   bool compensate_stretch = true;       ///< add T L / EA to encoder lengths (elastic cables)
   bool compensate_tilt = true;          ///< with compensate_stretch: remove the tilt's length change
   double model_sigma_m = 0.0;           ///< unmodelled length error per winch, added in quadrature [m]

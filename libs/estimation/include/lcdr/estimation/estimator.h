@@ -47,13 +47,17 @@
 //   5. Covariance of the fit (Gauss-Newton at the solution, included winches only):
 //          Sigma_p = (J^T W J)^-1,  J = dL/dp_OM (m_w x 3, RobotModel::winchLengthJacobian),
 //          W = diag(1 / f_w^2)   (= (J^T J)^-1 sigma^2 for equal encoders).
-//   6. Velocity: PositionFilter (constant velocity, white acceleration accel_noise_mps2,
-//      measurement covariance Sigma_p). Its initial velocity std dev is
-//      limits.max_speed_mps. A sample older than the previous one restarts the estimator
+//   6. Velocity: PositionFilter (position, velocity and the unexplained acceleration d, a
+//      random walk of disturbance_walk_mps2_per_sqrt_s; measurement covariance Sigma_p),
+//      driven by the acceleration the sample's tensions give, a = W_F t / m + g (cable k
+//      carrying T_w / n_w; over the interval the mean of two samples'), of covariance
+//      (tension_sigma_n / m)^2 sum_w u_w u_w^T (u_w the mean direction of winch w's cables). A
+//      sample without usable tensions holds the last a. Initial std devs: limits.max_speed_mps
+//      for the velocity, limits.max_accel_mps2 for d. A sample older than the previous one restarts the estimator
 //      (log replay from the start); a gap without fixes longer than kMaxFilterGapS, or
 //      kReacquireAfterLost LOST samples in a row, re-acquire from the closed form as at
 //      start-up (the estimator never stays LOST on healthy data). With compliance
-//      identification the filter's acceleration noise is accel_noise_mps2 / c for c > 1:
+//      identification the walk is disturbance_walk_mps2_per_sqrt_s / c^1.5 for c > 1:
 //      softer cables have lower modes, which the velocity filter must stay below.
 //   7. Compliance identification (estimator.identify_compliance, with compensate_stretch):
 //      after an OK or DEGRADED fit, the residuals of the winches in the fit update the
@@ -178,6 +182,8 @@ class Estimator {
   bool locate(const Eigen::Vector3d& guess, int forced_exclusion, Attempt& out);
   bool fitAndCheck(const Eigen::Vector3d& start, int excluded, Attempt& a);
   void writeResiduals(const Eigen::Vector3d& p_OM);
+  // Step 6's prediction to utime, with the acceleration of the measured tensions as input.
+  void predictWithTensions(std::int64_t utime, const Eigen::Ref<const Eigen::VectorXd>& tension_n, bool tensions_ok);
 
   config::EstimatorConfig settings_;
   model::RobotModel model_;
@@ -206,6 +212,8 @@ class Estimator {
   Eigen::VectorXd fit_sigma_m_;     // f_w, the fit's per-winch sigma (step 3)
   Eigen::VectorXd fit_weight_;      // sigma_w / f_w
   Eigen::VectorXd in_fit_;          // winches in the chosen fit (identification input)
+  model::Matrix6Xd W_;              // wrench matrix at the filter's position (step 6)
+  Eigen::VectorXd cable_t_;         // per-cable tensions of the sample (step 6)
   bool identify_ = false;
   ComplianceIdentifier compliance_;
   bool has_compliance_utime_ = false;
@@ -220,6 +228,11 @@ class Estimator {
   int last_excluded_ = -1;          // winch excluded by the residual test at the last fix
   Eigen::Vector3d last_p_OM_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d last_v_OM_ = Eigen::Vector3d::Zero();
+  bool has_accel_ = false;          // a usable tension sample has been seen
+  Eigen::Vector3d accel_ = Eigen::Vector3d::Zero();        // the last usable sample's acceleration [m/s^2]
+  Eigen::Matrix3d accel_cov_ = Eigen::Matrix3d::Zero();    // and its covariance
+  Eigen::Vector3d input_accel_ = Eigen::Vector3d::Zero();   // the input over the last interval
+  Eigen::Matrix3d input_accel_cov_ = Eigen::Matrix3d::Zero();
   Estimate out_;
 };
 
