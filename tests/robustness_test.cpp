@@ -63,14 +63,15 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
   // error, S = the disturbance settles within 0.3 s. What a case misses is not asserted; it is
   // marked in robustness.md and explained in docs/stability.md (the suite on the current
   // chain): with the online compliance identification, the pair margins for the centre of
-  // mass and the tension-driven velocity filter every case holds the circle; the disturbance
-  // settles slowly with EA x 0.5 and the combinations.
+  // mass, the tension-driven velocity filter and the tilt on the tilted geometry every case
+  // holds the circle and the disturbance settles, except in the two combinations whose noise
+  // alone is above the settling band.
   const std::map<std::string, std::string> meets = {
-      {"nominal", "TLPS"},          {"ea_x0.5", "TLP"},          {"ea_x0.8", "TLPS"},
+      {"nominal", "TLPS"},          {"ea_x0.5", "TLPS"},         {"ea_x0.8", "TLPS"},
       {"ea_x1.25", "TLPS"},         {"ea_x2", "TLPS"},           {"mass_-20%", "TLPS"},
       {"mass_+20%", "TLPS"},        {"com_10mm_x", "TLPS"},          {"com_10mm_z", "TLPS"},
       {"com_7mm_xy", "TLPS"},       {"drum_-1%", "TLPS"},        {"drum_+1%", "TLPS"},
-      {"noise", "TLPS"},            {"delay_1ms", "TLPS"},       {"combo_soft_heavy", "TLP"},
+      {"noise", "TLPS"},            {"delay_1ms", "TLPS"},       {"combo_soft_heavy", "TLPS"},
       {"combo_stiff_light", "TLP"}, {"combo_extremes", "TLP"}};
   for (const Row& r : rows) {
     const std::string what = r.at("case") + " on " + r.at("scenario");

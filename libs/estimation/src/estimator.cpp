@@ -400,16 +400,16 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   // The tilt comes from the tensions, so a winch left out for its encoder keeps it for the
   // others (without it the five-winch estimate of the elastic circle, the loop closed on it, was
   // 0.6 mm off); it is lost only with a tension that cannot be used. The tilt is the pairs'
-  // differential stretch, proportional to 1 / EA: c times the tilt at the model's EA, trusted
-  // up to the same kMaxTiltRad.
+  // differential stretch, predicted at the identified stiffness EA / c. To first order it is
+  // proportional to c, so its share of the regressor g = dz/dc is -(length change) / c.
   if (settings_.compensate_stretch && settings_.compensate_tilt && tensions_ok && unusable <= 1 && guess.allFinite()) {
-    if (tilt_.predict(model_, guess, tension_n) && c * tilt_.tilt().norm() <= model::TiltCorrection::kMaxTiltRad) {
+    if (tilt_.predict(model_, guess, tension_n, ea_n_ / c)) {
       for (int w = 0; w < n_w_; ++w) {
-        z_m_[w] -= c * tilt_.lengthChange()[w];
-        regressor_m_[w] -= tilt_.lengthChange()[w];
+        z_m_[w] -= tilt_.lengthChange()[w];
+        regressor_m_[w] -= tilt_.lengthChange()[w] / c;
         out_.length_m[w] = z_m_[w];
       }
-      out_.tilt_rad = c * tilt_.tilt();
+      out_.tilt_rad = tilt_.tilt();
     }
   }
 

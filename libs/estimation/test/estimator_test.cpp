@@ -485,6 +485,21 @@ TEST(Estimator, TiltCorrectionBalancesTheConfiguredCentreOfMassOffset) {
   EXPECT_LT(tilt_error, 2e-4);
 }
 
+// Cables half as stiff (model and simulator alike): twice the tilt, up to ~9 mrad on the circle,
+// where the tilted platform's moment arms (the cables' geometric stiffness) are no longer
+// negligible against the stretch. The prediction on the tilted geometry (TiltCorrection's
+// Newton steps) must hold the tilt as on the stiffer cables.
+TEST(Estimator, TiltCorrectionHoldsOnSoftCables) {
+  auto c = defaultConfig();
+  c.robot.cable_axial_stiffness_n *= 0.5;
+  double tilt_error = 0.0;
+  const double with = tiltCircle(c, true, &tilt_error);
+  std::printf("elastic circle, EA x 0.5: RMS estimation error %.3g m; worst tilt prediction error %.3g rad\n", with,
+              tilt_error);
+  EXPECT_LT(with, 10e-6);
+  EXPECT_LT(tilt_error, 1.5e-4);
+}
+
 // ---- Faults -------------------------------------------------------------------------------
 
 // A winch left out for its encoder (flagged, as the estimator node passes FAULT_ENCODER) keeps

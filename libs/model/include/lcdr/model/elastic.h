@@ -23,6 +23,13 @@ inline double geometricLength(double payout_m, double winch_tension_n, double ca
 class TiltCorrection {
  public:
   static constexpr double kMaxTiltRad = 0.05;   // a larger predicted tilt is not trusted
+  /// Newton steps on the tilted geometry; the first is the linear prediction. The geometric
+  /// stiffness is ~10 % of the elastic one even on cables half as stiff, so each step gains
+  /// about a factor 10.
+  static constexpr int kNewtonSteps = 3;
+  /// A Newton step larger than this fraction of the linear prediction is not taken (the
+  /// linear prediction is used): the refinement is trusted only while it converges fast.
+  static constexpr double kMaxRefinement = 0.25;
 
   TiltCorrection(const RobotModel& model, double ea_n);   // sizes only: no reference kept
 
@@ -33,6 +40,10 @@ class TiltCorrection {
   /// kMaxTiltRad.
   bool predict(const RobotModel& model, const Eigen::Vector3d& p_OM,
                const Eigen::Ref<const Eigen::VectorXd>& winch_tension_n);
+  /// The same for cables of stiffness ea_n instead of the constructor's (the estimator's
+  /// identified EA); false for an ea_n that is not finite and > 0.
+  bool predict(const RobotModel& model, const Eigen::Vector3d& p_OM,
+               const Eigen::Ref<const Eigen::VectorXd>& winch_tension_n, double ea_n);
   /// The last predicted tilt (small rotation vector) [rad].
   const Eigen::Vector3d& tilt() const { return phi_; }
   /// Per winch: the change of its cables' mean length due to tilt() [m]; subtract it from
@@ -42,10 +53,14 @@ class TiltCorrection {
  private:
   double ea_n_;
   InverseKinematics ik_;   // at p_OM: R_OM(p_OM), E_k, L_k; the tilt is on top of R_OM(p_OM)
-  Eigen::Matrix3Xd c_;     // R_OM(p_OM) b_k
-  Eigen::Matrix3Xd e_;
+  Eigen::Matrix3Xd c0_;    // R_OM(p_OM) b_k
+  Eigen::Matrix3Xd c_;     // the same tilted by the current phi
+  Eigen::Matrix3Xd e_;     // E_k of the tilted platform
+  Eigen::VectorXd length_;   // L_k of the tilted platform
+  Eigen::VectorXd length0_;  // L_k at phi = 0
   Eigen::VectorXd dl_m_;
   Eigen::Vector3d phi_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d phi_linear_ = Eigen::Vector3d::Zero();
   int pair_winch_[3] = {0, 0, 0};
 };
 
