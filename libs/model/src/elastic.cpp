@@ -8,6 +8,16 @@
 
 namespace lcdr::model {
 
+namespace {
+
+// The rotation of the small rotation vector phi (the identity for phi = 0).
+Eigen::Matrix3d rotation(const Eigen::Vector3d& phi) {
+  const double angle = phi.norm();
+  return angle > 0.0 ? Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+}
+
+}  // namespace
+
 TiltCorrection::TiltCorrection(const RobotModel& model, double ea_n)
     : ea_n_(ea_n),
       c0_(3, model.numCables()),
@@ -66,8 +76,7 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
   Eigen::Vector3d phi = Eigen::Vector3d::Zero();
   for (int step = 0; step < kNewtonSteps; ++step) {
     // The platform tilted by phi about M: attachment points, cable vectors and lengths.
-    const Eigen::Matrix3d R = step == 0 ? Eigen::Matrix3d::Identity()
-                                        : Eigen::AngleAxisd(phi.norm(), phi.normalized()).toRotationMatrix();
+    const Eigen::Matrix3d R = rotation(phi);
     for (int k = 0; k < m; ++k) {
       c_.col(k) = R * c0_.col(k);
       const Eigen::Vector3d v = p_OM + c_.col(k) - model.anchors().col(k);
@@ -115,12 +124,15 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
       phi = phi_linear_;
       break;
     }
+    // The yaw (about z) keeps its linear value: the pairs' length differences fix it worst, so
+    // an error in the split becomes a large yaw error, and refined on the tilted geometry it
+    // was fed back through the loop (the robustness suite's extreme combination lost the
+    // platform; docs/model.md §11).
     phi.head<2>() -= dphi.head<2>();
   }
   if (!phi.allFinite() || phi.norm() > kMaxTiltRad) return false;
   // The lengths at the final phi.
-  const Eigen::Matrix3d R = phi.norm() > 0.0 ? Eigen::AngleAxisd(phi.norm(), phi.normalized()).toRotationMatrix()
-                                             : Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d R = rotation(phi);
   for (int w = 0; w < n_w; ++w) {
     const auto& cables = model.winchCables()[static_cast<std::size_t>(w)];
     double dl = 0.0;

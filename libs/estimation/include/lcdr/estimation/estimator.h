@@ -10,7 +10,7 @@
 //      (the cables of a drum share the load equally), the geometric winch length is
 //          z_w = l_w (1 + c T_w / (n_w EA)),
 //      c the identified compliance scale EA_model / EA_true (1 without identification;
-//      step 7). The tilt correction (2b) is proportional to 1 / EA and scaled by c too.
+//      step 7). The tilt correction (2b) is predicted at the stiffness EA / c too.
 //   2. Initial guess: at start-up the closed-form forward kinematics (Eq. 10-11, the
 //      trilateration of the fk_winches, lower mirror solution); afterwards the position
 //      the Kalman filter predicts for this sample's time (the previous estimate moved by

@@ -1,9 +1,9 @@
 // Kalman filter on the platform's motion, driven by the acceleration the measured cable
 // tensions give (docs/model.md §10, step 6; docs/stability.md, "The velocity filter").
 //
-// State x = [p ; v ; d] (9), in {O}: position and velocity of M, and d, the acceleration the
-// tensions do not explain (an external force, a mass or centre-of-mass error, a wrong tension
-// offset), divided by nothing: m/s^2. The platform accelerates with a + d, where a is the
+// State x = [p ; v ; d] (9), in {O}: position and velocity of M, and d [m/s^2], the acceleration
+// the tensions do not explain (an external force, a mass or centre-of-mass error, a wrong
+// tension offset). The platform accelerates with a + d, where a is the
 // acceleration computed from the measured tensions (an input, known with covariance Q_a) and
 // d follows a random walk of intensity sigma_d^2 per axis (the "Wiener process acceleration"
 // model for d). Between two samples dt apart, with a held over the interval:
