@@ -61,8 +61,8 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
   // The targets (libs/composition/robustness.h) each case meets today, asserted so that they
   // stay met: T = no true tension below 10 N, L = no LOST estimate, P = the circle's RMS and max
   // error, S = the disturbance settles within 0.3 s. What a case misses is not asserted; it is
-  // marked in robustness.md and explained in docs/stability.md (the suite on the current
-  // chain): with the online compliance identification, the pair margins for the centre of
+  // marked in robustness.md and explained in docs/stability.md ("The suite with the shipped
+  // config"): with the online compliance identification, the pair margins for the centre of
   // mass, the tension-driven velocity filter and the tilt on the tilted geometry every case
   // holds the circle and the disturbance settles, except in the two combinations whose noise
   // alone is above the settling band.

@@ -488,7 +488,7 @@ TEST(Estimator, TiltCorrectionBalancesTheConfiguredCentreOfMassOffset) {
 // Cables half as stiff (model and simulator alike): twice the tilt, up to ~9 mrad on the circle,
 // where the tilted platform's moment arms (the cables' geometric stiffness) are no longer
 // negligible against the stretch. The prediction on the tilted geometry (TiltCorrection's
-// Newton steps) must hold the tilt as on the stiffer cables.
+// refinement steps) must hold the tilt as on the stiffer cables.
 TEST(Estimator, TiltCorrectionHoldsOnSoftCables) {
   auto c = defaultConfig();
   c.robot.cable_axial_stiffness_n *= 0.5;

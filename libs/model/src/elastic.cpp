@@ -46,10 +46,11 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
   //      changes by ((b_a - b_b) x E) . phi, 3 equations for phi;
   //   3. each winch's mean length then changes by the mean of its cables' length changes.
   // The moment arms and cable directions of 1. are those of the tilted platform, and 2. is
-  // solved on the exact lengths: a few Newton steps from phi = 0, whose first is the linear
-  // prediction. The tilted arms are the cables' geometric stiffness, which the elastic one
-  // dwarfs at the model's EA but not on softer cables (at EA x 0.5 and an 8 mrad tilt the
-  // linear prediction left ~50 um in the fit; docs/model.md §11).
+  // solved on the exact lengths: a few chord steps from phi = 0, whose first is the linear
+  // prediction. The tilted arms are the cables' geometric stiffness: about x and y ~10 % of the
+  // pairs' differential stretch, twice that on cables half as stiff (at EA x 0.5 and an 8 mrad
+  // tilt the linear prediction left ~50 um in the fit); about z comparable to it, where the
+  // yaw keeps its linear value (below; docs/model.md §11).
   // A robot whose pairs are not exact parallelograms stands at R_OM(p) != I without any
   // stretch (docs/model.md §15): everything above is then taken at R_OM(p), with R_OM(p) b_k
   // for b_k, and phi is the tilt on top of R_OM(p).
@@ -74,7 +75,7 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
   const Eigen::Vector3d& r_g = model.comOffset();   // as Eq. 16 takes it (requiredWrench)
   const Eigen::Vector3d weight = model.massKg() * model.gravity();
   Eigen::Vector3d phi = Eigen::Vector3d::Zero();
-  for (int step = 0; step < kNewtonSteps; ++step) {
+  for (int step = 0; step < kRefinementSteps; ++step) {
     // The platform tilted by phi about M: attachment points, cable vectors and lengths.
     const Eigen::Matrix3d R = rotation(phi);
     for (int k = 0; k < m; ++k) {

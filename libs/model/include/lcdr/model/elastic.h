@@ -23,11 +23,12 @@ inline double geometricLength(double payout_m, double winch_tension_n, double ca
 class TiltCorrection {
  public:
   static constexpr double kMaxTiltRad = 0.05;   // a larger predicted tilt is not trusted
-  /// Newton steps on the tilted geometry; the first is the linear prediction. The geometric
-  /// stiffness is ~10 % of the elastic one even on cables half as stiff, so each step gains
-  /// about a factor 10.
-  static constexpr int kNewtonSteps = 3;
-  /// A Newton step larger than this fraction of the linear prediction is not taken (the
+  /// Steps on the tilted platform; the first is the linear prediction, each later one
+  /// corrects the tilt about x and y through the first one's matrix (the chord method). The
+  /// geometric stiffness is ~10 % of the elastic one about x and y (~20 % on cables half as
+  /// stiff), so each step gains about a factor 5 to 10.
+  static constexpr int kRefinementSteps = 3;
+  /// A refinement step larger than this fraction of the linear prediction is not taken (the
   /// linear prediction is used): the refinement is trusted only while it converges fast.
   static constexpr double kMaxRefinement = 0.25;
 
