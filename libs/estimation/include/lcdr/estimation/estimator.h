@@ -53,10 +53,10 @@
 //      carrying T_w / n_w; over the interval the mean of two samples'), of covariance
 //      (tension_sigma_n / m)^2 sum_w u_w u_w^T (u_w the mean direction of winch w's cables). A
 //      sample without usable tensions holds the last a. Initial std devs: limits.max_speed_mps
-//      for the velocity, limits.max_accel_mps2 for d. A sample older than the previous one restarts the estimator
-//      (log replay from the start); a gap without fixes longer than kMaxFilterGapS, or
-//      kReacquireAfterLost LOST samples in a row, re-acquire from the closed form as at
-//      start-up (the estimator never stays LOST on healthy data). With compliance
+//      for the velocity, limits.max_accel_mps2 for d. A sample older than the previous one
+//      restarts the estimator (log replay from the start); a gap without fixes longer than
+//      kMaxFilterGapS, or kReacquireAfterLost LOST samples in a row, re-acquire from the
+//      closed form as at start-up (the estimator never stays LOST on healthy data). With compliance
 //      identification the walk is disturbance_walk_mps2_per_sqrt_s / c^1.5 for c > 1:
 //      softer cables have lower modes, which the velocity filter must stay below.
 //   7. Compliance identification (estimator.identify_compliance, with compensate_stretch):
