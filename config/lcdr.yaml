@@ -151,8 +151,9 @@ estimator:
   # The velocity filter (Kalman: position, velocity, unexplained acceleration d) is driven by
   # the acceleration the measured winch tensions give the platform (W t / m + g); the position
   # fixes correct it. d (an external force, a mass error) is a random walk. The loop holds for
-  # a walk of 0.5..50 (docs/stability.md, "The velocity filter"); with identify_compliance a
-  # softer robot (scale c > 1) gets walk / c^1.5, for its lower cable modes.
+  # a walk of 0.5..50, but a robot far from its model (EA x 0.5, CoM 10 mm, mass +20 %, noise,
+  # 1 ms delay together) only up to 20 (docs/stability.md, "The velocity filter"). With
+  # identify_compliance a softer robot (scale c > 1) gets walk / c^1.5, for its lower cable modes.
   tension_sigma_n: 0.5                # std dev of a winch's tension measurement (the load cell's noise)
   disturbance_walk_mps2_per_sqrt_s: 20.0
   compensate_stretch: true            # encoder length + T L / EA: the geometric length under tension T
