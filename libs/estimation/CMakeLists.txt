@@ -32,6 +32,7 @@ lcdr_add_test(estimation
     lcdr::control
     lcdr::estimation
     lcdr::physics
+    lcdr::test_workspace
     lcdr::trajectory)
 
 # Message-level test of the lcdr-estimator process (LCM slots 10..19, tests/CMakeLists.txt).

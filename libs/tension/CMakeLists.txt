@@ -13,6 +13,7 @@ lcdr_add_test(tension
   DEPS
     lcdr::tension
     lcdr::model
+    lcdr::test_workspace
   TIMEOUT 600)
 # lcdr::test_allocations replaces the global operator new of this binary: a test of its own.
 lcdr_add_test(tension_allocation

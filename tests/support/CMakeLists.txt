@@ -19,3 +19,9 @@ add_library(lcdr::test_messages ALIAS lcdr_test_messages)
 target_include_directories(lcdr_test_messages PUBLIC include)
 target_link_libraries(lcdr_test_messages PUBLIC lcdr::lcmtypes lcdr::model)
 target_compile_options(lcdr_test_messages PRIVATE ${LCDR_WARNINGS})
+
+# Random points in the workspace box (lcdr/testing/workspace.h), header only.
+add_library(lcdr_test_workspace INTERFACE)
+add_library(lcdr::test_workspace ALIAS lcdr_test_workspace)
+target_include_directories(lcdr_test_workspace INTERFACE include)
+target_link_libraries(lcdr_test_workspace INTERFACE lcdr::config)

@@ -25,7 +25,8 @@ lcdr_add_test(model_cli
   SOURCES
     test/model_cli_test.cpp
   DEPS
-    lcdr::model_cli)
+    lcdr::model_cli
+    lcdr::test_workspace)
 
 # Runs build/bin/lcdr-model as a process: exit codes, stdout, stderr, the PNG.
 lcdr_add_test(model_cli_process

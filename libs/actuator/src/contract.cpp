@@ -296,12 +296,8 @@ const Setpoint& ActuatorContract::stopSetpoint(const Eigen::VectorXd& winch_leng
   if (da.norm() > da_max) a = a_last_ + da * (da_max / da.norm());
   a_last_ = a;
   model_.wrenchMatrix(p, W_);
-  const model::Vector6d w = model_.requiredWrench(a);
-  if (bounds_.active()) {
-    bounds_.update(W_);
-    solver_.setBounds(bounds_.lower(), bounds_.upper());
-  }
-  tension::Result r = solver_.solve(W_, w, t_);
+  bounds_.apply(W_, solver_);
+  tension::Result r = solver_.solve(W_, model_.requiredWrench(a), t_);
   if (!r.ok()) r = solver_.solve(W_, model_.requiredWrench(Eigen::Vector3d::Zero()), t_);   // static balance
   if (r.ok()) {
     stop_.cable_tension_n = t_;

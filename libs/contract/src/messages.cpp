@@ -312,6 +312,15 @@ const char* heartbeatStateName(int state) {
   }
 }
 
+const char* feedbackName(int feedback) {
+  switch (feedback) {
+    case controller_status_t::FEEDBACK_ESTIMATOR: return "estimator";
+    case controller_status_t::FEEDBACK_KINEMATICS: return "own kinematics";
+    case controller_status_t::FEEDBACK_EXTRAPOLATED: return "extrapolated";
+    default: return "unknown";
+  }
+}
+
 bool processName(const std::string& name) {
   if (name.empty() || name.size() > 64) return false;
   for (std::size_t i = 0; i < name.size(); ++i) {

@@ -177,6 +177,13 @@ TEST(Heartbeat, StateNames) {
   EXPECT_STREQ(heartbeatStateName(9), "UNKNOWN");
 }
 
+TEST(ControllerStatus, FeedbackNames) {
+  EXPECT_STREQ(feedbackName(controller_status_t::FEEDBACK_ESTIMATOR), "estimator");
+  EXPECT_STREQ(feedbackName(controller_status_t::FEEDBACK_KINEMATICS), "own kinematics");
+  EXPECT_STREQ(feedbackName(controller_status_t::FEEDBACK_EXTRAPOLATED), "extrapolated");
+  EXPECT_STREQ(feedbackName(9), "unknown");
+}
+
 // Each rule on its own: the message names the field and the value.
 TEST(Heartbeat, WhatCannotBeTrustedIsRejectedNamingIt) {
   const heartbeat_t h = testing::heartbeatOf("controller", 12, heartbeat_t::STATE_RUNNING, "robot");

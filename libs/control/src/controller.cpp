@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "lcdr/contract/messages.h"
+
 namespace lcdr::control {
 namespace {
 
@@ -23,12 +25,8 @@ const char* toString(Mode mode) {
 }
 
 const char* toString(Feedback feedback) {
-  switch (feedback) {
-    case Feedback::kEstimator: return "estimator";
-    case Feedback::kKinematics: return "own kinematics";
-    case Feedback::kExtrapolated: return "extrapolated";
-  }
-  return "unknown";
+  // Feedback's values are CONTROLLER_STATUS's FEEDBACK_* (checked in controller_node.cpp).
+  return contract::feedbackName(static_cast<int>(feedback));
 }
 
 Controller::Controller(const config::LcdrConfig& config)
@@ -240,10 +238,7 @@ const Output& Controller::step(const Estimate& estimate) {
   // Eq. 16 and 22 at the estimated position.
   model_.wrenchMatrix(p, W_);
   const model::Vector6d w = model_.requiredWrench(a);
-  if (bounds_.active()) {
-    bounds_.update(W_);
-    solver_.setBounds(bounds_.lower(), bounds_.upper());
-  }
+  bounds_.apply(W_, solver_);
   const auto t0 = std::chrono::steady_clock::now();
   const tension::Result r = solver_.solve(W_, w, t_);
   out_.solve_time_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();

@@ -269,6 +269,12 @@ void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const E
   // moves < 1 mm in a sample; W hardly changes). Its covariance: each winch's measurement
   // independent, of std dev tension_sigma_n, along the mean direction u_w of its cables:
   // Q_a = (sigma_T / m)^2 sum_w u_w u_w^T.
+  // Over the interval since the last sample the tensions went from the last sample's to this
+  // one's: the input is their mean (and, the two independent, a quarter of the summed
+  // covariance). A sample without a usable tension holds the last sample's acceleration (the
+  // tensions change little in a sample; what they do change, d and the fixes take up).
+  Eigen::Vector3d input = accel_;
+  Eigen::Matrix3d input_cov = accel_cov_;
   if (tensions_ok) {
     const Eigen::Vector3d p = filter_.initialised() ? filter_.position() : last_p_OM_;
     model_.wrenchMatrix(p, W_);
@@ -286,27 +292,15 @@ void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const E
       cov_now.noalias() += u * u.transpose();
     }
     cov_now *= (settings_.tension_sigma_n / m) * (settings_.tension_sigma_n / m);
-    // Over the interval since the last sample the tensions went from the last sample's to
-    // this one's: their mean (and, the two independent, a quarter of the summed covariance).
-    if (has_accel_) {
-      input_accel_ = 0.5 * (accel_ + a_now);
-      input_accel_cov_ = 0.25 * (accel_cov_ + cov_now);
-    } else {
-      input_accel_ = a_now;
-      input_accel_cov_ = cov_now;
-    }
+    input = has_accel_ ? Eigen::Vector3d(0.5 * (accel_ + a_now)) : a_now;
+    input_cov = has_accel_ ? Eigen::Matrix3d(0.25 * (accel_cov_ + cov_now)) : cov_now;
     accel_ = a_now;
     accel_cov_ = cov_now;
     has_accel_ = true;
-  } else {
-    // No usable tension in this sample: the last sample's acceleration is held (the tensions
-    // change little in a sample; what they do change, d and the fixes take up).
-    input_accel_ = accel_;
-    input_accel_cov_ = accel_cov_;
   }
   if (!filter_.initialised()) return;
   if (has_accel_) {
-    filter_.predict(utime, input_accel_, input_accel_cov_);
+    filter_.predict(utime, input, input_cov);
   } else {
     filter_.predict(utime);
   }

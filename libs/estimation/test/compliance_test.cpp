@@ -21,7 +21,7 @@
 #include "lcdr/physics/platform_sim.h"
 #include "lcdr/trajectory/circle.h"
 #include "lcdr/trajectory/piecewise_polynomial.h"
-#include "workspace_points.h"
+#include "lcdr/testing/workspace.h"
 
 namespace lcdr::estimation {
 namespace {
@@ -139,7 +139,7 @@ TEST(Compliance, SimulatorsElasticCablesGiveTheirScale) {
     // scale is kept.
     Estimator tracker(c);
     while (used < 300) {
-      const Eigen::Vector3d p = test::randomWorkspacePoint(c, rng);
+      const Eigen::Vector3d p = lcdr::testing::randomWorkspacePoint(c, rng);
       try {
         sim.reset(p, physics::InitialTensions::kStatic);
       } catch (const std::invalid_argument&) {

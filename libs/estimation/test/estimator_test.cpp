@@ -23,7 +23,7 @@
 #include "lcdr/tension/tension_solver.h"
 #include "lcdr/trajectory/circle.h"
 #include "lcdr/trajectory/piecewise_polynomial.h"
-#include "workspace_points.h"
+#include "lcdr/testing/workspace.h"
 
 namespace lcdr::estimation {
 namespace {
@@ -35,7 +35,7 @@ constexpr double kExactTolM = 1e-9;
 
 config::LcdrConfig defaultConfig() { return config::loadConfig(LCDR_DEFAULT_CONFIG); }
 
-using test::randomWorkspacePoint;
+using lcdr::testing::randomWorkspacePoint;
 
 // Our own encoder: whole counts of (length + Gaussian noise in counts).
 class Encoders {

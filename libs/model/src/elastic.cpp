@@ -46,8 +46,10 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
   //      changes by ((b_a - b_b) x E) . phi, 3 equations for phi;
   //   3. each winch's mean length then changes by the mean of its cables' length changes.
   // The moment arms and cable directions of 1. are those of the tilted platform, and 2. is
-  // solved on the exact lengths: a few chord steps from phi = 0, whose first is the linear
-  // prediction. The tilted arms are the cables' geometric stiffness: about x and y ~10 % of the
+  // solved on the exact lengths: a few fixed-point steps from phi = 0, whose first is the linear
+  // prediction. Each step solves 2. for phi with the split of the current tilt held (the split's
+  // own dependence on phi is left out of the step, so it converges by the ratio of geometric
+  // to elastic stiffness). The tilted arms are the cables' geometric stiffness: about x and y ~10 % of the
   // pairs' differential stretch, twice that on cables half as stiff (at EA x 0.5 and an 8 mrad
   // tilt the linear prediction left ~50 um in the fit); about z comparable to it, where the
   // yaw keeps its linear value (below; docs/model.md §11).
@@ -74,7 +76,7 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
   if (pair != 3) return false;
   const Eigen::Vector3d& r_g = model.comOffset();   // as Eq. 16 takes it (requiredWrench)
   const Eigen::Vector3d weight = model.massKg() * model.gravity();
-  Eigen::Vector3d phi = Eigen::Vector3d::Zero();
+  Eigen::Vector3d phi = Eigen::Vector3d::Zero(), phi_linear = Eigen::Vector3d::Zero();
   for (int step = 0; step < kRefinementSteps; ++step) {
     // The platform tilted by phi about M: attachment points, cable vectors and lengths.
     const Eigen::Matrix3d R = rotation(phi);
@@ -114,15 +116,15 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
     if (step == 0) {
       phi = -dphi;   // the linear prediction
       if (!phi.allFinite() || phi.norm() > kMaxTiltRad) return false;
-      phi_linear_ = phi;
+      phi_linear = phi;
       continue;
     }
     // A refinement that is not small against the linear prediction means the tilted arms
     // matter as much as the stretch: the split the moment balance asks for is then itself in
     // doubt (a centre of mass the model does not know, a pair near slack), and the refinement
     // amplifies that error instead of converging. The linear prediction is kept.
-    if (!(dphi.norm() <= kMaxRefinement * phi_linear_.norm())) {
-      phi = phi_linear_;
+    if (!(dphi.norm() <= kMaxRefinement * phi_linear.norm())) {
+      phi = phi_linear;
       break;
     }
     // The yaw (about z) keeps its linear value: the pairs' length differences fix it worst, so

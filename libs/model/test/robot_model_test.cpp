@@ -1,4 +1,5 @@
 #include "lcdr/model/robot_model.h"
+#include "lcdr/testing/workspace.h"
 
 #include <random>
 
@@ -9,19 +10,11 @@
 namespace lcdr::model {
 namespace {
 
+using lcdr::testing::randomWorkspacePoint;
+
 class ModelTest : public ::testing::Test {
  protected:
   ModelTest() : config_(config::loadConfig(LCDR_DEFAULT_CONFIG)), model_(config_.robot) {}
-
-  Eigen::Vector3d randomPoint(std::mt19937_64& rng) const {
-    Eigen::Vector3d p;
-    for (int i = 0; i < 3; ++i) {
-      std::uniform_real_distribution<double> d(config_.limits.workspace_min_m[i],
-                                               config_.limits.workspace_max_m[i]);
-      p[i] = d(rng);
-    }
-    return p;
-  }
 
   config::LcdrConfig config_;
   RobotModel model_;
@@ -64,7 +57,7 @@ TEST_F(ModelTest, ForwardOfInverseIsIdentityOverTheWorkspace) {
   constexpr double kTol = 1e-9;   // m; trilateration of ~0.5 m lengths loses a few digits
   Eigen::VectorXd lengths;
   for (int i = 0; i < kCases; ++i) {
-    const Eigen::Vector3d p = randomPoint(rng);
+    const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
     model_.winchLengths(p, lengths);
     // Start-up rule: the solution below the plane of the anchors.
     const ForwardKinematics fk = model_.forwardKinematics(lengths);
@@ -119,7 +112,7 @@ TEST_F(ModelTest, WrenchMatrixMatchesANumericalForceAndMomentBalance) {
   std::uniform_real_distribution<double> tension(0.0, 500.0);
   constexpr double kTol = 1e-10;   // N, N m; forces ~1e3 N
   for (int i = 0; i < 2000; ++i) {
-    const Eigen::Vector3d p = randomPoint(rng);
+    const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
     Eigen::VectorXd t(9);
     for (int k = 0; k < 9; ++k) t[k] = tension(rng);
     Eigen::Vector3d force = Eigen::Vector3d::Zero(), moment_O = Eigen::Vector3d::Zero();
@@ -158,7 +151,7 @@ TEST_F(ModelTest, WinchLengthJacobianMatchesFiniteDifferences) {
   Eigen::MatrixX3d J;
   Eigen::VectorXd lp, lm;
   for (int i = 0; i < 500; ++i) {
-    const Eigen::Vector3d p = randomPoint(rng);
+    const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
     model_.winchLengthJacobian(p, J);
     for (int a = 0; a < 3; ++a) {
       model_.winchLengths(p + kStep * Eigen::Vector3d::Unit(a), lp);
@@ -175,7 +168,7 @@ TEST_F(ModelTest, CableWrenchDerivativeMatchesFiniteDifferences) {
   constexpr double kStep = 1e-6;   // m and rad
   constexpr double kTol = 2e-5;    // N/m; entries ~1e3, rounding ~1e-13 / 1e-6 * 1e3
   for (int i = 0; i < 300; ++i) {
-    const Eigen::Vector3d p = randomPoint(rng);
+    const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
     Eigen::VectorXd t(9);
     for (int k = 0; k < 9; ++k) t[k] = tension(rng);
     const Matrix6d D = model_.cableWrenchDerivative(p, t);

@@ -10,9 +10,12 @@
 #include <gtest/gtest.h>
 
 #include "lcdr/model/robot_model.h"
+#include "lcdr/testing/workspace.h"
 
 namespace lcdr::model {
 namespace {
+
+using lcdr::testing::randomWorkspacePoint;
 
 constexpr int kGeometries = 20;
 constexpr int kPointsPerGeometry = 25;
@@ -53,15 +56,6 @@ class SurveyedTest : public ::testing::Test {
       }
       if (worst <= 0.15) return robot;
     }
-  }
-
-  Eigen::Vector3d randomPoint(std::mt19937_64& rng) const {
-    Eigen::Vector3d p;
-    for (int i = 0; i < 3; ++i) {
-      std::uniform_real_distribution<double> d(config_.limits.workspace_min_m[i], config_.limits.workspace_max_m[i]);
-      p[i] = d(rng);
-    }
-    return p;
   }
 
   config::LcdrConfig config_;
@@ -123,7 +117,7 @@ TEST_F(SurveyedTest, ParallelogramKeepsTheClosedFormsBitForBit) {
   Matrix6Xd W;
   Eigen::MatrixX3d J;
   for (int n = 0; n < 200; ++n) {
-    const Eigen::Vector3d p = randomPoint(rng);
+    const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
     model.inverseKinematics(p, ik);
     model.wrenchMatrix(p, W);
     model.winchLengthJacobian(p, J);
@@ -169,7 +163,7 @@ TEST_F(SurveyedTest, InverseKinematicsMeetsEveryCableWithOnePayOutPerWinch) {
     const RobotModel model(robot);
     const Eigen::VectorXd& delta = model.cableLengthOffsets();
     for (int n = 0; n < kPointsPerGeometry; ++n) {
-      const Eigen::Vector3d p = randomPoint(rng);
+      const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
       const InverseKinematics ik = model.inverseKinematics(p);
       // A proper rotation, and small.
       EXPECT_LT((ik.R_OM.transpose() * ik.R_OM - Eigen::Matrix3d::Identity()).norm(), 1e-14);
@@ -198,7 +192,7 @@ TEST_F(SurveyedTest, ForwardOfInverseAgreesWithAnIndependentRigidBodySolve) {
     const config::RobotConfig robot = surveyed(rng);
     const RobotModel model(robot);
     for (int n = 0; n < kPointsPerGeometry; ++n) {
-      const Eigen::Vector3d p = randomPoint(rng);
+      const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
       const InverseKinematics ik = model.inverseKinematics(p);
       const ForwardKinematics fk = model.forwardKinematics(ik.winch_lengths_m);
       ASSERT_EQ(fk.status, FkStatus::kOk);
@@ -221,7 +215,7 @@ TEST_F(SurveyedTest, WinchLengthJacobianMatchesCentralDifferences) {
   for (int g = 0; g < kGeometries; ++g) {
     const RobotModel model(surveyed(rng));
     for (int n = 0; n < kPointsPerGeometry; ++n) {
-      const Eigen::Vector3d p = randomPoint(rng);
+      const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
       Eigen::MatrixX3d J;
       model.winchLengthJacobian(p, J);
       Eigen::MatrixX3d J_fd(model.numWinches(), 3);
@@ -255,7 +249,7 @@ TEST_F(SurveyedTest, WrenchMatrixIsTheCablesWrenchAtTheRotatedPose) {
     const config::RobotConfig robot = surveyed(rng);
     const RobotModel model(robot);
     for (int n = 0; n < kPointsPerGeometry; ++n) {
-      const Eigen::Vector3d p = randomPoint(rng);
+      const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
       Eigen::VectorXd t(model.numCables());
       for (int k = 0; k < t.size(); ++k) t[k] = tension(rng);
       const Eigen::Matrix3d R = model.platformRotation(p);
@@ -278,7 +272,7 @@ TEST_F(SurveyedTest, CableWrenchDerivativeAtTheRotatedPoseMatchesCentralDifferen
   for (int g = 0; g < 5; ++g) {
     const RobotModel model(surveyed(rng));
     for (int n = 0; n < 5; ++n) {
-      const Eigen::Vector3d p = randomPoint(rng);
+      const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
       const Eigen::VectorXd t = Eigen::VectorXd::Constant(model.numCables(), 50.0);
       const Eigen::Matrix3d R = model.platformRotation(p);
       const Matrix6d D = model.cableWrenchDerivative(p, t);

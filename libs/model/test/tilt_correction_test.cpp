@@ -24,6 +24,7 @@
 #include "lcdr/config/config.h"
 #include "lcdr/model/robot_model.h"
 #include "lcdr/tension/tension_solver.h"
+#include "lcdr/testing/workspace.h"
 
 namespace lcdr::model {
 namespace {
@@ -128,10 +129,7 @@ TiltErrors relativeTiltErrors(double ea_scale) {
   int used = 0;
   std::vector<double> errors;
   for (int trial = 0; trial < 400 && used < 200; ++trial) {   // accelerations up to 2 m/s^2 per axis
-    Eigen::Vector3d p;
-    for (int i = 0; i < 3; ++i) {
-      p[i] = c.limits.workspace_min_m[i] + unit(rng) * (c.limits.workspace_max_m[i] - c.limits.workspace_min_m[i]);
-    }
+    const Eigen::Vector3d p = lcdr::testing::randomWorkspacePoint(c, rng);
     const Eigen::Vector3d a(4.0 * (unit(rng) - 0.5), 4.0 * (unit(rng) - 0.5), 4.0 * (unit(rng) - 0.5));
     if (!solver.solve(model.wrenchMatrix(p), model.requiredWrench(a), t).ok()) continue;
     model.winchTensions(t, T);

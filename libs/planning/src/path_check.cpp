@@ -124,12 +124,8 @@ PathCheckResult PathChecker::check(const trajectory::PiecewisePolynomial& path,
                       num(limits.max_accel_mps2) + " m/s^2 (at p = " + vec(s.p_OM) + " m)");
     }
     model_.wrenchMatrix(s.p_OM, W_);
-    const model::Vector6d w = model_.requiredWrench(s.a_OM);
-    if (bounds_.active()) {
-      bounds_.update(W_);
-      solver_.setBounds(bounds_.lower(), bounds_.upper());
-    }
-    const tension::Result solved = solver_.solve(W_, w, tensions_);
+    bounds_.apply(W_, solver_);
+    const tension::Result solved = solver_.solve(W_, model_.requiredWrench(s.a_OM), tensions_);
     if (!solved.ok()) {
       std::string why;
       if (solved.status == tension::Status::kInfeasible) {

@@ -105,7 +105,7 @@ TEST_F(PathCheckTest, WarmStartingGivesTheSameVerdictAsColdSolvesAtEverySample) 
     for (int k = 0; k * h <= T; ++k) {
       const trajectory::Sample s = path.evaluate(k * h);
       const model::Matrix6Xd W = model.wrenchMatrix(s.p_OM);
-      if (bounds.update(W)) cold.setBounds(bounds.lower(), bounds.upper());
+      bounds.apply(W, cold);
       if (!cold.solve(W, model.requiredWrench(s.a_OM), t).ok()) {
         first_bad = k * h;
         break;

@@ -62,15 +62,6 @@ const char* modeName(int mode) {
   }
 }
 
-const char* feedbackName(int feedback) {
-  switch (feedback) {
-    case controller_status_t::FEEDBACK_ESTIMATOR: return "the estimator";
-    case controller_status_t::FEEDBACK_KINEMATICS: return "own kinematics";
-    case controller_status_t::FEEDBACK_EXTRAPOLATED: return "extrapolated";
-    default: return "?";
-  }
-}
-
 const char* healthName(int health) {
   switch (health) {
     case pose_estimate_t::HEALTH_OK: return "OK";
@@ -314,7 +305,8 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
         // period shows here even when no HEARTBEAT saw the controller DEGRADED.
         if (m.feedback != last_feedback) {
           faults.add(m.sensor_utime, "controller",
-                     std::string("feedback from ") + feedbackName(m.feedback) + " (was " + feedbackName(last_feedback) + ")");
+                     std::string("feedback from ") + contract::feedbackName(m.feedback) + " (was " +
+                         contract::feedbackName(last_feedback) + ")");
           last_feedback = m.feedback;
         }
         // Stale estimates the controller counted: one event per run of them.

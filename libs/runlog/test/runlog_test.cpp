@@ -365,6 +365,13 @@ bool mentions(const std::vector<std::string>& lines, const std::string& text) {
   return false;
 }
 
+// The faults list as "utime process: reason" lines.
+std::vector<std::string> faultLines(const Analysis& a) {
+  std::vector<std::string> lines;
+  for (const auto& f : a.metrics.faults) lines.push_back(std::to_string(f.utime) + " " + f.process + ": " + f.reason);
+  return lines;
+}
+
 TEST(Verdict, AFollowedPathIsACompletedMission) {
   testing::TempDir dir;
   MissionRun run;
@@ -514,8 +521,7 @@ TEST(Verdict, TheFaultsListHasEveryHealthStateAndModeChange) {
     lcdr::runlog::write(log, channels::HEARTBEAT, ts, hb);
   };
   const Analysis a = analyzeLog(run.write(dir.path() + "/faults.lcmlog"));
-  std::vector<std::string> got;
-  for (const auto& f : a.metrics.faults) got.push_back(std::to_string(f.utime) + " " + f.process + ": " + f.reason);
+  const std::vector<std::string> got = faultLines(a);
   const std::vector<std::string> expected = {
       "150000 estimator: POSE_ESTIMATE health LOST (was OK)",
       "150000 controller: mode HOLD: POSE_ESTIMATE LOST: holding the last good position",
@@ -543,12 +549,11 @@ TEST(Verdict, AShortRideThroughIsInTheFaultsListFromTheFeedbackSource) {
     return static_cast<int>(controller_status_t::FEEDBACK_ESTIMATOR);
   };
   const Analysis a = analyzeLog(run.write(dir.path() + "/ride.lcmlog"));
-  std::vector<std::string> got;
-  for (const auto& f : a.metrics.faults) got.push_back(std::to_string(f.utime) + " " + f.process + ": " + f.reason);
+  const std::vector<std::string> got = faultLines(a);
   const std::vector<std::string> expected = {
-      "150000 controller: feedback from own kinematics (was the estimator)",
+      "150000 controller: feedback from own kinematics (was estimator)",
       "180000 controller: feedback from extrapolated (was own kinematics)",
-      "182000 controller: feedback from the estimator (was extrapolated)",
+      "182000 controller: feedback from estimator (was extrapolated)",
   };
   EXPECT_EQ(got, expected);
   EXPECT_TRUE(a.metrics.mission_completed);   // ridden through: the mission still counts

@@ -61,4 +61,10 @@ bool CableBounds::update(const Matrix6X& W) {
   return true;
 }
 
+void CableBounds::apply(const Matrix6X& W, TensionSolver& solver) {
+  if (!active()) return;
+  update(W);
+  solver.setBounds(lo_, hi_);
+}
+
 }  // namespace lcdr::tension

@@ -10,24 +10,18 @@
 #include "lcdr/config/config.h"
 #include "lcdr/model/robot_model.h"
 #include "lcdr/tension/tension_solver.h"
+#include "lcdr/testing/workspace.h"
 
 namespace lcdr::tension {
 namespace {
+
+using lcdr::testing::randomWorkspacePoint;
 
 using Matrix6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 
 class CableBoundsTest : public ::testing::Test {
  protected:
   CableBoundsTest() : config_(config::loadConfig(LCDR_DEFAULT_CONFIG)), model_(config_.robot) {}
-
-  Eigen::Vector3d randomPoint(std::mt19937_64& rng) const {
-    Eigen::Vector3d p;
-    for (int i = 0; i < 3; ++i) {
-      std::uniform_real_distribution<double> d(config_.limits.workspace_min_m[i], config_.limits.workspace_max_m[i]);
-      p[i] = d(rng);
-    }
-    return p;
-  }
 
   Eigen::Vector3d weight() const { return model_.massKg() * model_.gravity(); }
 
@@ -69,7 +63,7 @@ TEST_F(CableBoundsTest, MarginBoundsTheSplitShiftOfEveryOffsetWithinTheRadiusAnd
   std::uniform_real_distribution<double> u01;
   int used = 0;
   for (int trial = 0; trial < 300; ++trial) {
-    const Eigen::Vector3d p = randomPoint(rng);
+    const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
     const Matrix6Xd W = model_.wrenchMatrix(p);
     Eigen::VectorXd t;
     // Corners of the box can hold no static balance within the limits: nothing to bound there.
@@ -129,6 +123,26 @@ TEST_F(CableBoundsTest, WithoutUncertaintyTheBandIsTheLimits) {
   EXPECT_EQ(bounds.lower(), Eigen::VectorXd::Constant(model_.numCables(), 20.0));
   EXPECT_EQ(bounds.upper(), Eigen::VectorXd::Constant(model_.numCables(), 2000.0));
   EXPECT_EQ(bounds.pairMargins(), Eigen::Vector3d::Zero());
+}
+
+TEST_F(CableBoundsTest, ApplyGivesTheSolverThePoseBoundsOrLeavesItsOwn) {
+  const Matrix6Xd W = model_.wrenchMatrix(Eigen::Vector3d(0.1, -0.1, -0.5));
+  TensionSolver solver(model_.numCables(), 20.0, 2000.0);
+  CableBounds with(model_.numCables(), model_.winchCables(), 20.0, 2000.0, weight(), 0.01);
+  with.apply(W, solver);
+  for (int k = 0; k < model_.numCables(); ++k) {
+    EXPECT_EQ(solver.lowerBound(k), with.lower()[k]) << k;
+    EXPECT_EQ(solver.upperBound(k), 2000.0) << k;
+  }
+  EXPECT_GT(with.lower().maxCoeff(), 24.0);   // the pair cables raised (a margin of 4..7 N)
+  // Without uncertainty the solver's own band is left as it was, here a narrower one.
+  TensionSolver own(model_.numCables(), 25.0, 1000.0);
+  CableBounds without(model_.numCables(), model_.winchCables(), 20.0, 2000.0, weight(), 0.0);
+  without.apply(W, own);
+  for (int k = 0; k < model_.numCables(); ++k) {
+    EXPECT_EQ(own.lowerBound(k), 25.0) << k;
+    EXPECT_EQ(own.upperBound(k), 1000.0) << k;
+  }
 }
 
 TEST_F(CableBoundsTest, TheMarginIsCappedAtHalfTheBand) {

@@ -7,9 +7,12 @@
 
 #include "lcdr/model/robot_model.h"
 #include "reference_solver.h"
+#include "lcdr/testing/workspace.h"
 
 namespace lcdr::tension {
 namespace {
+
+using lcdr::testing::randomWorkspacePoint;
 
 using testing::referenceSolve;
 using Matrix6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;
@@ -42,16 +45,6 @@ void expectMatchesReference(const Matrix6Xd& W, const Vector6d& w, const Eigen::
 class TensionTest : public ::testing::Test {
  protected:
   TensionTest() : config_(config::loadConfig(LCDR_DEFAULT_CONFIG)), model_(config_.robot) {}
-
-  Eigen::Vector3d randomPoint(std::mt19937_64& rng, double grow = 0.0) const {
-    Eigen::Vector3d p;
-    for (int i = 0; i < 3; ++i) {
-      std::uniform_real_distribution<double> d(config_.limits.workspace_min_m[i] - grow,
-                                               config_.limits.workspace_max_m[i] + grow);
-      p[i] = d(rng);
-    }
-    return p;
-  }
 
   config::LcdrConfig config_;
   model::RobotModel model_;
@@ -111,7 +104,7 @@ TEST_F(TensionTest, AgreesWithEnumerationOnRandomLcdrProblems) {
     // tension-feasible workspace; the others roam the whole box and beyond.
     const Eigen::Vector3d p = (i % 3 == 0)
         ? Eigen::Vector3d(-0.1 + 0.15 * unit(rng), 0.12 * unit(rng), -0.4 + 0.15 * unit(rng))
-        : randomPoint(rng, 0.05);
+        : randomWorkspacePoint(config_, rng, 0.05);
     // At load 1: accelerations up to 20 m/s^2, forces up to 60 N, torques up to 3 N m.
     const Eigen::Vector3d a = load * 20.0 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
     const Eigen::Vector3d f = load * 60.0 * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));

@@ -16,9 +16,12 @@
 #include "lcdr/model_cli/args.h"
 #include "lcdr/model_cli/commands.h"
 #include "lcdr/model_cli/json_writer.h"
+#include "lcdr/testing/workspace.h"
 
 namespace lcdr::model_cli {
 namespace {
+
+using lcdr::testing::randomWorkspacePoint;
 
 using testing::Json;
 using testing::JsonParser;
@@ -60,16 +63,6 @@ std::string argumentError(F&& f) {
 class ModelCliTest : public ::testing::Test {
  protected:
   ModelCliTest() : config_(config::loadConfig(LCDR_DEFAULT_CONFIG)), model_(config_.robot) {}
-
-  Eigen::Vector3d randomPoint(std::mt19937_64& rng) const {
-    Eigen::Vector3d p;
-    for (int i = 0; i < 3; ++i) {
-      std::uniform_real_distribution<double> d(config_.limits.workspace_min_m[i],
-                                               config_.limits.workspace_max_m[i]);
-      p[i] = d(rng);
-    }
-    return p;
-  }
 
   config::LcdrConfig config_;
   model::RobotModel model_;
@@ -258,7 +251,7 @@ TEST_F(ModelCliTest, IkAtTheCircleStartMatchesRobotModel) {
 TEST_F(ModelCliTest, IkJsonRoundTripsBitForBit) {
   std::mt19937_64 rng(7);
   for (int trial = 0; trial < 50; ++trial) {
-    const Eigen::Vector3d p = trial == 0 ? Eigen::Vector3d(0, 0, -0.4) : randomPoint(rng);
+    const Eigen::Vector3d p = trial == 0 ? Eigen::Vector3d(0, 0, -0.4) : randomWorkspacePoint(config_, rng);
     const model::InverseKinematics ik = computeIk(model_, p);
     const Json j = JsonParser::parse(ikJson(ik));
     ASSERT_EQ(j.size(), 3u);
@@ -292,7 +285,7 @@ TEST_F(ModelCliTest, FkOfIkIsTheIdentityThroughTheToolsOwnFunctions) {
   constexpr double kResidualTol = 1e-12;   // m; the lengths are exact IK lengths
   std::mt19937_64 rng(11);
   for (int trial = 0; trial < 200; ++trial) {
-    const Eigen::Vector3d p = trial == 0 ? Eigen::Vector3d(0, 0, -0.4) : randomPoint(rng);
+    const Eigen::Vector3d p = trial == 0 ? Eigen::Vector3d(0, 0, -0.4) : randomWorkspacePoint(config_, rng);
     const Json ik = JsonParser::parse(ikJson(computeIk(model_, p)));
     const Eigen::VectorXd lengths = toVector(ik["winch_lengths"]);
     const model::ForwardKinematics fk = computeFk(model_, lengths, nullptr, kDefaultMaxResidualM);
@@ -372,7 +365,7 @@ TEST_F(ModelCliTest, TensionsBalanceTheRequestedWrench) {
   std::normal_distribution<double> n(0.0, 1.0);
   constexpr double kForceTol = 1e-9;   // N; tensions ~100 N, W entries <= 1
   for (int trial = 0; trial < 100; ++trial) {
-    const Eigen::Vector3d p = randomPoint(rng);
+    const Eigen::Vector3d p = randomWorkspacePoint(config_, rng);
     const Eigen::Vector3d a(n(rng), n(rng), n(rng));
     const Eigen::Vector3d f(5 * n(rng), 5 * n(rng), 5 * n(rng));
     const TensionsResult r = computeTensions(model_, p, a, f, 20.0, 2000.0);

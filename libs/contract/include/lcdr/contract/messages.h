@@ -93,6 +93,10 @@ std::string validateHeartbeat(const heartbeat_t& msg);
 /// "UNKNOWN" (a validated HEARTBEAT never has another).
 const char* heartbeatStateName(int state);
 
+/// controller_status_t::FEEDBACK_* by name: "estimator", "own kinematics", "extrapolated"; else
+/// "unknown" (a validated CONTROLLER_STATUS never has another).
+const char* feedbackName(int feedback);
+
 /// A process name: [A-Za-z0-9][A-Za-z0-9_.-]*, at most 64 characters (safe in a shell, a file
 /// name and a report).
 bool processName(const std::string& name);

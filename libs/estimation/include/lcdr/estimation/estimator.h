@@ -231,8 +231,6 @@ class Estimator {
   bool has_accel_ = false;          // a usable tension sample has been seen
   Eigen::Vector3d accel_ = Eigen::Vector3d::Zero();        // the last usable sample's acceleration [m/s^2]
   Eigen::Matrix3d accel_cov_ = Eigen::Matrix3d::Zero();    // and its covariance
-  Eigen::Vector3d input_accel_ = Eigen::Vector3d::Zero();   // the input over the last interval
-  Eigen::Matrix3d input_accel_cov_ = Eigen::Matrix3d::Zero();
   Estimate out_;
 };
 

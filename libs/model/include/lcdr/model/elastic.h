@@ -24,9 +24,10 @@ class TiltCorrection {
  public:
   static constexpr double kMaxTiltRad = 0.05;   // a larger predicted tilt is not trusted
   /// Steps on the tilted platform; the first is the linear prediction, each later one
-  /// corrects the tilt about x and y through the first one's matrix (the chord method). The
-  /// geometric stiffness is ~10 % of the elastic one about x and y (~20 % on cables half as
-  /// stiff), so each step gains about a factor 5 to 10.
+  /// solves the pair length equations about x and y on the platform tilted by the current
+  /// estimate, with the split of that tilt held (a fixed-point iteration). The geometric
+  /// stiffness is ~10 % of the elastic one about x and y (~20 % on cables half as stiff), so
+  /// each step gains about a factor 5 to 10.
   static constexpr int kRefinementSteps = 3;
   /// A refinement step larger than this fraction of the linear prediction is not taken (the
   /// linear prediction is used): the refinement is trusted only while it converges fast.
@@ -61,7 +62,6 @@ class TiltCorrection {
   Eigen::VectorXd length0_;  // L_k at phi = 0
   Eigen::VectorXd dl_m_;
   Eigen::Vector3d phi_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d phi_linear_ = Eigen::Vector3d::Zero();
   int pair_winch_[3] = {0, 0, 0};
 };
 

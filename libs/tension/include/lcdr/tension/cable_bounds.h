@@ -22,6 +22,8 @@
 
 #include <Eigen/Core>
 
+#include "lcdr/tension/tension_solver.h"
+
 namespace lcdr::tension {
 
 class CableBounds {
@@ -40,6 +42,9 @@ class CableBounds {
   /// The bounds at the pose of W (6 x num_cables). Where the pairs' moment arms are (nearly)
   /// singular the margin of the last good pose is kept and it returns false. Allocates nothing.
   bool update(const Matrix6X& W);
+  /// update(W), then these bounds for `solver` (the distribution at that pose); nothing
+  /// without uncertainty, where the solver keeps its own [t_min, t_max]. Allocates nothing.
+  void apply(const Matrix6X& W, TensionSolver& solver);
 
   const Eigen::VectorXd& lower() const { return lo_; }
   const Eigen::VectorXd& upper() const { return hi_; }
