@@ -25,13 +25,14 @@ function(lcdr_add_executable name)
     LCDR_DEFAULT_CONFIG="${LCDR_DEFAULT_CONFIG}")
 endfunction()
 
-# lcdr_add_test(<name> SOURCES ... [DEPS ...] [LABELS ...] [TIMEOUT s] [CASES ...])
+# lcdr_add_test(<name> SOURCES ... [DEPS ...] [LABELS ...] [TIMEOUT s] [CASES ... [OTHERS]])
 #   A GoogleTest binary build/bin/lcdr-test-<name>, registered with ctest as
 #   one test named <name> (so ctest -j runs whole binaries in parallel), or, with
 #   CASES, as one ctest test <name>.<case> per listed GoogleTest name (e.g. the slow
-#   end-to-end runs, so that they too run in parallel).
+#   end-to-end runs, so that they too run in parallel). OTHERS adds <name>.others: every
+#   case of the binary not listed, so that a case added later is never left out.
 function(lcdr_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS;CASES" ${ARGN})
+  cmake_parse_arguments(ARG "OTHERS" "TIMEOUT" "SOURCES;DEPS;LABELS;CASES" ${ARGN})
   add_executable(lcdr-test-${name} ${ARG_SOURCES})
   target_link_libraries(lcdr-test-${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
   target_compile_options(lcdr-test-${name} PRIVATE ${LCDR_WARNINGS})
@@ -48,6 +49,11 @@ function(lcdr_add_test name)
       add_test(NAME ${name}.${_case} COMMAND lcdr-test-${name} --gtest_filter=${_case})
       list(APPEND _tests ${name}.${_case})
     endforeach()
+    if(ARG_OTHERS)
+      list(JOIN ARG_CASES ":" _listed)
+      add_test(NAME ${name}.others COMMAND lcdr-test-${name} --gtest_filter=-${_listed})
+      list(APPEND _tests ${name}.others)
+    endif()
   else()
     add_test(NAME ${name} COMMAND lcdr-test-${name})
     set(_tests ${name})

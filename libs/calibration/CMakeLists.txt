@@ -32,4 +32,9 @@ lcdr_add_test(calibration
     lcdr::planning
     lcdr::scenario
     lcdr::trajectory
-  TIMEOUT 600)
+  TIMEOUT 600
+  # The two full calibrations take ~25 s each: apart, so that they run in parallel.
+  CASES
+    Calibration.RecoversARobotThatDiffersFromItsConfig
+    Calibration.FreedUpperAnchorsReportTheGaugeAsNotIdentified
+  OTHERS)
