@@ -201,6 +201,7 @@ const Output& Controller::step(const Estimate& estimate) {
     out_.error.setZero();
     out_.p_desired = p;
     out_.a_command.setZero();
+    a_expected_.setZero();
     setpoint_ = trajectory::Sample{};
     setpoint_.p_OM = p;
     integrator_.setZero();
@@ -214,12 +215,20 @@ const Output& Controller::step(const Estimate& estimate) {
   }
 
   // The command acts actuation_delay_ms after the sample (the actuator layer's fixed timing):
-  // predict the state to then with the last commanded acceleration, and take the reference
-  // there, so the known delay does not eat into the loop's phase margin.
+  // predict the state to then and take the reference there, so the known delay does not eat
+  // into the loop's phase margin. The position is predicted with the acceleration the last
+  // command gives the platform: the command without its integral term, since the integral is
+  // the loop's estimate of what the model leaves out (an external force, a mass error) and
+  // cancels it. Predicted with the whole command, the position was off by ki int(E) d^2 / 2
+  // for as long as a force acted (13 um under the 20 N disturbance), and the integral, which
+  // zeroes the predicted error, held the platform off the path by as much. The velocity keeps
+  // the whole command: predicting it without the integral term too raised the disturbance's
+  // overshoot (docs/stability.md). Its offset, I d, reaches a_pd through kd and leaves
+  // kd I d^3 / 2 (~2 um at 20 N) of the position offset.
   const double d = config_.control.actuation_delay_ms * 1e-3;
   const std::int64_t act_utime = estimate.sensor_utime + delay_us_;
   if (valid && d > 0.0) {
-    p = p + v * d + 0.5 * out_.a_command * d * d;
+    p = p + v * d + 0.5 * a_expected_ * d * d;
     v = v + out_.a_command * d;
   }
 
@@ -233,7 +242,8 @@ const Output& Controller::step(const Estimate& estimate) {
   const Eigen::Vector3d E = desired.p_OM - p;
   const Eigen::Vector3d Ed = desired.v_OM - v;
   const auto& g = config_.control;
-  const Eigen::Vector3d a = desired.a_OM + g.kd.cwiseProduct(Ed) + g.kp.cwiseProduct(E) + g.ki.cwiseProduct(integrator_);
+  const Eigen::Vector3d a_pd = desired.a_OM + g.kd.cwiseProduct(Ed) + g.kp.cwiseProduct(E);
+  const Eigen::Vector3d a = a_pd + g.ki.cwiseProduct(integrator_);
 
   // Eq. 16 and 22 at the estimated position.
   model_.wrenchMatrix(p, W_);
@@ -275,6 +285,7 @@ const Output& Controller::step(const Estimate& estimate) {
   out_.error = E;
   out_.integrator = integrator_;
   out_.a_command = a;
+  a_expected_ = a_pd;
   return out_;
 }
 

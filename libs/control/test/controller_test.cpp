@@ -1,6 +1,7 @@
 #include "lcdr/control/controller.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include <gtest/gtest.h>
@@ -163,6 +164,47 @@ TEST(Controller, StepDisturbanceResponseMatchesTheLinearisedLoop) {
   }
   EXPECT_LE(settle, 0.3);
   EXPECT_NEAR(settle, 0.22, 0.02);
+}
+
+// With the chain's actuator timing (the command answering sample k acts over step k + 1, 1.5 ms
+// after the sample on average, as control.actuation_delay_ms says), a constant force must
+// leave no offset once the integral has taken it up: the delay prediction must not count the
+// integral's share of the command as acceleration (it cancels the force; the platform does not
+// feel it). Counting it held the platform ki int(E) d^2 / 2 = 13 um off under 20 N (11 um
+// measured here). What is left, ~2 um, is the velocity prediction's share: it keeps the whole
+// command, and its offset reaches the expected acceleration through kd (controller.cpp).
+TEST(Controller, AConstantForceLeavesNoOffsetWithTheActuatorDelay) {
+  config::LcdrConfig config = config::loadConfig(LCDR_DEFAULT_CONFIG);
+  ASSERT_EQ(config.control.actuation_delay_ms, 1.5);
+  config.sim.extra_delay_ms = 1.0;
+  physics::PlatformSim sim(config, config::CableModel::kIdeal);
+  sim.reset(kStart, physics::InitialTensions::kStatic);
+  Controller controller(config);
+  const Eigen::Vector3d force(20.0, 0.0, 0.0);
+  double peak = 0.0, settle = 0.0, late_sum = 0.0;
+  int late_n = 0;
+  for (int k = 0; k <= 1500; ++k) {
+    const std::int64_t utime = k * 1000;
+    const double t = utime * 1e-6;
+    const Output& out = controller.step(fromTruth(sim, utime));
+    const double e = kStart.x() - sim.truth().p_OM.x();
+    if (t >= 0.2) {
+      peak = std::max(peak, std::abs(e));
+      if (std::abs(e) > 0.02 * peak) settle = t - 0.2;
+    }
+    if (t >= 1.0) {
+      late_sum += e;
+      ++late_n;
+    }
+    sim.setCommand(toCommand(out));
+    sim.setDisturbance(t >= 0.2 ? force : Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero());
+    sim.step();
+  }
+  const double offset = late_sum / late_n;
+  std::printf("20 N step with the actuator delay: peak %.3f mm, settling %.3f s, offset after 0.8 s %.2f um\n",
+              peak * 1e3, settle, offset * 1e6);
+  EXPECT_LT(std::abs(offset), 3e-6);
+  EXPECT_LE(settle, 0.3);
 }
 
 TEST(Controller, ElasticCablesTrackTheCircle) {

@@ -143,6 +143,9 @@ class Controller {
   bool have_last_utime_ = false;
   bool have_feasible_ = false;
   Eigen::Vector3d integrator_ = Eigen::Vector3d::Zero();
+  // The acceleration the platform is expected to have under the last command: Eq. 19 without
+  // its integral term (the delay prediction in step()).
+  Eigen::Vector3d a_expected_ = Eigen::Vector3d::Zero();
   // Workspace (allocated once).
   model::Matrix6Xd W_;
   Eigen::VectorXd t_;
