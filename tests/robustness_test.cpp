@@ -68,7 +68,7 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
   // alone is above the settling band, and EA x 0.5, whose estimate is 30-45 um off for the
   // half second after the load changes (0.31 s).
   const std::map<std::string, std::string> meets = {
-      {"nominal", "TLPS"},          {"ea_x0.5", "TLP"},         {"ea_x0.8", "TLPS"},
+      {"nominal", "TLPS"},          {"ea_x0.5", "TLP"},          {"ea_x0.8", "TLPS"},
       {"ea_x1.25", "TLPS"},         {"ea_x2", "TLPS"},           {"mass_-20%", "TLPS"},
       {"mass_+20%", "TLPS"},        {"com_10mm_x", "TLPS"},          {"com_10mm_z", "TLPS"},
       {"com_7mm_xy", "TLPS"},       {"drum_-1%", "TLPS"},        {"drum_+1%", "TLPS"},

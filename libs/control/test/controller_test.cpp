@@ -173,7 +173,7 @@ TEST(Controller, StepDisturbanceResponseMatchesTheLinearisedLoop) {
 // feel it). Counting it held the platform ki int(E) d^2 / 2 = 13 um off under 20 N (11 um
 // measured here). What is left, ~2 um, is the velocity prediction's share: it keeps the whole
 // command, and its offset reaches the expected acceleration through kd (controller.cpp).
-TEST(Controller, AConstantForceLeavesNoOffsetWithTheActuatorDelay) {
+TEST(Controller, AConstantForceLeavesAtMostTheVelocityPredictionsOffset) {
   config::LcdrConfig config = config::loadConfig(LCDR_DEFAULT_CONFIG);
   ASSERT_EQ(config.control.actuation_delay_ms, 1.5);
   config.sim.extra_delay_ms = 1.0;
