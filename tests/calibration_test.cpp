@@ -1,15 +1,17 @@
-// Self-calibration end to end with the real processes (slots 59, 64, 65): a simulated robot that
-// differs from its config (lower anchors +-3 mm per coordinate, encoder zeros +-1 mm, EA
-// +-30 %, drawn here from a seed and never given to the calibration) runs the calibration
-// mission (lcdr-run, elastic cables, lockstep; the simulator reads the robot's own config
-// through lcdr-run --sim-config, the chain the nominal one), lcdr-calibrate estimates from the recording, then the elastic
-// circle runs with the nominal and with the calibrated config, measured against the truth.
+// Self-calibration end to end with the tools (slots 59, 64, 65): a simulated robot that differs
+// from its config (lower anchors +-3 mm per coordinate, encoder zeros +-1 mm, EA +-30 %, drawn
+// here from a seed and never given to the calibration) runs the calibration mission (lcdr-run
+// --deploy inprocess, elastic cables, lockstep; the simulator reads the robot's own config
+// through lcdr-run --sim-config, the chain the nominal one), lcdr-calibrate estimates from the
+// recording, then the elastic circle runs on the processes (deploy/sim.yaml) with the nominal and
+// with the calibrated config, measured against the truth.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <vector>
 #include <sstream>
 #include <string>
 
@@ -44,14 +46,15 @@ struct RunResult {
   std::string metrics;    // metrics.json (empty without one)
 };
 
-// lcdr-run of `scenario` on deploy/sim.yaml, the simulator running `sim_config`. lcdr-run exits 1
-// when the mission was not completed (its verdict, printed here) and 2 for a set-up error or a
-// timeout, which always fails the test.
+// lcdr-run of `scenario` on `deploy` (deploy/sim.yaml by default), the simulator running
+// `sim_config`. lcdr-run exits 1 when the mission was not completed (its verdict, printed here)
+// and 2 for a set-up error or a timeout, which always fails the test.
 RunResult run(const std::string& scenario, const std::string& sim_config, const std::string& out, int slot,
-              const std::string& log_dir) {
-  testing::ChildProcess p({testing::binary("lcdr-run"), scenario, "--out", out, "--sim-config", sim_config, "--lcm-url",
-                           testing::privateLcmUrl(slot), "--timeout", "900"},
-                          log_dir + "/run_" + std::to_string(slot) + ".log");
+              const std::string& log_dir, const std::string& deploy = "") {
+  std::vector<std::string> argv = {testing::binary("lcdr-run"), scenario, "--out", out, "--sim-config", sim_config,
+                                   "--lcm-url", testing::privateLcmUrl(slot), "--timeout", "900"};
+  if (!deploy.empty()) argv.insert(argv.end(), {"--deploy", deploy});
+  testing::ChildProcess p(argv, log_dir + "/run_" + std::to_string(slot) + ".log");
   RunResult r;
   const bool finished = p.wait(std::chrono::seconds(960), &r.code);
   EXPECT_TRUE(finished) << p.log();
@@ -100,7 +103,10 @@ TEST(Calibration, RecordCalibrateAndRunTheElasticCircleAgainstTheTruth) {
   recording.estimator.identify_compliance = false;
   recording.robot.com_uncertainty_m = 0.0;
   writeText(d + "/recording.yaml", calibration::toYaml(recording, "the chain while it records the calibration mission"));
-  run(scenario("calibration", d + "/recording.yaml"), d + "/truth.yaml", d + "/calib", 59, d);
+  // In process (libs/composition, the same run as on deploy/sim.yaml bit for bit, tests/
+  // composition_run_test.cpp): 56 s of mission in ~7 s instead of ~60 s. The circles below run
+  // on the processes.
+  run(scenario("calibration", d + "/recording.yaml"), d + "/truth.yaml", d + "/calib", 59, d, "inprocess");
   ASSERT_TRUE(std::filesystem::exists(d + "/calib/run.lcmlog"));
 
   // 2. Calibrate.
