@@ -66,7 +66,7 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
   // mass, the tension-driven velocity filter and the tilt on the tilted geometry every case
   // holds the circle and the disturbance settles, except in the two combinations whose noise
   // alone is above the settling band, and EA x 0.5, whose estimate is 30-45 um off for the
-  // half second after the load changes (0.31 s).
+  // half second after the load changes (the tilt correction's linear yaw; 0.31 s).
   const std::map<std::string, std::string> meets = {
       {"nominal", "TLPS"},          {"ea_x0.5", "TLP"},          {"ea_x0.8", "TLPS"},
       {"ea_x1.25", "TLPS"},         {"ea_x2", "TLPS"},           {"mass_-20%", "TLPS"},
