@@ -8,16 +8,6 @@
 
 namespace lcdr::model {
 
-namespace {
-
-// The rotation of the small rotation vector phi (the identity for phi = 0).
-Eigen::Matrix3d rotation(const Eigen::Vector3d& phi) {
-  const double angle = phi.norm();
-  return angle > 0.0 ? Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
-}
-
-}  // namespace
-
 TiltCorrection::TiltCorrection(const RobotModel& model, double ea_n)
     : ea_n_(ea_n),
       c0_(3, model.numCables()),
@@ -79,7 +69,7 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
   Eigen::Vector3d phi = Eigen::Vector3d::Zero(), phi_linear = Eigen::Vector3d::Zero();
   for (int step = 0; step < kRefinementSteps; ++step) {
     // The platform tilted by phi about M: attachment points, cable vectors and lengths.
-    const Eigen::Matrix3d R = rotation(phi);
+    const Eigen::Matrix3d R = rotationOf(phi);
     for (int k = 0; k < m; ++k) {
       c_.col(k) = R * c0_.col(k);
       const Eigen::Vector3d v = p_OM + c_.col(k) - model.anchors().col(k);
@@ -135,7 +125,7 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
   }
   if (!phi.allFinite() || phi.norm() > kMaxTiltRad) return false;
   // The lengths at the final phi.
-  const Eigen::Matrix3d R = rotation(phi);
+  const Eigen::Matrix3d R = rotationOf(phi);
   for (int w = 0; w < n_w; ++w) {
     const auto& cables = model.winchCables()[static_cast<std::size_t>(w)];
     double dl = 0.0;

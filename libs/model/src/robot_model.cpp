@@ -7,6 +7,11 @@
 #include <Eigen/LU>
 
 namespace lcdr::model {
+
+Eigen::Matrix3d rotationOf(const Eigen::Vector3d& phi) {
+  const double angle = phi.norm();
+  return angle > 0.0 ? Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+}
 namespace {
 
 Eigen::Matrix3d skew(const Eigen::Vector3d& v) {

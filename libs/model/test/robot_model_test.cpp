@@ -20,12 +20,6 @@ class ModelTest : public ::testing::Test {
   RobotModel model_;
 };
 
-Eigen::Matrix3d rotation(const Eigen::Vector3d& phi) {
-  const double angle = phi.norm();
-  if (angle == 0.0) return Eigen::Matrix3d::Identity();
-  return Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix();
-}
-
 TEST_F(ModelTest, SizesFollowTheConfig) {
   EXPECT_EQ(model_.numCables(), 9);
   EXPECT_EQ(model_.numWinches(), 6);
@@ -175,8 +169,8 @@ TEST_F(ModelTest, CableWrenchDerivativeMatchesFiniteDifferences) {
     for (int a = 0; a < 6; ++a) {
       Eigen::Vector3d dp = Eigen::Vector3d::Zero(), dphi = Eigen::Vector3d::Zero();
       (a < 3 ? dp : dphi)[a % 3] = kStep;
-      const Vector6d plus = model_.cableWrench(p + dp, rotation(dphi), t);
-      const Vector6d minus = model_.cableWrench(p - dp, rotation(-dphi), t);
+      const Vector6d plus = model_.cableWrench(p + dp, rotationOf(dphi), t);
+      const Vector6d minus = model_.cableWrench(p - dp, rotationOf(-dphi), t);
       const Vector6d fd = (plus - minus) / (2 * kStep);
       EXPECT_NEAR((D.col(a) - fd).cwiseAbs().maxCoeff(), 0.0, kTol) << "column " << a;
     }

@@ -21,12 +21,6 @@ constexpr int kGeometries = 20;
 constexpr int kPointsPerGeometry = 25;
 constexpr double kPerturbationM = 0.001;
 
-Eigen::Matrix3d rotation(const Eigen::Vector3d& phi) {
-  const double angle = phi.norm();
-  if (angle == 0.0) return Eigen::Matrix3d::Identity();
-  return Eigen::AngleAxisd(angle, phi / angle).toRotationMatrix();
-}
-
 class SurveyedTest : public ::testing::Test {
  protected:
   SurveyedTest() : config_(config::loadConfig(LCDR_DEFAULT_CONFIG)) {}
@@ -77,7 +71,7 @@ void referencePose(const config::RobotConfig& robot, const Eigen::VectorXd& delt
   x.head<3>() = p_start;
   const auto residual = [&](const Eigen::Matrix<double, 6, 1>& q) {
     Eigen::VectorXd r(m);
-    const Eigen::Matrix3d Rq = rotation(q.tail<3>());
+    const Eigen::Matrix3d Rq = rotationOf(q.tail<3>());
     for (int k = 0; k < m; ++k) {
       r[k] = cableVector(robot, k, q.head<3>(), Rq).norm() -
              (s[robot.cables[static_cast<std::size_t>(k)].winch] + delta[k]);
@@ -99,7 +93,7 @@ void referencePose(const config::RobotConfig& robot, const Eigen::VectorXd& delt
     if (step.norm() < 1e-14) break;
   }
   p = x.head<3>();
-  R = rotation(x.tail<3>());
+  R = rotationOf(x.tail<3>());
 }
 
 TEST_F(SurveyedTest, TheShippedGeometryIsTheExactParallelogram) {
@@ -281,7 +275,7 @@ TEST_F(SurveyedTest, CableWrenchDerivativeAtTheRotatedPoseMatchesCentralDifferen
         const Eigen::Vector3d e = Eigen::Vector3d::Unit(j);
         const Vector6d dp = (model.cableWrench(p + h * e, R, t) - model.cableWrench(p - h * e, R, t)) / (2.0 * h);
         const Vector6d dphi =
-            (model.cableWrench(p, rotation(h * e) * R, t) - model.cableWrench(p, rotation(-h * e) * R, t)) / (2.0 * h);
+            (model.cableWrench(p, rotationOf(h * e) * R, t) - model.cableWrench(p, rotationOf(-h * e) * R, t)) / (2.0 * h);
         EXPECT_LT((D.col(j) - dp).cwiseAbs().maxCoeff(), 1e-4);
         EXPECT_LT((D.col(3 + j) - dphi).cwiseAbs().maxCoeff(), 1e-4);
       }

@@ -29,11 +29,6 @@
 namespace lcdr::model {
 namespace {
 
-Eigen::Matrix3d rotation(const Eigen::Vector3d& phi) {
-  const double a = phi.norm();
-  return a > 0.0 ? Eigen::AngleAxisd(a, phi / a).toRotationMatrix() : Eigen::Matrix3d::Identity();
-}
-
 struct Reference {
   bool ok = false;
   Eigen::Vector3d phi = Eigen::Vector3d::Zero();
@@ -68,7 +63,7 @@ Eigen::Matrix<double, 6, 1> conditions(const RobotModel& model, const Eigen::Vec
                                        double ea_n, const std::vector<int>& pairs,
                                        const Eigen::Matrix<double, 6, 1>& x) {
   const Eigen::Vector3d phi = x.head<3>(), d = x.tail<3>();
-  const Eigen::Matrix3d R = rotation(phi);
+  const Eigen::Matrix3d R = rotationOf(phi);
   const Eigen::VectorXd t = cableTensions(model, T, pairs, d);
   Eigen::Matrix<double, 6, 1> f;
   const Eigen::Vector3d r_g = R * model.comOffset();
@@ -125,7 +120,6 @@ TiltErrors relativeTiltErrors(double ea_scale) {
   Eigen::VectorXd t = Eigen::VectorXd::Zero(model.numCables()), T;
   std::mt19937_64 rng(20261217);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  double worst = 0.0;
   int used = 0;
   std::vector<double> errors;
   for (int trial = 0; trial < 400 && used < 200; ++trial) {   // accelerations up to 2 m/s^2 per axis
@@ -139,14 +133,13 @@ TiltErrors relativeTiltErrors(double ea_scale) {
     ++used;
     EXPECT_TRUE(tilt.predict(model, p, T)) << "at " << p.transpose();
     const double err = (tilt.tilt() - ref.phi).head<2>().norm();
-    worst = std::max(worst, err / (ref.phi.head<2>().norm() + 1e-4));
     errors.push_back(err / (ref.phi.head<2>().norm() + 1e-4));
   }
   TiltErrors r;
   r.used = used;
-  r.worst = worst;
   std::sort(errors.begin(), errors.end());
   if (!errors.empty()) {
+    r.worst = errors.back();
     r.median = errors[errors.size() / 2];
     r.p90 = errors[errors.size() * 9 / 10];
   }

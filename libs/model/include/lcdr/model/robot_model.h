@@ -40,6 +40,10 @@ using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 using Matrix6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;   // wrench matrix W (6 x m)
 
+/// The rotation of the rotation vector phi (axis phi / |phi|, angle |phi|); the identity for
+/// phi = 0.
+Eigen::Matrix3d rotationOf(const Eigen::Vector3d& phi);
+
 /// Result of the inverse kinematics (Eq. 3-9) at one platform position.
 struct InverseKinematics {
   Eigen::VectorXd cable_lengths_m;   ///< L_k, one per cable (m)
