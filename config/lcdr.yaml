@@ -156,6 +156,11 @@ estimator:
   # identify_compliance a softer robot (scale c > 1) gets walk / c^1.5, for its lower cable modes.
   tension_sigma_n: 0.5                # std dev of a winch's tension measurement (the load cell's noise)
   disturbance_walk_mps2_per_sqrt_s: 20.0
+  # The input's fast part is the acceleration of the tension setpoints CABLE_STATE reports
+  # (no load-cell noise in them); the measured tensions correct it through a low-pass of this
+  # time constant (what the drums' own dynamics add). The load cells' noise then reaches the
+  # loop 2-3x weaker (docs/stability.md, "Where that noise comes from"). 0: measured alone.
+  tension_blend_tau_s: 0.05
   compensate_stretch: true            # encoder length + T L / EA: the geometric length under tension T
   # Elastic cables on torque-driven drums: the two cables of a pair share a free length, so
   # they carry the different tensions the moment balance needs only through a small tilt of

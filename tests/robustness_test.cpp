@@ -63,17 +63,17 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
   // error, S = the disturbance settles within 0.3 s. What a case misses is not asserted; it is
   // marked in robustness.md and explained in docs/stability.md ("The suite with the shipped
   // config"): with the online compliance identification, the pair margins for the centre of
-  // mass, the tension-driven velocity filter and the tilt on the tilted geometry every case
-  // holds the circle and the disturbance settles, except in the two combinations whose noise
-  // alone is above the settling band, and EA x 0.5, whose estimate is 30-45 um off for the
-  // half second after the load changes (the tilt correction's linear yaw; 0.31 s).
+  // mass, the velocity filter driven by the tension setpoints and corrected by the measured
+  // tensions, and the tilt on the tilted geometry every case holds the circle and the
+  // disturbance settles, except the extreme combination, whose estimate is 50-70 um off for
+  // a second after the load changes (the tilt correction's linear yaw on the softest robot).
   const std::map<std::string, std::string> meets = {
-      {"nominal", "TLPS"},          {"ea_x0.5", "TLP"},          {"ea_x0.8", "TLPS"},
+      {"nominal", "TLPS"},          {"ea_x0.5", "TLPS"},         {"ea_x0.8", "TLPS"},
       {"ea_x1.25", "TLPS"},         {"ea_x2", "TLPS"},           {"mass_-20%", "TLPS"},
       {"mass_+20%", "TLPS"},        {"com_10mm_x", "TLPS"},          {"com_10mm_z", "TLPS"},
       {"com_7mm_xy", "TLPS"},       {"drum_-1%", "TLPS"},        {"drum_+1%", "TLPS"},
       {"noise", "TLPS"},            {"delay_1ms", "TLPS"},       {"combo_soft_heavy", "TLPS"},
-      {"combo_stiff_light", "TLP"}, {"combo_extremes", "TLP"}};
+      {"combo_stiff_light", "TLPS"}, {"combo_extremes", "TLP"}};
   for (const Row& r : rows) {
     const std::string what = r.at("case") + " on " + r.at("scenario");
     const bool disturbance = r.at("disturbance") == "1";

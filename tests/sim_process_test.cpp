@@ -129,6 +129,11 @@ TEST_F(SimProcessTest, LockstepAnswersEveryStepAndHolds) {
     EXPECT_EQ(rec.truths[k].utime, rec.states[k].utime);
     EXPECT_EQ(rec.states[k].num_winches, 6);
     EXPECT_EQ(rec.states[k].source, cable_state_t::SOURCE_SIMULATOR);
+    // The setpoints the step ran with: the start-up hold, then the test's HOLD (the same
+    // static tensions), as the velocity filter reads them.
+    const cable_cmd_t applied = command(cable_cmd_t::MODE_HOLD, 0);
+    ASSERT_EQ(rec.states[k].setpoint_tension_n.size(), 6u);
+    for (int w = 0; w < 6; ++w) EXPECT_NEAR(rec.states[k].setpoint_tension_n[w], applied.winch_tension_n[w], 1e-9) << k;
   }
   const cable_state_t& last = rec.states.back();
   EXPECT_EQ(last.missed_deadlines, 0);
@@ -230,6 +235,7 @@ TEST_F(SimProcessTest, RealtimeWatchdogStopsAndOnlyAHoldForTheCurrentSampleResum
   EXPECT_EQ(latest().actuator_mode, cable_state_t::ACT_BRAKED);
   EXPECT_NE(latest().fault[0] & cable_state_t::FAULT_WATCHDOG, 0);
   EXPECT_EQ(latest().fault[0] & cable_state_t::FAULT_BRAKED, 0);
+  for (double t : latest().setpoint_tension_n) EXPECT_GT(t, 0.0);   // the stop's own tension setpoints
   // TRACK does not resume; DISABLED changes nothing (no brake lock); a HOLD for the current
   // samples resumes.
   seen = rec.states.size();

@@ -108,6 +108,7 @@ cable_state_t MakeCableState(Distinct& d) {
   m.length_m = d.reals(6);
   m.speed_mps = d.reals(6);
   m.tension_n = d.reals(6);
+  m.setpoint_tension_n = d.reals(6);
   m.fault = {cable_state_t::FAULT_ENCODER, cable_state_t::FAULT_OVERLOAD, cable_state_t::FAULT_DRIVE,
              cable_state_t::FAULT_WATCHDOG, cable_state_t::FAULT_BRAKED,
              cable_state_t::FAULT_COMMS | cable_state_t::FAULT_DRIVE | (1 << 30)};
@@ -128,6 +129,7 @@ void ExpectFieldsEq(const cable_state_t& a, const cable_state_t& b) {
   EXPECT_EQ(a.length_m, b.length_m);
   EXPECT_EQ(a.speed_mps, b.speed_mps);
   EXPECT_EQ(a.tension_n, b.tension_n);
+  EXPECT_EQ(a.setpoint_tension_n, b.setpoint_tension_n);
   EXPECT_EQ(a.fault, b.fault);
   EXPECT_EQ(a.drive_state, b.drive_state);
   EXPECT_EQ(a.rejected_cmds, b.rejected_cmds);
@@ -475,6 +477,7 @@ TEST(LcmTypes, EmptyArraysRoundTrip) {
   state.length_m.clear();
   state.speed_mps.clear();
   state.tension_n.clear();
+  state.setpoint_tension_n.clear();
   state.fault.clear();
   state.drive_state.clear();
   CheckRoundTrip(state);

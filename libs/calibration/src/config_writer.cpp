@@ -134,6 +134,7 @@ std::string toYaml(const config::LcdrConfig& c, const std::string& header_commen
     << "  fault_threshold_sigma: " << num(e.fault_threshold_sigma) << "\n"
     << "  tension_sigma_n: " << num(e.tension_sigma_n) << "\n"
     << "  disturbance_walk_mps2_per_sqrt_s: " << num(e.disturbance_walk_mps2_per_sqrt_s) << "\n"
+    << "  tension_blend_tau_s: " << num(e.tension_blend_tau_s) << "\n"
     << "  compensate_stretch: " << boolean(e.compensate_stretch) << "\n"
     << "  compensate_tilt: " << boolean(e.compensate_tilt) << "\n"
     << "  model_sigma_m: " << num(e.model_sigma_m) << "\n"

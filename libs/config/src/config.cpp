@@ -496,6 +496,9 @@ EstimatorConfig parseEstimator(MapReader& r) {
       "tension_sigma_n", [](double v) { return v >= 0.0 && v <= 100.0; }, "in [0, 100] N");
   e.disturbance_walk_mps2_per_sqrt_s = r.number(
       "disturbance_walk_mps2_per_sqrt_s", [](double v) { return v > 0.0 && v <= 1e4; }, "in (0, 1e4]");
+  e.tension_blend_tau_s = r.number(
+      "tension_blend_tau_s", [](double v) { return v >= 0.0 && v <= 10.0; },
+      "in [0, 10] s (0: the measured tensions alone drive the velocity filter)");
   e.compensate_stretch = r.boolean("compensate_stretch");
   e.compensate_tilt = r.boolean("compensate_tilt");
   e.model_sigma_m = r.nonNegative("model_sigma_m");

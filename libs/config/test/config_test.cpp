@@ -274,6 +274,17 @@ TEST(Config, VelocityFilterKeysAreValidated) {
   expectError("disturbance_walk_mps2_per_sqrt_s: 20.0", "disturbance_walk_mps2_per_sqrt_s: 0",
               {"estimator.disturbance_walk_mps2_per_sqrt_s must be in (0, 1e4]", "got 0"});
   expectError("  disturbance_walk_mps2_per_sqrt_s: 20.0\n", "\n", {"estimator.disturbance_walk_mps2_per_sqrt_s is missing"});
+  EXPECT_GT(c.estimator.tension_blend_tau_s, 0.0);
+  expectError("tension_blend_tau_s: 0.05", "tension_blend_tau_s: -0.01",
+              {"estimator.tension_blend_tau_s must be in [0, 10] s", "got -0.01"});
+  expectError("tension_blend_tau_s: 0.05", "tension_blend_tau_s: .nan",
+              {"estimator.tension_blend_tau_s must be a finite number"});
+  expectError("  tension_blend_tau_s: 0.05\n", "\n", {"estimator.tension_blend_tau_s is missing"});
+  EXPECT_EQ(parseConfig(std::regex_replace(defaultText(), std::regex("tension_blend_tau_s: 0.05"),
+                                    "tension_blend_tau_s: 0"),
+                        "test.yaml")
+                .estimator.tension_blend_tau_s,
+            0.0);
   // The filter without an input had a process noise; a config that still sets it is told why.
   expectError("  tension_sigma_n: 0.5 ", "  accel_noise_mps2: 20.0\n  tension_sigma_n: 0.5 ",
               {"estimator.accel_noise_mps2 is no longer read", "estimator.disturbance_walk_mps2_per_sqrt_s"});

@@ -71,8 +71,8 @@ CableStateCheck checkCableState(const cable_state_t& msg, const Bounds& b) {
   if (msg.num_winches != n) {
     return reject("num_winches = " + std::to_string(msg.num_winches) + ", the robot has " + std::to_string(n));
   }
-  if (!sized(msg.length_m, n) || !sized(msg.speed_mps, n) || !sized(msg.tension_n, n) || !sized(msg.fault, n) ||
-      !sized(msg.drive_state, n)) {
+  if (!sized(msg.length_m, n) || !sized(msg.speed_mps, n) || !sized(msg.tension_n, n) ||
+      !sized(msg.setpoint_tension_n, n) || !sized(msg.fault, n) || !sized(msg.drive_state, n)) {
     return reject("a per-winch array does not have num_winches entries");
   }
   if (msg.utime < 0) return reject("utime = " + std::to_string(msg.utime) + " is negative");
@@ -111,6 +111,19 @@ CableStateCheck checkCableState(const cable_state_t& msg, const Bounds& b) {
   }
   // Not one usable reading: nothing to learn from it, and nothing that should set a clock.
   if (n > 0 && c.bad_winches == (1u << n) - 1u) return reject("no winch has a usable reading (" + c.winch_problem + ")");
+  // The setpoints are the actuator layer's own record, not a reading: a wrong one leaves the
+  // velocity filter on the measured tensions alone, it never excludes a winch.
+  c.setpoint_usable = n > 0;
+  for (int w = 0; w < n; ++w) {
+    const double t = msg.setpoint_tension_n[static_cast<std::size_t>(w)];
+    if (!(std::isfinite(t) && t >= 0.0 && t <= b.max_winch_tension_n[w])) {
+      c.setpoint_problem = "winch " + std::to_string(w + 1) + ": setpoint_tension_n = " + num(t) + ", must be in [0, " +
+                           num(b.max_winch_tension_n[w]) + "]";
+      c.setpoint_usable = false;
+      break;
+    }
+    if (t == 0.0) c.setpoint_usable = false;
+  }
   return c;
 }
 

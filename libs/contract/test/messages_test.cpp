@@ -25,6 +25,7 @@ cable_state_t goodState() {
   m.length_m.assign(6, 0.6);
   m.speed_mps.assign(6, 0.0);
   m.tension_n.assign(6, 40.0);
+  m.setpoint_tension_n.assign(6, 40.0);
   m.fault.assign(6, 0);
   m.drive_state.assign(6, cable_state_t::DRIVE_NONE);
   return m;
@@ -36,6 +37,8 @@ TEST(CableState, GoodSampleHasNoBadWinch) {
   const CableStateCheck c = checkCableState(goodState(), boundsFor(cfg()));
   EXPECT_TRUE(c.ok()) << c.error;
   EXPECT_EQ(c.bad_winches, 0u);
+  EXPECT_TRUE(c.setpoint_usable);
+  EXPECT_EQ(c.setpoint_problem, "");
 }
 
 TEST(CableState, StructuralProblemsRejectTheSample) {
@@ -49,6 +52,9 @@ TEST(CableState, StructuralProblemsRejectTheSample) {
   m = goodState();
   m.tension_n.resize(5);
   expectRejected(m, "short array");
+  m = goodState();
+  m.setpoint_tension_n.resize(5);
+  expectRejected(m, "short setpoint array");
   m = goodState();
   m.source = 9;
   expectRejected(m, "unknown source");
@@ -89,6 +95,30 @@ TEST(CableState, BadReadingsExcludeTheirWinchOnly) {
     EXPECT_EQ(c.bad_winches, 1u << k.winch) << "winch " << k.winch;
     EXPECT_NE(c.winch_problem.find("winch " + std::to_string(k.winch + 1)), std::string::npos) << c.winch_problem;
   }
+}
+
+// The setpoints are the actuator layer's record: a wrong one never rejects the sample or
+// excludes a winch, it only keeps them from the velocity filter (and says why).
+TEST(CableState, SetpointsAreUsableOnlyWhenEveryWinchHasAPlausibleOne) {
+  const Bounds b = boundsFor(cfg());
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const double bad : {nan, -1.0, 1e7, std::numeric_limits<double>::infinity()}) {
+    cable_state_t m = goodState();
+    m.setpoint_tension_n[4] = bad;
+    const CableStateCheck c = checkCableState(m, b);
+    EXPECT_TRUE(c.ok()) << c.error;
+    EXPECT_EQ(c.bad_winches, 0u);
+    EXPECT_FALSE(c.setpoint_usable) << bad;
+    EXPECT_NE(c.setpoint_problem.find("winch 5: setpoint_tension_n"), std::string::npos) << c.setpoint_problem;
+  }
+  // 0: nothing sets that winch's tension (a brake): not usable, and nothing wrong.
+  cable_state_t m = goodState();
+  m.setpoint_tension_n[0] = 0.0;
+  const CableStateCheck c = checkCableState(m, b);
+  EXPECT_FALSE(c.setpoint_usable);
+  EXPECT_EQ(c.setpoint_problem, "");
+  m.setpoint_tension_n[0] = b.max_winch_tension_n[0];
+  EXPECT_TRUE(checkCableState(m, b).setpoint_usable);
 }
 
 TEST(CableState, ASampleWithNoUsableReadingIsRejected) {

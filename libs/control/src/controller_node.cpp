@@ -47,6 +47,7 @@ ControllerNode::ControllerNode(const config::LcdrConfig& config, lcmio::Node& no
       own_estimator_(config),
       lengths_(Eigen::VectorXd::Zero(model_.numWinches())),
       tensions_(Eigen::VectorXd::Zero(model_.numWinches())),
+      setpoints_(Eigen::VectorXd::Zero(model_.numWinches())),
       rejected_(node.counters()["rejected_msgs"]),
       steps_(node.counters()["steps"]),
       stale_(node.counters()["stale_estimates"]),
@@ -81,7 +82,8 @@ void ControllerNode::feedOwnEstimator() {
   Kinematics& k = kinematics_[static_cast<std::size_t>((raw_utime_ / period_us_) % static_cast<std::int64_t>(kinematics_.size()))];
   k = Kinematics{};
   k.utime = raw_utime_;
-  const estimation::Estimate& est = own_estimator_.update(raw_utime_, lengths_, tensions_, raw_bad_);
+  const estimation::Estimate& est = own_estimator_.update(raw_utime_, lengths_, tensions_, raw_bad_,
+                                                         setpoints_.head(raw_setpoints_ ? setpoints_.size() : 0));
   if (est.health == estimation::Health::kLost) return;
   k.ok = true;
   k.p_OM = est.p_OM;
@@ -220,7 +222,9 @@ void ControllerNode::onCableState(const cable_state_t& msg) {
   for (int w = 0; w < model_.numWinches(); ++w) {
     lengths_[w] = msg.length_m[static_cast<std::size_t>(w)];
     tensions_[w] = msg.tension_n[static_cast<std::size_t>(w)];
+    setpoints_[w] = msg.setpoint_tension_n[static_cast<std::size_t>(w)];
   }
+  raw_setpoints_ = check.setpoint_usable;
   raw_utime_ = msg.utime;
   raw_bad_ = check.bad_winches;
   raw_fed_ = false;

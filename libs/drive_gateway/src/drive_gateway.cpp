@@ -254,7 +254,12 @@ std::int64_t DriveGateway::sendCycle(std::int64_t now_us) {
   ++cycle_index_;
   cycle_utime_ = cycle_index_ * period_us_;
   contract_.sampleTaken(cycle_utime_);   // the drives sample at this cycle's SYNC
-  for (DriveStatus& d : drives_) d.got_tpdo1 = d.got_tpdo2 = false;
+  for (DriveStatus& d : drives_) {
+    d.got_tpdo1 = d.got_tpdo2 = false;
+    // This cycle's sample ends the period the last RPDO governed (the last one sent in it,
+    // when event-driven RPDOs changed it mid-period).
+    d.period_setpoint_tension_n = d.setpoint_tension_n;
+  }
 
   sending_ = nullptr;
   if (contract_.following()) sending_ = &contract_.applied();
@@ -294,12 +299,20 @@ void DriveGateway::sendRpdos(bool step_state_machine) {
     // machine moves once per cycle, when the new statusword is known.
     const std::uint16_t controlword = step_state_machine ? d.master.next(d.state, target, reset_allowed) : d.controlword;
     std::int16_t torque = 0;
+    double setpoint_n = 0.0;
     if (target == cia402::Target::kEnabled && !driveFaulted(d)) {
       const auto i = static_cast<Eigen::Index>(w);
       const double tau = cia402::motorTorqueNm(scaling_[w], sending_->winch_tension_n[i], sending_->winch_speed_ff_mps[i],
                                                sending_->winch_accel_ff_mps2[i]);
       if (!cia402::torqueToPermille(scaling_[w], tau, torque_limit_[w], torque)) torque = 0;
+      // The tension the drive is asked for, as its torque quantum leaves it.
+      if (torque != 0) {
+        const double tau_sent = cia402::permilleToTorqueNm(scaling_[w], torque);
+        setpoint_n = std::max(0.0, cia402::tensionFromMotorTorque(scaling_[w], tau_sent, sending_->winch_speed_ff_mps[i],
+                                                                  sending_->winch_accel_ff_mps2[i]));
+      }
     }
+    d.setpoint_tension_n = setpoint_n;
     if (latch_ != Latch::kNone && torque != 0) ++counters_.nonzero_torque_while_stopped;
     d.controlword = controlword;
     d.target_permille = torque;
@@ -397,6 +410,7 @@ void DriveGateway::fillState(cable_state_t& s) const {
   s.length_m.resize(static_cast<std::size_t>(n_w));
   s.speed_mps.resize(static_cast<std::size_t>(n_w));
   s.tension_n.resize(static_cast<std::size_t>(n_w));
+  s.setpoint_tension_n.resize(static_cast<std::size_t>(n_w));
   s.fault.resize(static_cast<std::size_t>(n_w));
   s.drive_state.resize(static_cast<std::size_t>(n_w));
   for (int w = 0; w < n_w; ++w) {
@@ -407,6 +421,7 @@ void DriveGateway::fillState(cable_state_t& s) const {
     s.speed_mps[i] = cia402::countsPerSecondToSpeedMps(sc, d.velocity_counts_s);
     s.tension_n[i] = cia402::tensionFromMotorTorque(sc, cia402::permilleToTorqueNm(sc, d.torque_permille),
                                                     s.speed_mps[i], d.accel_mps2);
+    s.setpoint_tension_n[i] = d.period_setpoint_tension_n;
     std::int32_t bits = 0;
     if (driveFaulted(d)) bits |= cable_state_t::FAULT_DRIVE;
     if (d.missed_cycles > 0 || !d.ever_tpdo || latch_ == Latch::kHeartbeat || latch_ == Latch::kBusClosed) {

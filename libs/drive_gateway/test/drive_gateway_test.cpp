@@ -65,6 +65,7 @@ TEST_P(DriveGatewayRpdo, EnablesThroughTheStateSequenceAndSendsTheConvertedTorqu
   for (int w = 0; w < 6; ++w) {
     EXPECT_EQ(s.drive_state[static_cast<std::size_t>(w)], cable_state_t::DRIVE_SWITCH_ON_DISABLED);
     EXPECT_TRUE(s.fault[static_cast<std::size_t>(w)] & cable_state_t::FAULT_BRAKED);
+    EXPECT_EQ(s.setpoint_tension_n[static_cast<std::size_t>(w)], 0.0);   // no torque sent yet
     // Encoder round trip: within half a count (0.5 * 2 pi 0.02 / 16384 = 3.8 um).
     EXPECT_NEAR(s.length_m[static_cast<std::size_t>(w)], 0.4 + 0.01 * w, 4e-6);
   }
@@ -90,6 +91,8 @@ TEST_P(DriveGatewayRpdo, EnablesThroughTheStateSequenceAndSendsTheConvertedTorqu
     // 40 N * 0.02 m = 0.8 N m = 320 per mille; the tension estimate reads it back.
     EXPECT_EQ(h.drives[i].torqueActualPermille(), 320);
     EXPECT_NEAR(s.tension_n[i], 40.0 + (w == 2 ? 0.01 * -0.05 / 0.02 / 0.02 : 0.0), 1e-3);
+    // The setpoint the period ran with, as the torque quantum left it (320 per mille: 40 N).
+    EXPECT_NEAR(s.setpoint_tension_n[i], 40.0, 1e-9);
   }
   EXPECT_EQ(h.gateway->counters().nonzero_torque_while_stopped, 0);
 }

@@ -171,6 +171,11 @@ void Estimator::reset() {
   has_accel_ = false;
   accel_.setZero();
   accel_cov_.setZero();
+  has_blend_ = false;
+  blend_utime_ = 0;
+  blend_diff_.setZero();
+  input_.setZero();
+  input_cov_.setZero();
   compliance_.reset();
   has_compliance_utime_ = false;
   compliance_utime_ = 0;
@@ -263,7 +268,7 @@ bool Estimator::locate(const Eigen::Vector3d& guess, int forced_exclusion, Attem
 }
 
 void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const Eigen::VectorXd>& tension_n,
-                                    bool tensions_ok) {
+                                    bool tensions_ok, const Eigen::Ref<const Eigen::VectorXd>& setpoint_tension_n) {
   // The acceleration of this sample's tensions, a = W t / m + g, cable k carrying its winch's
   // tension / n_w (docs/model.md §10, step 6), at the filter's last position (the platform
   // moves < 1 mm in a sample; W hardly changes). Its covariance: each winch's measurement
@@ -273,8 +278,11 @@ void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const E
   // one's: the input is their mean (and, the two independent, a quarter of the summed
   // covariance). A sample without a usable tension holds the last sample's acceleration (the
   // tensions change little in a sample; what they do change, d and the fixes take up).
-  Eigen::Vector3d input = accel_;
-  Eigen::Matrix3d input_cov = accel_cov_;
+  // With setpoints the load cells only correct the setpoints' acceleration, through a
+  // low-pass: their noise is white and the setpoints' error (the drums' dynamics) slow
+  // (docs/model.md §10, step 6; docs/stability.md, "Where that noise comes from").
+  Eigen::Vector3d input = input_;
+  Eigen::Matrix3d input_cov = input_cov_;
   if (tensions_ok) {
     const Eigen::Vector3d p = filter_.initialised() ? filter_.position() : last_p_OM_;
     model_.wrenchMatrix(p, W_);
@@ -292,11 +300,40 @@ void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const E
       cov_now.noalias() += u * u.transpose();
     }
     cov_now *= (settings_.tension_sigma_n / m) * (settings_.tension_sigma_n / m);
-    input = has_accel_ ? Eigen::Vector3d(0.5 * (accel_ + a_now)) : a_now;
-    input_cov = has_accel_ ? Eigen::Matrix3d(0.25 * (accel_cov_ + cov_now)) : cov_now;
+    const double tau = settings_.tension_blend_tau_s;
+    // The bounds of contract::checkCableState's setpoint_usable: all set, none implausible.
+    bool setpoints_ok = tau > 0.0 && setpoint_tension_n.size() == n_w_;
+    for (int w = 0; setpoints_ok && w < n_w_; ++w) {
+      setpoints_ok = std::isfinite(setpoint_tension_n[w]) && setpoint_tension_n[w] > 0.0 &&
+                     setpoint_tension_n[w] <= max_tension_n_[w];
+    }
+    if (setpoints_ok) {
+      for (int k = 0; k < model_.numCables(); ++k) {
+        const int w = model_.cableWinch()[static_cast<std::size_t>(k)];
+        cable_t_[k] = setpoint_tension_n[w] / cables_per_winch_[w];
+      }
+      const Eigen::Vector3d a_set = W_.topRows<3>() * cable_t_ / m + model_.gravity();
+      double alpha = 1.0;
+      if (has_blend_ && utime > blend_utime_) {
+        alpha = 1.0 - std::exp(-static_cast<double>(utime - blend_utime_) * 1e-6 / tau);
+      }
+      const Eigen::Vector3d diff = a_now - a_set;
+      blend_diff_ = has_blend_ ? Eigen::Vector3d(blend_diff_ + alpha * (diff - blend_diff_)) : diff;
+      has_blend_ = true;
+      blend_utime_ = utime;
+      input = a_set + blend_diff_;
+      input_cov = cov_now * (alpha / (2.0 - alpha));
+    } else {
+      has_blend_ = false;
+      input = has_accel_ ? Eigen::Vector3d(0.5 * (accel_ + a_now)) : a_now;
+      input_cov = has_accel_ ? Eigen::Matrix3d(0.25 * (accel_cov_ + cov_now)) : cov_now;
+    }
     accel_ = a_now;
     accel_cov_ = cov_now;
     has_accel_ = true;
+    // What a sample without usable tensions holds: the blended input, or the last measured one.
+    input_ = has_blend_ ? input : a_now;
+    input_cov_ = has_blend_ ? input_cov : cov_now;
   }
   if (!filter_.initialised()) return;
   if (has_accel_) {
@@ -314,8 +351,8 @@ void Estimator::writeResiduals(const Eigen::Vector3d& p_OM) {
 }
 
 const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eigen::VectorXd>& length_m,
-                                  const Eigen::Ref<const Eigen::VectorXd>& tension_n,
-                                  std::uint32_t invalid_winches) {
+                                  const Eigen::Ref<const Eigen::VectorXd>& tension_n, std::uint32_t invalid_winches,
+                                  const Eigen::Ref<const Eigen::VectorXd>& setpoint_tension_n) {
   const Clock::time_point t0 = Clock::now();
   out_.sensor_utime = utime;
   out_.iterations = 0;
@@ -379,7 +416,7 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   if (identify_) {
     filter_.setDisturbanceWalk(settings_.disturbance_walk_mps2_per_sqrt_s / std::pow(std::max(1.0, c), 1.5));
   }
-  predictWithTensions(utime, tension_n, tensions_ok);
+  predictWithTensions(utime, tension_n, tensions_ok, setpoint_tension_n);
   Eigen::Vector3d guess = workspace_centre_;
   bool tracking = false;
   if (has_fix_) {

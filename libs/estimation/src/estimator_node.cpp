@@ -75,9 +75,14 @@ void EstimatorNode::onCableState(const cable_state_t& msg) {
     ++bad_readings_;
     node_.setError("CABLE_STATE " + check.winch_problem + ": winch excluded");
   }
+  if (!check.setpoint_problem.empty()) {
+    ++bad_readings_;
+    node_.setError("CABLE_STATE " + check.setpoint_problem + ": the measured tensions alone drive the velocity");
+  }
   const Eigen::Map<const Eigen::VectorXd> lengths(msg.length_m.data(), n_w);
   const Eigen::Map<const Eigen::VectorXd> tensions(msg.tension_n.data(), n_w);
-  const Estimate& e = estimator_.update(msg.utime, lengths, tensions, invalid);
+  const Eigen::Map<const Eigen::VectorXd> setpoints(msg.setpoint_tension_n.data(), check.setpoint_usable ? n_w : 0);
+  const Estimate& e = estimator_.update(msg.utime, lengths, tensions, invalid, setpoints);
   toMessage(e, msg_);
   node_.publish(channels::POSE_ESTIMATE, msg_);
   ++estimates_;

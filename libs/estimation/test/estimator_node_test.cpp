@@ -29,6 +29,7 @@ cable_state_t cableState(const model::RobotModel& model, const Eigen::Vector3d& 
   m.length_m.assign(L.data(), L.data() + L.size());
   m.speed_mps.assign(L.size(), 0.0);
   m.tension_n.assign(L.size(), 0.0);
+  m.setpoint_tension_n.assign(L.size(), 0.0);
   m.fault.assign(L.size(), 0);
   m.drive_state.assign(L.size(), cable_state_t::DRIVE_NONE);
   return m;

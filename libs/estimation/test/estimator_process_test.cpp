@@ -99,6 +99,7 @@ class EstimatorProcessTest : public ::testing::Test {
       const double cables = static_cast<double>(model_.winchCables()[static_cast<std::size_t>(w)].size());
       m.length_m[static_cast<std::size_t>(w)] /= 1.0 + tw[w] / (cables * config_.robot.cable_axial_stiffness_n);
     }
+    m.setpoint_tension_n.assign(6, 0.0);
     m.fault.assign(6, 0);
     m.drive_state.assign(6, cable_state_t::DRIVE_NONE);
     return m;

@@ -769,14 +769,25 @@ Motion shakeMotion() {
 // (Eq. 16, solved by the tension distribution), as a robot's load cells would read them.
 enum class Tensions { kZero, kOfTheMotion };
 
+// How the motion's tensions reach the estimator: the load cells' Gaussian noise (per winch),
+// and the setpoints (CABLE_STATE.setpoint_tension_n) or none. The setpoints are the motion's
+// tensions minus setpoint_offset_n (a drum's friction, say, that the measured tensions see).
+struct TensionReadings {
+  double noise_n = 0.0;
+  bool setpoints = false;
+  double setpoint_offset_n = 0.0;
+};
+
 VelocityErrors circleVelocityErrors(config::LcdrConfig c, Tensions tensions = Tensions::kZero,
-                                    const Motion& motion = paperCircleMotion()) {
+                                    const Motion& motion = paperCircleMotion(), const TensionReadings& readings = {}) {
   c.estimator.compensate_stretch = false;   // ideal encoders: the readings are the geometric lengths
   Estimator est(c);
   Encoders enc(c, 0.0, 7);
   const model::RobotModel& model = est.model();
   tension::TensionSolver solver(model.numCables(), c.limits.t_min_n, c.limits.t_max_n);
-  Eigen::VectorXd t = Eigen::VectorXd::Zero(model.numCables()), T = zeros6();
+  Eigen::VectorXd t = Eigen::VectorXd::Zero(model.numCables()), T = zeros6(), measured = zeros6(), setpoint = zeros6();
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> normal(0.0, 1.0);
   double sq_filter = 0.0, sq_diff = 0.0, along = 0.0;
   int n = 0, within = 0, n_along = 0;
   Eigen::Vector3d p_prev = Eigen::Vector3d::Zero();
@@ -786,7 +797,12 @@ VelocityErrors circleVelocityErrors(config::LcdrConfig c, Tensions tensions = Te
       EXPECT_TRUE(solver.solve(model.wrenchMatrix(s.p_OM), model.requiredWrench(s.a_OM), t).ok());
       model.winchTensions(t, T);
     }
-    const Estimate& e = est.update(i * kPeriodUs, enc.read(s.p_OM), T);
+    for (int w = 0; w < 6; ++w) {
+      measured[w] = T[w] + readings.noise_n * normal(rng);
+      setpoint[w] = T[w] - readings.setpoint_offset_n;
+    }
+    const Estimate& e = readings.setpoints ? est.update(i * kPeriodUs, enc.read(s.p_OM), measured, 0, setpoint)
+                                           : est.update(i * kPeriodUs, enc.read(s.p_OM), measured);
     EXPECT_EQ(e.health, Health::kOk);
     if (i >= 100) {
       const Eigen::Vector3d err = e.v_OM - s.v_OM;
@@ -837,6 +853,47 @@ TEST(Estimator, FilterVelocityFollowsTheTensionsAcceleration) {
       << "with tensions " << with.rms_filter << " m/s, without " << without.rms_filter << " m/s";
   EXPECT_LT(std::abs(with.mean_along), 1e-4);   // 0.05 % of the peak speed
   EXPECT_GE(with.within_3_sigma, 0.99);
+}
+
+// The load cells' noise enters the velocity through the filter's input; the setpoints carry
+// none. With the default walk the fixes' own noise is most of the velocity error, so what is
+// compared is the noise's share, sqrt(rms_noisy^2 - rms_noise_free^2): blended (setpoints
+// fast, measured slow) it is a fraction of the measured tensions' alone. A setpoint that misses
+// the true tension by a constant (friction) is taken up by the measured ones: no lag.
+TEST(Estimator, TheSetpointsKeepTheLoadCellsNoiseOutOfTheVelocity) {
+  auto c = defaultConfig();
+  c.estimator.tension_sigma_n = 1.0;
+  ASSERT_GT(c.estimator.tension_blend_tau_s, 0.0);
+  const auto share = [&](bool setpoints, double offset_n) {
+    const Motion shake = shakeMotion();
+    const VelocityErrors noisy = circleVelocityErrors(c, Tensions::kOfTheMotion, shake, {1.0, setpoints, offset_n});
+    const VelocityErrors clean = circleVelocityErrors(c, Tensions::kOfTheMotion, shake, {0.0, setpoints, offset_n});
+    EXPECT_GE(noisy.within_3_sigma, 0.99);
+    EXPECT_LT(std::abs(noisy.mean_along), 1e-4);   // no lag: 0.05 % of the peak speed
+    return std::sqrt(std::max(0.0, noisy.rms_filter * noisy.rms_filter - clean.rms_filter * clean.rms_filter));
+  };
+  const double measured = share(false, 0.0), blended = share(true, 0.0), offset = share(true, 5.0);
+  std::printf("shake, the velocity error 1 N of load-cell noise adds: %.3g m/s measured alone, %.3g m/s blended, "
+              "%.3g m/s blended with setpoints 5 N low\n", measured, blended, offset);
+  EXPECT_GT(measured, 3e-4);
+  EXPECT_LT(blended, 0.3 * measured);
+  EXPECT_LT(offset, 0.3 * measured);
+  // tension_blend_tau_s = 0: the setpoints are not read at all.
+  const VelocityErrors alone = circleVelocityErrors(c, Tensions::kOfTheMotion, shakeMotion(), {1.0, false, 0.0});
+  c.estimator.tension_blend_tau_s = 0.0;
+  const VelocityErrors off = circleVelocityErrors(c, Tensions::kOfTheMotion, shakeMotion(), {1.0, true, 0.0});
+  EXPECT_EQ(off.rms_filter, alone.rms_filter);
+}
+
+// A setpoint no actuator can have applied (0: a brake, negative, beyond the limit, not finite)
+// leaves the input to the measured tensions, as if the sample carried none.
+TEST(Estimator, ImplausibleSetpointsAreNotUsed) {
+  const auto c = defaultConfig();
+  const VelocityErrors measured = circleVelocityErrors(c, Tensions::kOfTheMotion, shakeMotion(), {1.0, false, 0.0});
+  for (const double offset : {1e9, std::numeric_limits<double>::quiet_NaN()}) {
+    const VelocityErrors r = circleVelocityErrors(c, Tensions::kOfTheMotion, shakeMotion(), {1.0, true, offset});
+    EXPECT_EQ(r.rms_filter, measured.rms_filter) << offset;
+  }
 }
 
 TEST(Estimator, TimeGoingBackwardsRestarts) {

@@ -84,6 +84,7 @@ std::vector<std::uint8_t> HostileTraffic::absurd(const std::string& channel) {
     m.length_m.assign(n, absurdNumber());
     m.speed_mps.assign(n, absurdNumber());
     m.tension_n.assign(n, absurdNumber());
+    m.setpoint_tension_n.assign(n, absurdNumber());
     m.fault.assign(n, variant == 3 ? 1 << 20 : 0);
     m.drive_state.assign(n, static_cast<std::int8_t>(variant == 3 ? 99 : 0));
     // Make sure it is never a plausible sample: every reading absurd.

@@ -35,6 +35,7 @@ TEST(Node, PublishesWithSequenceNumbersAndReceivesTyped) {
     m.length_m = {1.0, 2.0};
     m.speed_mps = {0, 0};
     m.tension_n = {0, 0};
+    m.setpoint_tension_n = {0, 0};
     m.fault = {0, 0};
     m.drive_state = {0, 0};
     node.publish(channels::CABLE_STATE, m);

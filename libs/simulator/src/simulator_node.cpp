@@ -178,6 +178,14 @@ void SimulatorNode::publishStep() {
   state.length_m.assign(r.length_m.data(), r.length_m.data() + n_w);
   state.speed_mps.assign(r.speed_mps.data(), r.speed_mps.data() + n_w);
   state.tension_n.assign(r.tension_n.data(), r.tension_n.data() + n_w);
+  // The setpoint the step just taken ran with (after sim.extra_delay_ms); a locked drum's
+  // tension nothing sets.
+  const Eigen::VectorXd& setpoint = sim_.command().winch_tension_n;
+  if (sim_.braked() || setpoint.size() != n_w) {
+    state.setpoint_tension_n.assign(static_cast<std::size_t>(n_w), 0.0);
+  } else {
+    state.setpoint_tension_n.assign(setpoint.data(), setpoint.data() + n_w);
+  }
   state.fault.assign(static_cast<std::size_t>(n_w), contract_.faultBits());
   for (int w = 0; w < n_w; ++w) {
     const double cap = config_.limits.t_max_n * sim_.model().winchCables()[static_cast<std::size_t>(w)].size();

@@ -18,6 +18,7 @@ cable_state_t cableStateAt(const model::RobotModel& model, std::int64_t utime, c
   s.length_m.assign(lengths.data(), lengths.data() + n);
   s.speed_mps.assign(speeds.data(), speeds.data() + n);
   s.tension_n.assign(static_cast<std::size_t>(n), tension_n);
+  s.setpoint_tension_n.assign(static_cast<std::size_t>(n), tension_n);
   s.fault.assign(static_cast<std::size_t>(n), 0);
   s.drive_state.assign(static_cast<std::size_t>(n), cable_state_t::DRIVE_NONE);
   return s;

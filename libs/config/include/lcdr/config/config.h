@@ -155,6 +155,10 @@ struct EstimatorConfig {
   // measured tensions; what they leave unexplained is a random walk.
   double tension_sigma_n = 0.0;         ///< std dev of a winch's tension measurement [N] (>= 0)
   double disturbance_walk_mps2_per_sqrt_s = 0.0;   ///< random walk of the unexplained acceleration (> 0)
+  /// The input's fast part comes from the tension setpoints the sample carries, its slow part
+  /// from the measured tensions: their difference is low-passed with this time constant [s]
+  /// (in [0, 10]; 0: the measured tensions alone).
+  double tension_blend_tau_s = 0.0;
   bool compensate_stretch = true;       ///< add T L / EA to encoder lengths (elastic cables)
   bool compensate_tilt = true;          ///< with compensate_stretch: remove the tilt's length change
   double model_sigma_m = 0.0;           ///< unmodelled length error per winch, added in quadrature [m]

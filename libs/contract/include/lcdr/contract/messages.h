@@ -58,6 +58,10 @@ struct CableStateCheck {
   std::string error;               ///< non-empty: reject the whole message
   std::uint32_t bad_winches = 0;   ///< encoder flagged (FAULT_ENCODER) or length/speed/tension implausible
   std::string winch_problem;       ///< why the first bad winch is bad, for the report
+  /// setpoint_tension_n can drive the velocity filter: every winch's setpoint finite, > 0 and
+  /// within max_winch_tension_n (0 means nothing sets that winch's tension: not usable, no problem).
+  bool setpoint_usable = false;
+  std::string setpoint_problem;    ///< non-empty: a setpoint no actuator layer can have applied
   bool ok() const { return error.empty(); }
 };
 CableStateCheck checkCableState(const cable_state_t& msg, const Bounds& bounds);

@@ -116,6 +116,8 @@ class ControllerNode {
   estimation::Estimator own_estimator_;   // every sample, for the fallback (kinematicsOf)
   Eigen::VectorXd lengths_;     // the newest sample, for the own estimator
   Eigen::VectorXd tensions_;
+  Eigen::VectorXd setpoints_;   // its setpoint_tension_n, usable when raw_setpoints_
+  bool raw_setpoints_ = false;
   std::int64_t raw_utime_ = -1;
   std::uint32_t raw_bad_ = 0;
   bool raw_fed_ = true;

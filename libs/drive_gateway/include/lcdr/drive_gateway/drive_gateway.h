@@ -96,6 +96,8 @@ struct DriveStatus {
   cia402::DriveMaster master;
   std::uint16_t controlword = 0;               // sent in the last RPDO
   std::int16_t target_permille = 0;            // sent in the last RPDO
+  double setpoint_tension_n = 0.0;             // its tension setpoint (0: no torque sent)
+  double period_setpoint_tension_n = 0.0;      // in force up to this cycle's SYNC: CABLE_STATE.setpoint_tension_n
 };
 
 struct GatewayCounters {

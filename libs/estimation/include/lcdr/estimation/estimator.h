@@ -51,8 +51,14 @@
 //      random walk of disturbance_walk_mps2_per_sqrt_s; measurement covariance Sigma_p),
 //      driven by the acceleration the sample's tensions give, a = W_F t / m + g (cable k
 //      carrying T_w / n_w; over the interval the mean of two samples'), of covariance
-//      (tension_sigma_n / m)^2 sum_w u_w u_w^T (u_w the mean direction of winch w's cables). A
-//      sample without usable tensions holds the last a. Initial std devs: limits.max_speed_mps
+//      (tension_sigma_n / m)^2 sum_w u_w u_w^T (u_w the mean direction of winch w's cables).
+//      With the sample's tension setpoints (and tension_blend_tau_s > 0) the input is
+//      a_set + LP(a_meas - a_set): the setpoints' acceleration (no load-cell noise) plus the
+//      measured minus the setpoints' one, low-passed with time constant tau (what the drums'
+//      dynamics and friction add); the covariance is then the measured one times
+//      alpha / (2 - alpha), alpha = 1 - exp(-dt / tau), the low-pass's share of white noise.
+//      A sample without usable tensions holds the last input; one without setpoints takes
+//      the measured tensions alone and restarts the low-pass at the next one. Initial std devs: limits.max_speed_mps
 //      for the velocity, limits.max_accel_mps2 for d. A sample older than the previous one
 //      restarts the estimator (log replay from the start); a gap without fixes longer than
 //      kMaxFilterGapS, or kReacquireAfterLost LOST samples in a row, re-acquire from the
@@ -156,11 +162,14 @@ class Estimator {
 
   /// Estimates from one sample. length_m, tension_n: one entry per winch (encoder length
   /// [m], measured winch tension [N]); a wrong size gives LOST. Bit w of invalid_winches
-  /// marks winch w's reading as invalid (e.g. the drive's FAULT_ENCODER bit). Never
-  /// throws; the result (valid until the next call) is always finite.
+  /// marks winch w's reading as invalid (e.g. the drive's FAULT_ENCODER bit).
+  /// setpoint_tension_n: the tension setpoints applied over the period that ends at this
+  /// sample (CABLE_STATE.setpoint_tension_n), one per winch, when the sample has usable ones
+  /// (contract::CableStateCheck::setpoint_usable); empty otherwise (step 6). Never throws;
+  /// the result (valid until the next call) is always finite.
   const Estimate& update(std::int64_t utime, const Eigen::Ref<const Eigen::VectorXd>& length_m,
-                         const Eigen::Ref<const Eigen::VectorXd>& tension_n,
-                         std::uint32_t invalid_winches = 0);
+                         const Eigen::Ref<const Eigen::VectorXd>& tension_n, std::uint32_t invalid_winches = 0,
+                         const Eigen::Ref<const Eigen::VectorXd>& setpoint_tension_n = Eigen::VectorXd());
 
   /// Forgets the past: the next sample starts from the closed form again.
   void reset();
@@ -182,8 +191,9 @@ class Estimator {
   bool locate(const Eigen::Vector3d& guess, int forced_exclusion, Attempt& out);
   bool fitAndCheck(const Eigen::Vector3d& start, int excluded, Attempt& a);
   void writeResiduals(const Eigen::Vector3d& p_OM);
-  // Step 6's prediction to utime, with the acceleration of the measured tensions as input.
-  void predictWithTensions(std::int64_t utime, const Eigen::Ref<const Eigen::VectorXd>& tension_n, bool tensions_ok);
+  // Step 6's prediction to utime, with the acceleration of the tensions as input.
+  void predictWithTensions(std::int64_t utime, const Eigen::Ref<const Eigen::VectorXd>& tension_n, bool tensions_ok,
+                           const Eigen::Ref<const Eigen::VectorXd>& setpoint_tension_n);
 
   config::EstimatorConfig settings_;
   model::RobotModel model_;
@@ -231,6 +241,13 @@ class Estimator {
   bool has_accel_ = false;          // a usable tension sample has been seen
   Eigen::Vector3d accel_ = Eigen::Vector3d::Zero();        // the last usable sample's acceleration [m/s^2]
   Eigen::Matrix3d accel_cov_ = Eigen::Matrix3d::Zero();    // and its covariance
+  // The blend of step 6: the low-passed difference measured - setpoint acceleration, and the
+  // last input (held over a sample without usable tensions).
+  bool has_blend_ = false;
+  std::int64_t blend_utime_ = 0;
+  Eigen::Vector3d blend_diff_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d input_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d input_cov_ = Eigen::Matrix3d::Zero();
   Estimate out_;
 };
 
