@@ -42,7 +42,7 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
   // to elastic stiffness). The tilted arms are the cables' geometric stiffness: about x and y ~10 % of the
   // pairs' differential stretch, twice that on cables half as stiff (at EA x 0.5 and an 8 mrad
   // tilt the linear prediction left ~50 um in the fit); about z comparable to it, where the
-  // yaw keeps its linear value (below; docs/model.md §11).
+  // step is halved (below; docs/model.md §11).
   // A robot whose pairs are not exact parallelograms stands at R_OM(p) != I without any
   // stretch (docs/model.md §15): everything above is then taken at R_OM(p), with R_OM(p) b_k
   // for b_k, and phi is the tilt on top of R_OM(p).
@@ -117,11 +117,12 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
       phi = phi_linear;
       break;
     }
-    // The yaw (about z) keeps its linear value: the pairs' length differences fix it worst, so
-    // an error in the split becomes a large yaw error, and refined on the tilted geometry it
-    // was fed back through the loop (the robustness suite's extreme combination lost the
-    // platform; docs/model.md §11).
+    // About z the tilted arms weigh about as much as the stretch, so the full fixed-point
+    // step overshoots (at EA x 0.5 it left the yaw 0.38 of itself off, median); half a step
+    // converges: the median yaw error against the full static balance falls from 0.23 / 0.51
+    // of the yaw (linear, EA x 1 / x 0.5) to 0.025 / 0.057 (docs/model.md §11).
     phi.head<2>() -= dphi.head<2>();
+    phi.z() -= kYawStep * dphi.z();
   }
   if (!phi.allFinite() || phi.norm() > kMaxTiltRad) return false;
   // The lengths at the final phi.

@@ -107,6 +107,7 @@ Reference solveReference(const RobotModel& model, const Eigen::Vector3d& p, cons
 struct TiltErrors {
   int used = 0;
   double median = 0.0, p90 = 0.0, worst = 0.0;
+  double yaw_median = 0.0;   // |yaw - reference yaw| / (|reference yaw| + 0.1 mrad)
 };
 
 // |tilt - reference| about x and y, relative to the reference's size (plus an absolute floor of
@@ -121,7 +122,7 @@ TiltErrors relativeTiltErrors(double ea_scale) {
   std::mt19937_64 rng(20261217);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   int used = 0;
-  std::vector<double> errors;
+  std::vector<double> errors, yaw_errors;
   for (int trial = 0; trial < 400 && used < 200; ++trial) {   // accelerations up to 2 m/s^2 per axis
     const Eigen::Vector3d p = lcdr::testing::randomWorkspacePoint(c, rng);
     const Eigen::Vector3d a(4.0 * (unit(rng) - 0.5), 4.0 * (unit(rng) - 0.5), 4.0 * (unit(rng) - 0.5));
@@ -134,6 +135,7 @@ TiltErrors relativeTiltErrors(double ea_scale) {
     EXPECT_TRUE(tilt.predict(model, p, T)) << "at " << p.transpose();
     const double err = (tilt.tilt() - ref.phi).head<2>().norm();
     errors.push_back(err / (ref.phi.head<2>().norm() + 1e-4));
+    yaw_errors.push_back(std::abs(tilt.tilt().z() - ref.phi.z()) / (std::abs(ref.phi.z()) + 1e-4));
   }
   TiltErrors r;
   r.used = used;
@@ -142,21 +144,24 @@ TiltErrors relativeTiltErrors(double ea_scale) {
     r.worst = errors.back();
     r.median = errors[errors.size() / 2];
     r.p90 = errors[errors.size() * 9 / 10];
+    std::sort(yaw_errors.begin(), yaw_errors.end());
+    r.yaw_median = yaw_errors[yaw_errors.size() / 2];
   }
   return r;
 }
 
-TEST(TiltCorrection, AgreesWithTheFullStaticBalanceAboutXAndY) {
+TEST(TiltCorrection, AgreesWithTheFullStaticBalance) {
   for (double ea_scale : {1.0, 0.5}) {
     const TiltErrors e = relativeTiltErrors(ea_scale);
     std::printf("EA x %.1f: %d poses, tilt error about x, y against the full static balance: median %.3g, "
-                "90th percentile %.3g, worst %.3g of the tilt (+0.1 mrad)\n",
-                ea_scale, e.used, e.median, e.p90, e.worst);
+                "90th percentile %.3g, worst %.3g of the tilt (+0.1 mrad); yaw error: median %.3g of the yaw\n",
+                ea_scale, e.used, e.median, e.p90, e.worst, e.yaw_median);
     EXPECT_GE(e.used, 100) << "too few physical cases drawn";
     // The linear prediction (the untilted platform's arms) errs by a median 4 % here and 9 % at
-    // EA x 0.5: the cables' geometric stiffness. The refinement removes most of it. What it
-    // leaves in a tenth of the poses (up to 0.3 of the tilt) is the yaw's: it keeps its linear
-    // value, which is the least accurate of the three (docs/model.md §11).
+    // EA x 0.5 about x and y, and 23 % / 51 % about z: the cables' geometric stiffness. The
+    // refinement removes most of it (about z at half a step); what it leaves in a tenth of the
+    // poses is up to 0.3 of the tilt.
+    EXPECT_LT(e.yaw_median, 0.1) << "EA x " << ea_scale;
     EXPECT_LT(e.median, 0.025) << "EA x " << ea_scale;
   }
 }

@@ -24,14 +24,16 @@ class TiltCorrection {
  public:
   static constexpr double kMaxTiltRad = 0.05;   // a larger predicted tilt is not trusted
   /// Steps on the tilted platform; the first is the linear prediction, each later one
-  /// solves the pair length equations about x and y on the platform tilted by the current
-  /// estimate, with the split of that tilt held (a fixed-point iteration). The geometric
+  /// solves the pair length equations on the platform tilted by the current estimate, with
+  /// the split of that tilt held (a fixed-point iteration; half a step about z). The geometric
   /// stiffness is ~10 % of the elastic one about x and y (~20 % on cables half as stiff), so
   /// each step gains about a factor 5 to 10.
   static constexpr int kRefinementSteps = 3;
   /// A refinement step larger than this fraction of the linear prediction is not taken (the
   /// linear prediction is used): the refinement is trusted only while it converges fast.
   static constexpr double kMaxRefinement = 0.25;
+  /// The share of the fixed-point step taken about z (elastic.cpp).
+  static constexpr double kYawStep = 0.5;
 
   TiltCorrection(const RobotModel& model, double ea_n);   // sizes only: no reference kept
 
