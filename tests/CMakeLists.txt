@@ -266,10 +266,14 @@ lcdr_add_test(composition_run
   TIMEOUT 400)
 add_dependencies(lcdr-test-composition_run lcdr-run lcdr-report lcdr-launch lcdr-sim lcdr-estimator lcdr-controller lcdr-planner lcdr-dds-bridge)
 
-# The robustness suite through lcdr-sweep --suite (in process: no LCM port).
+# The robustness suite through lcdr-sweep --suite, and Monte Carlo robots through
+# --monte-carlo (in process: no LCM port).
 lcdr_add_test(robustness
   SOURCES robustness_test.cpp
   DEPS lcdr::test_support
   LABELS e2e
-  TIMEOUT 600)
+  TIMEOUT 600
+  CASES
+    Robustness.SuiteRunsAndMeetsTheTargetsItMeets
+    Robustness.MonteCarloRobotsMeetEveryTarget)
 add_dependencies(lcdr-test-robustness lcdr-sweep)

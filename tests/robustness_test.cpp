@@ -2,9 +2,11 @@
 // disturbance) through lcdr-sweep --suite, two runs at a time: every run must complete, and
 // the targets the stack meets are asserted here; robustness.md names every figure that misses
 // its target (the report of the suite says which, and why).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -54,7 +56,7 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
   int code = -1;
   ASSERT_TRUE(sweep.wait(std::chrono::seconds(400), &code)) << sweep.log();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  ASSERT_EQ(code, 0) << sweep.log();
+  ASSERT_TRUE(code == 0 || code == 1) << sweep.log();
   std::printf("%s\nthe suite took %.1f s of wall time\n", testing::readFile(out + "/robustness.md").c_str(), wall);
   const std::vector<Row> rows = readTsv(out + "/robustness.tsv");
   ASSERT_EQ(rows.size(), 2u * 17u);   // 17 cases x 2 scenarios
@@ -99,7 +101,29 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
       EXPECT_LE(settling, 0.3) << what;
     }
   }
+  // Exit 1 exactly when a run misses a target.
+  const bool all_pass = std::all_of(rows.begin(), rows.end(), [](const Row& r) { return r.at("pass") == "1"; });
+  EXPECT_EQ(code, all_pass ? 0 : 1);
   EXPECT_TRUE(std::ifstream(out + "/robustness.png").good());
+}
+
+// Robots drawn at random within the suite's ranges, every property at once (a fixed seed: the
+// same robots every run). Each must meet every target.
+TEST(Robustness, MonteCarloRobotsMeetEveryTarget) {
+  testing::TempDir dir;
+  const std::string out = dir.path() + "/mc";
+  testing::ChildProcess sweep({testing::binary("lcdr-sweep"), kSourceDir + "/config/scenarios/paper_circle_elastic.yaml",
+                               kSourceDir + "/config/scenarios/disturbance_elastic.yaml", "--monte-carlo", "6",
+                               "--seed", "20261224", "--out", out, "--jobs", "2"},
+                              dir.path() + "/sweep.log");
+  int code = -1;
+  ASSERT_TRUE(sweep.wait(std::chrono::seconds(300), &code)) << sweep.log();
+  std::printf("%s\n", testing::readFile(out + "/robustness.md").c_str());
+  EXPECT_EQ(code, 0) << sweep.log();
+  const std::vector<Row> rows = readTsv(out + "/robustness.tsv");
+  ASSERT_EQ(rows.size(), 2u * 6u);
+  for (const Row& r : rows) EXPECT_EQ(r.at("pass"), "1") << r.at("case") << " on " << r.at("scenario");
+  EXPECT_TRUE(std::filesystem::exists(out + "/cases/mc20261224_5.yaml"));
 }
 
 }  // namespace

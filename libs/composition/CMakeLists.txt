@@ -24,3 +24,6 @@ lcdr_add_test(composition SOURCES test/composition_test.cpp
         Composition.AnEncoderFaultRepeatsBitForBit
         Composition.SurveyedGeometryTracksTheElasticCircleLikeTheNominal
   TIMEOUT 240)
+
+lcdr_add_test(robustness_cases SOURCES test/robustness_cases_test.cpp
+  DEPS lcdr::composition yaml-cpp)

@@ -1,11 +1,14 @@
 // lcdr-sweep: a scenario through the in-process composition (libs/composition), optionally with
 // a simulated robot that differs from the model, and the report lcdr-report writes; or, with
 // --suite DIR, every robot change of DIR on every scenario given, two runs at a time (each in
-// a child lcdr-sweep), and robustness.md. All logic is in libs/composition and libs/report.
+// a child lcdr-sweep), and robustness.md; or, with --monte-carlo N, the same for N robots drawn
+// at random within the suite's ranges (their case files in OUT/cases). A suite exits 1 when a
+// run misses a target (robustness.md names it). All logic is in libs/composition and libs/report.
 //
 //   lcdr-sweep config/scenarios/paper_circle_elastic.yaml --out out/c [--sim-config FILE] [--config FILE]
 //   lcdr-sweep config/scenarios/paper_circle_elastic.yaml config/scenarios/disturbance_elastic.yaml
 //       --suite config/robustness --out out/robustness      (one command line)
+//   lcdr-sweep ...elastic scenarios... --monte-carlo 40 --seed 7 --out out/mc
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -38,6 +41,8 @@ struct Args {
   std::vector<std::string> scenarios;
   std::string out_dir, config_path, sim_config_path, case_path, suite_dir;
   int jobs = 2;
+  int monte_carlo = 0;
+  std::uint64_t seed = 1;
 };
 
 std::string baseName(const std::string& path) { return std::filesystem::path(path).stem().string(); }
@@ -196,9 +201,25 @@ int runSuite(const Args& a) {
   const std::string md = composition::writeRobustnessReport(rows, targets, a.out_dir, LCDR_GNUPLOT);
   std::ifstream in(md);
   std::cout << in.rdbuf();
-  std::fprintf(stderr, "lcdr-sweep: %zu runs in %.1f s wall (%d at a time); %s\n", jobs.size(), wall, a.jobs,
-               md.c_str());
-  return 0;
+  const auto failed = std::count_if(rows.begin(), rows.end(), [](const composition::SuiteRow& r) { return !r.pass(); });
+  std::fprintf(stderr, "lcdr-sweep: %zu runs in %.1f s wall (%d at a time), %lld missed a target; %s\n", jobs.size(),
+               wall, a.jobs, static_cast<long long>(failed), md.c_str());
+  return failed == 0 ? 0 : cli::kExitRuntime;
+}
+
+// The drawn robots' case files, then the suite on them.
+int runMonteCarlo(Args a) {
+  const std::vector<composition::RobotChange> robots = composition::drawRobotChanges(a.monte_carlo, a.seed);
+  a.suite_dir = a.out_dir + "/cases";
+  std::filesystem::create_directories(a.suite_dir);
+  for (const auto& r : robots) {
+    std::ofstream f(a.suite_dir + "/" + r.name + ".yaml");
+    f << composition::robotChangeYaml(r);
+    if (!f) throw std::runtime_error("cannot write " + a.suite_dir + "/" + r.name + ".yaml");
+  }
+  std::fprintf(stderr, "lcdr-sweep: %d robots drawn with seed %llu: %s\n", a.monte_carlo,
+               static_cast<unsigned long long>(a.seed), a.suite_dir.c_str());
+  return runSuite(a);
 }
 
 }  // namespace
@@ -213,6 +234,11 @@ int main(int argc, char** argv) {
   app.add_option("--sim-config", a.sim_config_path, "the simulated robot's complete config (default: the chain's)");
   app.add_option("--case", a.case_path, "a robot change (config/robustness/*.yaml) applied to the simulated robot");
   app.add_option("--suite", a.suite_dir, "run every case file of this directory on every scenario: robustness.md");
+  app.add_option("--monte-carlo", a.monte_carlo,
+                 "run N robots drawn within the suite's ranges (EA x 0.5..2, mass +-20 %, CoM <= 10 mm, drum +-1 %, "
+                 "noise <= 1 count and 1 N, delay 0..1 ms) on every scenario: robustness.md")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--seed", a.seed, "with --monte-carlo: the draw's seed")->capture_default_str();
   app.add_option("--jobs", a.jobs, "with --suite: runs at a time")->check(CLI::Range(1, 16))->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -220,13 +246,17 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : cli::kExitUsage;
   }
   try {
-    if (!a.suite_dir.empty()) {
-      if (!a.case_path.empty()) {
-        std::cerr << "lcdr-sweep: --case and --suite exclude each other\n";
-        return cli::kExitUsage;
-      }
-      return runSuite(a);
+    if (static_cast<int>(!a.suite_dir.empty()) + static_cast<int>(!a.case_path.empty()) +
+            static_cast<int>(a.monte_carlo > 0) > 1) {
+      std::cerr << "lcdr-sweep: --case, --suite and --monte-carlo exclude each other\n";
+      return cli::kExitUsage;
     }
+    if (app.count("--seed") > 0 && a.monte_carlo == 0) {
+      std::cerr << "lcdr-sweep: --seed needs --monte-carlo\n";
+      return cli::kExitUsage;
+    }
+    if (a.monte_carlo > 0) return runMonteCarlo(a);
+    if (!a.suite_dir.empty()) return runSuite(a);
     if (a.scenarios.size() != 1) {
       std::cerr << "lcdr-sweep: one scenario without --suite\n";
       return cli::kExitUsage;

@@ -1,11 +1,14 @@
 #include "lcdr/composition/robustness.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <random>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include <yaml-cpp/yaml.h>
 
@@ -81,6 +84,70 @@ RobotChange loadRobotChange(const std::string& path) {
     }
   }
   return c;
+}
+
+std::string robotChangeYaml(const RobotChange& c) {
+  const auto n17 = [](double v) {
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", v);
+    return std::string(b);
+  };
+  // YAML double-quoted scalars: backslash and quote escaped, the rest kept.
+  const auto quoted = [](const std::string& text) {
+    std::string q = "\"";
+    for (char ch : text) {
+      if (ch == '\\' || ch == '"') q += '\\';
+      q += ch;
+    }
+    return q + "\"";
+  };
+  std::ostringstream o;
+  o << "name: " << quoted(c.name) << "\ndescription: " << quoted(c.description) << "\nsim:\n"
+    << "  ea_scale: " << n17(c.ea_scale) << "\n  mass_scale: " << n17(c.mass_scale)
+    << "\n  drum_radius_scale: " << n17(c.drum_radius_scale) << "\n";
+  if (c.com_offset_m) {
+    o << "  com_offset_m: [" << n17((*c.com_offset_m)[0]) << ", " << n17((*c.com_offset_m)[1]) << ", "
+      << n17((*c.com_offset_m)[2]) << "]\n";
+  }
+  if (c.encoder_noise_counts) o << "  encoder_noise_counts: " << n17(*c.encoder_noise_counts) << "\n";
+  if (c.tension_noise_n) o << "  tension_noise_n: " << n17(*c.tension_noise_n) << "\n";
+  if (c.extra_delay_ms) o << "  extra_delay_ms: " << n17(*c.extra_delay_ms) << "\n";
+  return o.str();
+}
+
+std::vector<RobotChange> drawRobotChanges(int count, std::uint64_t seed, const RobotRanges& r) {
+  if (count < 0 || !(r.ea_scale_min > 0.0 && r.ea_scale_min <= r.ea_scale_max) ||
+      !(r.mass_scale_min > 0.0 && r.mass_scale_min <= r.mass_scale_max) || !(r.com_offset_max_m >= 0.0) ||
+      !(r.drum_radius_scale_min > 0.0 && r.drum_radius_scale_min <= r.drum_radius_scale_max) ||
+      !(r.encoder_noise_max_counts >= 0.0) || !(r.tension_noise_max_n >= 0.0) || r.extra_delay_max_ms < 0) {
+    throw std::invalid_argument("drawRobotChanges: a negative count or an empty or non-positive range");
+  }
+  std::mt19937_64 rng(seed);
+  const auto unit = [&rng]() { return static_cast<double>(rng() >> 11) * 0x1.0p-53; };   // [0, 1)
+  const auto between = [&](double lo, double hi) { return lo + (hi - lo) * unit(); };
+  std::vector<RobotChange> out;
+  for (int i = 0; i < count; ++i) {
+    RobotChange c;
+    c.name = "mc" + std::to_string(seed) + "_" + std::to_string(i);
+    c.ea_scale = std::exp(between(std::log(r.ea_scale_min), std::log(r.ea_scale_max)));
+    c.mass_scale = between(r.mass_scale_min, r.mass_scale_max);
+    Eigen::Vector3d com;
+    do {
+      com = Eigen::Vector3d(between(-1.0, 1.0), between(-1.0, 1.0), between(-1.0, 1.0));
+    } while (com.squaredNorm() > 1.0);
+    c.com_offset_m = r.com_offset_max_m * com;
+    c.drum_radius_scale = between(r.drum_radius_scale_min, r.drum_radius_scale_max);
+    c.encoder_noise_counts = between(0.0, r.encoder_noise_max_counts);
+    c.tension_noise_n = between(0.0, r.tension_noise_max_n);
+    c.extra_delay_ms = static_cast<double>(rng() % static_cast<std::uint64_t>(r.extra_delay_max_ms + 1));
+    char b[256];
+    std::snprintf(b, sizeof b, "EA x %.3f, mass x %.3f, CoM %.1f mm, drum x %.4f, noise %.2f count %.2f N, delay %g ms",
+                  c.ea_scale, c.mass_scale, c.com_offset_m->norm() * 1e3, c.drum_radius_scale, *c.encoder_noise_counts,
+                  *c.tension_noise_n, *c.extra_delay_ms);
+    c.description = b;
+    out.push_back(c);
+  }
+  return out;
 }
 
 config::LcdrConfig applyRobotChange(const config::LcdrConfig& model, const RobotChange& change) {

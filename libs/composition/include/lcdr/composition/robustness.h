@@ -20,6 +20,7 @@
 //   disturbance              settling <= 0.3 s from the onset
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -46,6 +47,27 @@ struct RobotChange {
 
 /// Loads a case file; throws config::ConfigError naming the key, the value and what is valid.
 RobotChange loadRobotChange(const std::string& path);
+
+/// The case file of `change` (name, description, every sim key it sets), numbers to 17
+/// significant digits: loadRobotChange reads back the same change.
+std::string robotChangeYaml(const RobotChange& change);
+
+/// Where a Monte Carlo robot is drawn (lcdr-sweep --monte-carlo): the ranges the robustness
+/// suite's cases span, every property at once.
+struct RobotRanges {
+  double ea_scale_min = 0.5, ea_scale_max = 2.0;               ///< log-uniform
+  double mass_scale_min = 0.8, mass_scale_max = 1.2;           ///< uniform
+  double com_offset_max_m = 0.01;                              ///< uniform in the ball of this radius
+  double drum_radius_scale_min = 0.99, drum_radius_scale_max = 1.01;   ///< uniform (all drums alike)
+  double encoder_noise_max_counts = 1.0;                       ///< uniform from 0
+  double tension_noise_max_n = 1.0;                            ///< uniform from 0
+  int extra_delay_max_ms = 1;                                  ///< whole milliseconds, uniform over 0..max
+};
+
+/// `count` robots drawn from `ranges`, named mc<seed>_<i>; the same seed gives the same robots
+/// on every platform (the draws use the generator's bits directly, not the standard library's
+/// distributions, whose algorithms differ between implementations).
+std::vector<RobotChange> drawRobotChanges(int count, std::uint64_t seed, const RobotRanges& ranges = {});
 
 /// The simulated robot's config: `model` with `change` applied. Throws config::ConfigError if
 /// the result is not a valid config (the same checks as a config file).
