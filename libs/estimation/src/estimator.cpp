@@ -280,7 +280,7 @@ void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const E
   // tensions change little in a sample; what they do change, d and the fixes take up).
   // With setpoints the load cells only correct the setpoints' acceleration, through a
   // low-pass: their noise is white and the setpoints' error (the drums' dynamics) slow
-  // (docs/model.md §10, step 6; docs/stability.md, "Where that noise comes from").
+  // (docs/model.md §10, step 7; docs/stability.md, "Where that noise comes from").
   Eigen::Vector3d input = input_;
   Eigen::Matrix3d input_cov = input_cov_;
   if (tensions_ok) {

@@ -134,6 +134,22 @@ TEST_F(EstimatorNodeTest, ABadReadingExcludesItsWinch) {
   EXPECT_EQ(node_.counters().value("rejected_msgs"), 0);
 }
 
+// A setpoint no actuator layer can have applied is reported and counted, and only keeps the
+// setpoints from the velocity filter: no winch is excluded, the sample is estimated.
+TEST_F(EstimatorNodeTest, AnImplausibleSetpointIsReportedNotExcluded) {
+  cable_state_t m = cableState(model_, Eigen::Vector3d(0.01, 0.0, -0.4), 1000);
+  m.setpoint_tension_n.assign(6, 40.0);
+  m.setpoint_tension_n[2] = std::numeric_limits<double>::quiet_NaN();
+  send(m);
+  ASSERT_EQ(estimates_.size(), 1u);
+  EXPECT_EQ(estimates_[0].health, pose_estimate_t::HEALTH_OK);
+  EXPECT_EQ(estimates_[0].excluded_winch, -1);
+  EXPECT_NEAR(estimates_[0].position_m[0], 0.01, 1e-9);
+  EXPECT_EQ(node_.counters().value("bad_readings"), 1);
+  EXPECT_EQ(node_.counters().value("rejected_msgs"), 0);
+  EXPECT_NE(node_.lastError().find("winch 3: setpoint_tension_n = nan"), std::string::npos) << node_.lastError();
+}
+
 TEST_F(EstimatorNodeTest, EncoderFaultBitExcludesThatWinch) {
   cable_state_t m = cableState(model_, Eigen::Vector3d(0.02, 0.01, -0.5), 1000);
   m.fault[4] = cable_state_t::FAULT_ENCODER | cable_state_t::FAULT_DRIVE;
