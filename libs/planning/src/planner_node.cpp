@@ -216,7 +216,11 @@ void PlannerNode::periodic() {
   const ActiveTrajectory* a = planner_.active();
   if (a == nullptr) return;
   const std::int64_t now = planner_.now_utime();
-  if (now - last_published_utime_ >= kRepublishPeriod_us) publishTrajectory();
+  const bool awaiting_take_up = planner_.running() && followed_id_ != a->trajectory_id &&
+                                abandoned_id_ != a->trajectory_id && now <= a->start_utime + kTakeOverUs;
+  if (now - last_published_utime_ >= (awaiting_take_up ? kTakeUpRepublishPeriod_us : kRepublishPeriod_us)) {
+    publishTrajectory();
+  }
   if (planner_.running()) {
     if (now - last_active_utime_ >= kActivePeriod_us) {
       publishStatus(a->request_id, planner_status_t::STATUS_ACTIVE, "", a->trajectory_id, a->progress(now));

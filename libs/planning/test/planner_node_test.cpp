@@ -131,9 +131,51 @@ TEST_F(PlannerNodeTest, ReportsActiveAtTenHertzCompletedOnceAndRepublishesAtOneH
   EXPECT_EQ(completed[0].progress, 1.0);
   EXPECT_GE(completed[0].utime, kT0_us + kStartLead_us + 5000000);
   EXPECT_LE(completed[0].utime, kT0_us + kStartLead_us + 5010000);
-  // The first publication, then one per second of sensor time (also after it has ended).
-  EXPECT_EQ(trajectories_.size(), 7u);
-  for (const auto& t : trajectories_) EXPECT_EQ(t.trajectory_id, id);
+  // The first publication; with no controller taking it up, every 50 ms until kTakeOverUs after
+  // its start (T0 + 0.4 s); then one per second of sensor time (also after it has ended).
+  ASSERT_EQ(trajectories_.size(), 15u);
+  for (std::size_t i = 0; i < trajectories_.size(); ++i) {
+    EXPECT_EQ(trajectories_[i].trajectory_id, id);
+    const std::int64_t expected = i <= 8 ? kT0_us + static_cast<std::int64_t>(i) * kTakeUpRepublishPeriod_us
+                                         : kT0_us + 400000 + static_cast<std::int64_t>(i - 8) * kRepublishPeriod_us;
+    EXPECT_EQ(trajectories_[i].utime, expected) << i;
+  }
+}
+
+// A lost TRAJECTORY must not cost the mission: until the controller tracks it, it goes out every
+// 50 ms; once the controller does, at 1 Hz again.
+TEST_F(PlannerNodeTest, ATrajectoryIsSentOftenUntilTheControllerTakesItUp) {
+  PlannerNode planner(config_, node_, {});
+  const auto status = [this](std::int64_t utime, std::int8_t mode, std::int64_t trajectory_id) {
+    controller_status_t c{};
+    c.utime = c.sensor_utime = utime;
+    c.mode = mode;
+    c.trajectory_id = trajectory_id;
+    c.mode_reason = mode == controller_status_t::MODE_TRACK ? "tracking" : "start-up";
+    c.desired_position_m[2] = c.estimated_position_m[2] = -0.4;
+    c.min_tension_n = 20.0;
+    c.max_tension_n = 40.0;
+    node_.publish(channels::CONTROLLER_STATUS, c);
+  };
+  pose(kT0_us);
+  status(kT0_us, controller_status_t::MODE_HOLD, 0);
+  spin(planner);
+  request(test::circle(5));
+  spin(planner);
+  ASSERT_EQ(trajectories_.size(), 1u);
+  const std::int64_t id = trajectories_[0].trajectory_id;
+  const std::int64_t start = trajectories_[0].start_utime;
+  for (std::int64_t t = kT0_us + 10000; t <= kT0_us + 3000000; t += 10000) {
+    pose(t);
+    const bool tracking = t >= start;   // the controller takes it up at its start
+    status(t, tracking ? controller_status_t::MODE_TRACK : controller_status_t::MODE_HOLD, tracking ? id : 0);
+    spin(planner);
+  }
+  std::vector<std::int64_t> sent;
+  for (const auto& t : trajectories_) sent.push_back(t.utime - kT0_us);
+  // T0, every 50 ms up to the take-up at the start (T0 + 0.2 s), then 1 s after the last.
+  EXPECT_EQ(sent, (std::vector<std::int64_t>{0, 50000, 100000, 150000, 200000, 1200000, 2200000}));
+  EXPECT_EQ(withStatus(planner_status_t::STATUS_REJECTED).size(), 0u);
 }
 
 // What the controller does with the plan decides its outcome: a trajectory it stops following

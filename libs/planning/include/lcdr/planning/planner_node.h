@@ -22,7 +22,11 @@
 //                    controller's reason instead of COMPLETED. Without any CONTROLLER_STATUS (a
 //                    planner on its own) every trajectory completes on time, as before.
 //   TRAJECTORY       on acceptance, and again every kRepublishPeriod_us of sensor time (same id),
-//                    so a controller that starts late still gets it. The latest trajectory is
+//                    so a controller that starts late still gets it. Until the controller has
+//                    taken it up (CONTROLLER_STATUS tracking its id), and at most until kTakeOverUs
+//                    after its start, every kTakeUpRepublishPeriod_us: a large TRAJECTORY is
+//                    several UDP fragments, and one lost on a busy host would otherwise cost the
+//                    mission (the next 1 Hz send comes after the take-over deadline). The latest trajectory is
 //                    re-published also after it has ended: the point it ended at is the planner's
 //                    reference, and a restarted controller should hold it too.
 //   PLANNER_STATUS   the answers; ACTIVE with progress 0..1 every kActivePeriod_us of sensor time
@@ -66,6 +70,8 @@ inline constexpr std::int64_t kRepublishPeriod_us = 1000000;
 /// A started trajectory the controller has not taken up after this [us of sensor time] was
 /// refused by it (the controller takes a new trajectory at its next step).
 inline constexpr std::int64_t kTakeOverUs = 200000;
+/// TRAJECTORY re-publication period until the controller has taken it up [us of sensor time].
+inline constexpr std::int64_t kTakeUpRepublishPeriod_us = 50000;
 /// Requests waiting to be planned beyond this are refused at once ("queue full").
 inline constexpr std::size_t kMaxQueuedRequests = 64;
 
