@@ -22,6 +22,7 @@
 #   100     lcdr-bench-latency --hops 3 smoke test (tools/bench/CMakeLists.txt)
 #   120..122, 125, 126  a faulty encoder end to end (tests/encoder_faults_test.cpp; 125 real time, 126 HIL)
 #   123, 124  sim.encoder_fault in lcdr-sim, lockstep and real time (tests/sim_process_test.cpp)
+#   127     a Node's UDP receive buffer (libs/lcmio/test/node_test.cpp)
 # lcdr-run without --dds-domain gives its deployment's bridge DDS domain 100 + slot mod 60
 # (experiment::ddsDomainFor): two lcdr-run tests whose slots are equal mod 60 share a domain.
 # The robustness suite (tests/robustness_test.cpp) runs in process on memq://: no slot.

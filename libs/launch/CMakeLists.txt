@@ -15,6 +15,7 @@ lcdr_add_library(launch
   PRIVATE_DEPS
     PkgConfig::LCM
     lcdr::config
+    lcdr::lcmio
     Threads::Threads
     yaml-cpp)
 find_program(CHRT_EXECUTABLE chrt)   # util-linux: the recorder's real-time priority

@@ -3,6 +3,8 @@
 #include <pthread.h>
 #include <sched.h>
 
+#include "lcdr/lcmio/node.h"
+
 namespace lcdr::launch {
 namespace {
 
@@ -17,10 +19,7 @@ void* probe(void* arg) {
 
 }  // namespace
 
-std::string withReceiveBuffer(const std::string& url, int bytes) {
-  if (url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size=") != std::string::npos) return url;
-  return url + (url.find('?') == std::string::npos ? "?" : "&") + "recv_buf_size=" + std::to_string(bytes);
-}
+std::string withReceiveBuffer(const std::string& url, int bytes) { return lcmio::withReceiveBuffer(url, bytes); }
 
 bool realtimePriorityAllowed(int priority) {
   if (priority < sched_get_priority_min(SCHED_FIFO) || priority > sched_get_priority_max(SCHED_FIFO)) return false;

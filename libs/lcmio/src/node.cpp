@@ -34,6 +34,11 @@ std::string lcmUrl(const std::string& explicit_url) {
   return kDefaultLcmUrl;
 }
 
+std::string withReceiveBuffer(const std::string& url, int bytes) {
+  if (url.rfind("udpm://", 0) != 0 || url.find("recv_buf_size=") != std::string::npos) return url;
+  return url + (url.find('?') == std::string::npos ? "?" : "&") + "recv_buf_size=" + std::to_string(bytes);
+}
+
 std::int64_t wallUtime() {
   return std::chrono::duration_cast<std::chrono::microseconds>(
              std::chrono::system_clock::now().time_since_epoch())
@@ -114,7 +119,11 @@ std::int64_t Counters::value(const std::string& name) const {
 }
 
 Node::Node(std::string name, const std::string& url)
-    : name_(std::move(name)), url_(url), lcm_(url), host_(hostName()), instance_id_(makeInstanceId()) {
+    : name_(std::move(name)),
+      url_(url),
+      lcm_(withReceiveBuffer(url, kNodeReceiveBufferBytes)),
+      host_(hostName()),
+      instance_id_(makeInstanceId()) {
   if (!lcm_.good()) throw std::runtime_error(name_ + ": cannot open LCM on '" + url + "'");
   counters_["decode_errors"];
   // The real-time request of a launcher or systemd unit (memory locking is done here).

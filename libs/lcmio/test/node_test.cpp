@@ -5,6 +5,13 @@
 #include <cstdlib>
 #include <vector>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <filesystem>
+#include <fstream>
+
 #include <gtest/gtest.h>
 
 #include "lcdr/cable_state_t.hpp"
@@ -20,6 +27,41 @@ TEST(LcmUrl, ExplicitBeatsEnvironmentBeatsDefault) {
   EXPECT_EQ(lcmUrl(), "udpm://239.255.76.67:7701?ttl=0");
   EXPECT_EQ(lcmUrl("memq://"), "memq://");
   ::unsetenv("LCM_DEFAULT_URL");
+}
+
+TEST(LcmUrl, AReceiveBufferIsAskedForOnUdpmOnly) {
+  EXPECT_EQ(withReceiveBuffer("udpm://239.255.76.67:7667?ttl=0", 100), "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=100");
+  EXPECT_EQ(withReceiveBuffer("udpm://239.255.76.67:7667", 100), "udpm://239.255.76.67:7667?recv_buf_size=100");
+  EXPECT_EQ(withReceiveBuffer("udpm://239.255.76.67:7667?recv_buf_size=5", 100), "udpm://239.255.76.67:7667?recv_buf_size=5");
+  EXPECT_EQ(withReceiveBuffer("memq://", 100), "memq://");
+  EXPECT_EQ(withReceiveBuffer("mpudpm://239.255.76.67:7667?ttl=0", 100), "mpudpm://239.255.76.67:7667?ttl=0");
+}
+
+// Every Node's UDP socket gets kNodeReceiveBufferBytes (as far as net.core.rmem_max allows):
+// a large TRAJECTORY's fragments must fit beside the loop's traffic (port 7827, slot 127).
+TEST(Node, ItsUdpSocketHasTheLargeReceiveBuffer) {
+  long rmem_max = 0;
+  std::ifstream("/proc/sys/net/core/rmem_max") >> rmem_max;
+  if (rmem_max < kNodeReceiveBufferBytes) {
+    GTEST_SKIP() << "net.core.rmem_max is " << rmem_max << " (scripts/setup raises it as root)";
+  }
+  Node node("test", "udpm://239.255.76.67:7827?ttl=0");
+  ASSERT_GE(node.lcm().getFileno(), 0);   // LCM opens its receive socket (its fileno is a notify pipe)
+  // The socket bound to the URL's port, among this process's descriptors.
+  int size = -1;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc/self/fd")) {
+    const int fd = std::stoi(entry.path().filename().string());
+    sockaddr_in addr{};
+    socklen_t addr_len = sizeof addr;
+    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &addr_len) != 0 || addr.sin_family != AF_INET ||
+        ntohs(addr.sin_port) != 7827) {
+      continue;
+    }
+    socklen_t len = sizeof size;
+    ASSERT_EQ(::getsockopt(fd, SOL_SOCKET, SO_RCVBUF, &size, &len), 0);
+  }
+  ASSERT_GE(size, 0) << "no socket on port 7827";
+  EXPECT_GE(size, kNodeReceiveBufferBytes);   // the kernel reports twice what was set
 }
 
 TEST(Node, PublishesWithSequenceNumbersAndReceivesTyped) {

@@ -32,6 +32,15 @@ namespace lcdr::lcmio {
 /// default (loopback multicast, ttl=0: nothing leaves the host).
 std::string lcmUrl(const std::string& explicit_url = "");
 
+/// `url` with recv_buf_size=`bytes` added (udpm:// URLs without one only; the kernel caps it at
+/// net.core.rmem_max, which scripts/setup raises).
+std::string withReceiveBuffer(const std::string& url, int bytes);
+
+/// The UDP receive buffer every Node asks for [bytes]. A TRAJECTORY is up to ~1 MB (the 60 s
+/// soak's: 912 kB, 15 fragments); in the kernel's default 208 KiB, with the loop's 1 kHz
+/// traffic beside it, a fragment was lost on a busy host and with it the mission.
+inline constexpr int kNodeReceiveBufferBytes = 4 << 20;
+
 /// Wall-clock time in microseconds since the epoch.
 std::int64_t wallUtime();
 
