@@ -63,12 +63,10 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
   // The targets (libs/composition/robustness.h) each case meets today, asserted so that they
   // stay met: T = no true tension below 10 N, L = no LOST estimate, P = the circle's RMS and max
   // error, S = the disturbance settles within 0.3 s. What a case misses is not asserted; it is
-  // marked in robustness.md and explained in docs/stability.md ("The suite with the shipped
-  // config"): with the online compliance identification, the pair margins for the centre of
-  // mass, the velocity filter driven by the tension setpoints and corrected by the measured
-  // tensions, and the tilt on the tilted geometry every case holds the circle and the
-  // disturbance settles, except the extreme combination, whose estimate is 50-70 um off for
-  // a second after the load changes (the tilt correction's linear yaw on the softest robot).
+  // marked in robustness.md and explained in docs/stability.md ("The velocity filter with the
+  // setpoints as input"): every case holds the circle and the disturbance settles, except the
+  // extreme combination, whose estimate is 40-60 um off for a second after the load changes
+  // (its centre of mass, which the chain does not know).
   const std::map<std::string, std::string> meets = {
       {"nominal", "TLPS"},          {"ea_x0.5", "TLPS"},         {"ea_x0.8", "TLPS"},
       {"ea_x1.25", "TLPS"},         {"ea_x2", "TLPS"},           {"mass_-20%", "TLPS"},
