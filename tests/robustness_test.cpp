@@ -59,7 +59,7 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
   ASSERT_TRUE(code == 0 || code == 1) << sweep.log();
   std::printf("%s\nthe suite took %.1f s of wall time\n", testing::readFile(out + "/robustness.md").c_str(), wall);
   const std::vector<Row> rows = readTsv(out + "/robustness.tsv");
-  ASSERT_EQ(rows.size(), 2u * 17u);   // 17 cases x 2 scenarios
+  ASSERT_EQ(rows.size(), 2u * 19u);   // 19 cases x 2 scenarios
   // The targets (libs/composition/robustness.h) each case meets today, asserted so that they
   // stay met: T = no true tension below 10 N, L = no LOST estimate, P = the circle's RMS and max
   // error, S = the disturbance settles within 0.3 s. What a case misses is not asserted; it is
@@ -73,7 +73,8 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
       {"mass_+20%", "TLPS"},        {"com_10mm_x", "TLPS"},          {"com_10mm_z", "TLPS"},
       {"com_7mm_xy", "TLPS"},       {"drum_-1%", "TLPS"},        {"drum_+1%", "TLPS"},
       {"noise", "TLPS"},            {"delay_1ms", "TLPS"},       {"combo_soft_heavy", "TLPS"},
-      {"combo_stiff_light", "TLPS"}, {"combo_extremes", "TLP"}};
+      {"combo_stiff_light", "TLPS"}, {"combo_extremes", "TLP"},   {"drum_dynamics_x0.5", "TLPS"},
+      {"drum_dynamics_x2", "TLPS"}};
   for (const Row& r : rows) {
     const std::string what = r.at("case") + " on " + r.at("scenario");
     const bool disturbance = r.at("disturbance") == "1";

@@ -67,6 +67,8 @@ RobotChange loadRobotChange(const std::string& path) {
       c.mass_scale = number(v, key, 0.05, 20.0);   // wide: a gain-margin sweep (docs/stability.md)
     } else if (k == "drum_radius_scale") {
       c.drum_radius_scale = number(v, key, 0.9, 1.1);
+    } else if (k == "drum_dynamics_scale") {
+      c.drum_dynamics_scale = number(v, key, 0.1, 10.0);
     } else if (k == "encoder_noise_counts") {
       c.encoder_noise_counts = number(v, key, 0.0, 10.0);
     } else if (k == "tension_noise_n") {
@@ -79,8 +81,8 @@ RobotChange loadRobotChange(const std::string& path) {
       for (int i = 0; i < 3; ++i) r[i] = number(v[i], key + "[" + std::to_string(i) + "]", -0.05, 0.05);
       c.com_offset_m = r;
     } else {
-      fail(key, "is not a key (ea_scale, mass_scale, com_offset_m, drum_radius_scale, encoder_noise_counts, "
-                "tension_noise_n, extra_delay_ms)");
+      fail(key, "is not a key (ea_scale, mass_scale, com_offset_m, drum_radius_scale, drum_dynamics_scale, "
+                "encoder_noise_counts, tension_noise_n, extra_delay_ms)");
     }
   }
   return c;
@@ -104,7 +106,8 @@ std::string robotChangeYaml(const RobotChange& c) {
   std::ostringstream o;
   o << "name: " << quoted(c.name) << "\ndescription: " << quoted(c.description) << "\nsim:\n"
     << "  ea_scale: " << n17(c.ea_scale) << "\n  mass_scale: " << n17(c.mass_scale)
-    << "\n  drum_radius_scale: " << n17(c.drum_radius_scale) << "\n";
+    << "\n  drum_radius_scale: " << n17(c.drum_radius_scale) << "\n  drum_dynamics_scale: " << n17(c.drum_dynamics_scale)
+    << "\n";
   if (c.com_offset_m) {
     o << "  com_offset_m: [" << n17((*c.com_offset_m)[0]) << ", " << n17((*c.com_offset_m)[1]) << ", "
       << n17((*c.com_offset_m)[2]) << "]\n";
@@ -155,7 +158,11 @@ config::LcdrConfig applyRobotChange(const config::LcdrConfig& model, const Robot
   c.robot.cable_axial_stiffness_n *= change.ea_scale;
   c.robot.mass_kg *= change.mass_scale;
   if (change.com_offset_m) c.robot.p_MG = *change.com_offset_m;
-  for (auto& w : c.robot.winches) w.drum_radius_m *= change.drum_radius_scale;
+  for (auto& w : c.robot.winches) {
+    w.drum_radius_m *= change.drum_radius_scale;
+    w.drum_inertia_kgm2 *= change.drum_dynamics_scale;
+    w.drum_damping_nms *= change.drum_dynamics_scale;
+  }
   if (change.encoder_noise_counts) c.sim.encoder_noise_counts = *change.encoder_noise_counts;
   if (change.tension_noise_n) c.sim.tension_noise_n = *change.tension_noise_n;
   if (change.extra_delay_ms) c.sim.extra_delay_ms = *change.extra_delay_ms;

@@ -39,6 +39,7 @@ void expectSame(const RobotChange& a, const RobotChange& b) {
   EXPECT_EQ(a.ea_scale, b.ea_scale);
   EXPECT_EQ(a.mass_scale, b.mass_scale);
   EXPECT_EQ(a.drum_radius_scale, b.drum_radius_scale);
+  EXPECT_EQ(a.drum_dynamics_scale, b.drum_dynamics_scale);
   EXPECT_EQ(a.com_offset_m.has_value(), b.com_offset_m.has_value());
   if (a.com_offset_m && b.com_offset_m) {
     EXPECT_EQ(*a.com_offset_m, *b.com_offset_m);
@@ -115,6 +116,7 @@ TEST(RobotChanges, ACaseFileReadsBackToTheSameChange) {
   plain.name = "odd \"name\" \\ here";
   plain.description = "EA: x 1.5, # not a comment";
   plain.ea_scale = 1.5;
+  plain.drum_dynamics_scale = 0.5;
   RobotChange back = loadRobotChange(writeTemp("plain.yaml", robotChangeYaml(plain)));
   expectSame(plain, back);
 }
@@ -131,6 +133,7 @@ TEST(RobotChanges, ABadCaseFileIsRefusedNamingTheKey) {
   };
   refused("name: x\nsim: {ea_scale: 20}\n", "sim.ea_scale must be in [0.1, 10], got 20");
   refused("name: x\nsim: {mass: 2}\n", "sim.mass is not a key");
+  refused("name: x\nsim: {drum_dynamics_scale: 0}\n", "sim.drum_dynamics_scale must be in [0.1, 10], got 0");
   refused("name: x\nsim: {tension_noise_n: loud}\n", "sim.tension_noise_n must be a number");
   refused("name: x\nsim: {com_offset_m: [0, 0]}\n", "sim.com_offset_m must be a list of 3 numbers");
   refused("sim: {ea_scale: 2}\n", "name must be a non-empty string");

@@ -10,6 +10,7 @@
 //     mass_scale: 1.2             # robot.mass_kg x this                        (0.05 .. 20)
 //     com_offset_m: [0.01, 0, 0]  # robot.com_offset_m                          (|r_g| <= 0.05)
 //     drum_radius_scale: 1.01     # every winch's drum_radius_m x this          (0.9 .. 1.1)
+//     drum_dynamics_scale: 0.5    # every drum_inertia_kgm2 and drum_damping_nms x this (0.1 .. 10)
 //     encoder_noise_counts: 1.0   # sim.encoder_noise_counts                    (0 .. 10)
 //     tension_noise_n: 1.0        # sim.tension_noise_n                         (0 .. 10)
 //     extra_delay_ms: 1.0         # sim.extra_delay_ms                          (whole periods)
@@ -40,6 +41,7 @@ struct RobotChange {
   double mass_scale = 1.0;
   std::optional<Eigen::Vector3d> com_offset_m;
   double drum_radius_scale = 1.0;
+  double drum_dynamics_scale = 1.0;   ///< the drums' inertia and damping
   std::optional<double> encoder_noise_counts;
   std::optional<double> tension_noise_n;
   std::optional<double> extra_delay_ms;
