@@ -106,8 +106,8 @@ std::string robotChangeYaml(const RobotChange& c) {
   std::ostringstream o;
   o << "name: " << quoted(c.name) << "\ndescription: " << quoted(c.description) << "\nsim:\n"
     << "  ea_scale: " << n17(c.ea_scale) << "\n  mass_scale: " << n17(c.mass_scale)
-    << "\n  drum_radius_scale: " << n17(c.drum_radius_scale) << "\n  drum_dynamics_scale: " << n17(c.drum_dynamics_scale)
-    << "\n";
+    << "\n  drum_radius_scale: " << n17(c.drum_radius_scale)
+    << "\n  drum_dynamics_scale: " << n17(c.drum_dynamics_scale) << "\n";
   if (c.com_offset_m) {
     o << "  com_offset_m: [" << n17((*c.com_offset_m)[0]) << ", " << n17((*c.com_offset_m)[1]) << ", "
       << n17((*c.com_offset_m)[2]) << "]\n";

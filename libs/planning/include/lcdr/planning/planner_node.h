@@ -26,9 +26,9 @@
 //                    taken it up (CONTROLLER_STATUS tracking its id), and at most until kTakeOverUs
 //                    after its start, every kTakeUpRepublishPeriod_us: a large TRAJECTORY is
 //                    several UDP fragments, and one lost on a busy host would otherwise cost the
-//                    mission (the next 1 Hz send comes after the take-over deadline). The latest trajectory is
-//                    re-published also after it has ended: the point it ended at is the planner's
-//                    reference, and a restarted controller should hold it too.
+//                    mission (the next 1 Hz send comes after the take-over deadline). The latest
+//                    trajectory is re-published also after it has ended: the point it ended at is
+//                    the planner's reference, and a restarted controller should hold it too.
 //   PLANNER_STATUS   the answers; ACTIVE with progress 0..1 every kActivePeriod_us of sensor time
 //                    while a trajectory runs; COMPLETED (progress 1) once when it ends. A
 //                    trajectory replaced before its end (by a STOP) gets no COMPLETED: the status
