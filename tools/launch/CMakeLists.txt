@@ -5,6 +5,7 @@ lcdr_add_executable(launch
     main.cpp
   DEPS
     lcdr::launch
+    lcdr::lcmio
     CLI11::CLI11)
 
 # lcdr-record: the recorder behind lcdr-launch --record and lcdr-run (libs/launch/record.h).

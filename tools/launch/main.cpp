@@ -35,6 +35,7 @@
 #include "lcdr/launch/manifest.h"
 #include "lcdr/launch/recorder.h"
 #include "lcdr/launch/supervisor.h"
+#include "lcdr/lcmio/node.h"
 
 namespace {
 
@@ -264,7 +265,9 @@ int main(int argc, char** argv) {
     if (!note.empty()) supervisor.print("lcdr-launch: " + note);
   }
   // A DDS-only host hears no HEARTBEAT: an in-process bus keeps the loop the same.
-  const std::string listen_url = deployment.on_lcm ? withReceiveBuffer(deployment.lcm_url) : std::string("memq://");
+  const std::string listen_url = deployment.on_lcm
+                                     ? lcdr::lcmio::withReceiveBuffer(deployment.lcm_url, kRecorderReceiveBufferBytes)
+                                     : std::string("memq://");
   lcm::LCM lcm(listen_url);
   if (!lcm.good()) {
     std::cerr << "lcdr-launch: cannot use LCM on " << listen_url << "\n";

@@ -1,20 +1,15 @@
 // The config as YAML, every key of config/lcdr.yaml's schema (libs/config), numbers at full
 // precision so that parseConfig reads back the same doubles.
 #include <filesystem>
-#include <limits>
 #include <sstream>
 
 #include "lcdr/calibration/calibration.h"
+#include "lcdr/config/yaml_text.h"
 
 namespace lcdr::calibration {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(std::numeric_limits<double>::max_digits10);
-  os << v;
-  return os.str();
-}
+std::string num(double v) { return config::yamlNumber(v); }
 
 std::string vec(const Eigen::Vector3d& v) { return "[" + num(v.x()) + ", " + num(v.y()) + ", " + num(v.z()) + "]"; }
 
@@ -29,14 +24,7 @@ std::string list(const List& values) {
   return out + "]";
 }
 
-std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
+std::string quoted(const std::string& s) { return config::yamlQuoted(s); }
 
 const char* boolean(bool b) { return b ? "true" : "false"; }
 

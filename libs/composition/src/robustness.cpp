@@ -12,6 +12,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "lcdr/config/yaml_text.h"
+
 namespace lcdr::composition {
 namespace {
 
@@ -89,32 +91,20 @@ RobotChange loadRobotChange(const std::string& path) {
 }
 
 std::string robotChangeYaml(const RobotChange& c) {
-  const auto n17 = [](double v) {
-    char b[40];
-    std::snprintf(b, sizeof b, "%.17g", v);
-    return std::string(b);
-  };
-  // YAML double-quoted scalars: backslash and quote escaped, the rest kept.
-  const auto quoted = [](const std::string& text) {
-    std::string q = "\"";
-    for (char ch : text) {
-      if (ch == '\\' || ch == '"') q += '\\';
-      q += ch;
-    }
-    return q + "\"";
-  };
+  using config::yamlNumber;
+  using config::yamlQuoted;
   std::ostringstream o;
-  o << "name: " << quoted(c.name) << "\ndescription: " << quoted(c.description) << "\nsim:\n"
-    << "  ea_scale: " << n17(c.ea_scale) << "\n  mass_scale: " << n17(c.mass_scale)
-    << "\n  drum_radius_scale: " << n17(c.drum_radius_scale)
-    << "\n  drum_dynamics_scale: " << n17(c.drum_dynamics_scale) << "\n";
+  o << "name: " << yamlQuoted(c.name) << "\ndescription: " << yamlQuoted(c.description) << "\nsim:\n"
+    << "  ea_scale: " << yamlNumber(c.ea_scale) << "\n  mass_scale: " << yamlNumber(c.mass_scale)
+    << "\n  drum_radius_scale: " << yamlNumber(c.drum_radius_scale)
+    << "\n  drum_dynamics_scale: " << yamlNumber(c.drum_dynamics_scale) << "\n";
   if (c.com_offset_m) {
-    o << "  com_offset_m: [" << n17((*c.com_offset_m)[0]) << ", " << n17((*c.com_offset_m)[1]) << ", "
-      << n17((*c.com_offset_m)[2]) << "]\n";
+    o << "  com_offset_m: [" << yamlNumber((*c.com_offset_m)[0]) << ", " << yamlNumber((*c.com_offset_m)[1]) << ", "
+      << yamlNumber((*c.com_offset_m)[2]) << "]\n";
   }
-  if (c.encoder_noise_counts) o << "  encoder_noise_counts: " << n17(*c.encoder_noise_counts) << "\n";
-  if (c.tension_noise_n) o << "  tension_noise_n: " << n17(*c.tension_noise_n) << "\n";
-  if (c.extra_delay_ms) o << "  extra_delay_ms: " << n17(*c.extra_delay_ms) << "\n";
+  if (c.encoder_noise_counts) o << "  encoder_noise_counts: " << yamlNumber(*c.encoder_noise_counts) << "\n";
+  if (c.tension_noise_n) o << "  tension_noise_n: " << yamlNumber(*c.tension_noise_n) << "\n";
+  if (c.extra_delay_ms) o << "  extra_delay_ms: " << yamlNumber(*c.extra_delay_ms) << "\n";
   return o.str();
 }
 

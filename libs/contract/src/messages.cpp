@@ -100,8 +100,7 @@ CableStateCheck checkCableState(const cable_state_t& msg, const Bounds& b) {
       why = "length_m = " + num(msg.length_m[i]) + ", must be in (0, " + num(b.max_length_m) + "]";
     } else if (!(std::isfinite(msg.speed_mps[i]) && std::abs(msg.speed_mps[i]) <= kMaxPlausibleSpeedMps)) {
       why = "speed_mps = " + num(msg.speed_mps[i]) + ", must be within +-" + num(kMaxPlausibleSpeedMps);
-    } else if (!(std::isfinite(msg.tension_n[i]) && msg.tension_n[i] >= 0.0 &&
-                 msg.tension_n[i] <= b.max_winch_tension_n[w])) {
+    } else if (!plausibleWinchTension(msg.tension_n[i], b.max_winch_tension_n[w])) {
       why = "tension_n = " + num(msg.tension_n[i]) + ", must be in [0, " + num(b.max_winch_tension_n[w]) + "]";
     }
     if (!why.empty()) {
@@ -116,7 +115,7 @@ CableStateCheck checkCableState(const cable_state_t& msg, const Bounds& b) {
   c.setpoint_usable = n > 0;
   for (int w = 0; w < n; ++w) {
     const double t = msg.setpoint_tension_n[static_cast<std::size_t>(w)];
-    if (!(std::isfinite(t) && t >= 0.0 && t <= b.max_winch_tension_n[w])) {
+    if (!plausibleWinchTension(t, b.max_winch_tension_n[w])) {
       c.setpoint_problem = "winch " + std::to_string(w + 1) + ": setpoint_tension_n = " + num(t) + ", must be in [0, " +
                            num(b.max_winch_tension_n[w]) + "]";
       c.setpoint_usable = false;

@@ -174,8 +174,8 @@ void Estimator::reset() {
   has_blend_ = false;
   blend_utime_ = 0;
   blend_diff_.setZero();
-  input_.setZero();
-  input_cov_.setZero();
+  blend_input_.setZero();
+  blend_input_cov_.setZero();
   compliance_.reset();
   has_compliance_utime_ = false;
   compliance_utime_ = 0;
@@ -281,8 +281,8 @@ void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const E
   // With setpoints the load cells only correct the setpoints' acceleration, through a
   // low-pass: their noise is white and the setpoints' error (the drums' dynamics) slow
   // (docs/model.md §10, step 7; docs/stability.md, "Where that noise comes from").
-  Eigen::Vector3d input = input_;
-  Eigen::Matrix3d input_cov = input_cov_;
+  Eigen::Vector3d input = has_blend_ ? blend_input_ : accel_;
+  Eigen::Matrix3d input_cov = has_blend_ ? blend_input_cov_ : accel_cov_;
   if (tensions_ok) {
     const Eigen::Vector3d p = filter_.initialised() ? filter_.position() : last_p_OM_;
     model_.wrenchMatrix(p, W_);
@@ -301,11 +301,11 @@ void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const E
     }
     cov_now *= (settings_.tension_sigma_n / m) * (settings_.tension_sigma_n / m);
     const double tau = settings_.tension_blend_tau_s;
-    // The bounds of contract::checkCableState's setpoint_usable: all set, none implausible.
+    // contract::checkCableState's setpoint_usable: every winch's set, none implausible.
     bool setpoints_ok = tau > 0.0 && setpoint_tension_n.size() == n_w_;
     for (int w = 0; setpoints_ok && w < n_w_; ++w) {
-      setpoints_ok = std::isfinite(setpoint_tension_n[w]) && setpoint_tension_n[w] > 0.0 &&
-                     setpoint_tension_n[w] <= max_tension_n_[w];
+      const double t = setpoint_tension_n[w];
+      setpoints_ok = t > 0.0 && contract::plausibleWinchTension(t, max_tension_n_[w]);
     }
     if (setpoints_ok) {
       for (int k = 0; k < model_.numCables(); ++k) {
@@ -321,8 +321,8 @@ void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const E
       blend_diff_ = has_blend_ ? Eigen::Vector3d(blend_diff_ + alpha * (diff - blend_diff_)) : diff;
       has_blend_ = true;
       blend_utime_ = utime;
-      input = a_set + blend_diff_;
-      input_cov = cov_now * (alpha / (2.0 - alpha));
+      input = blend_input_ = a_set + blend_diff_;
+      input_cov = blend_input_cov_ = cov_now * (alpha / (2.0 - alpha));
     } else {
       has_blend_ = false;
       input = has_accel_ ? Eigen::Vector3d(0.5 * (accel_ + a_now)) : a_now;
@@ -331,9 +331,6 @@ void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const E
     accel_ = a_now;
     accel_cov_ = cov_now;
     has_accel_ = true;
-    // What a sample without usable tensions holds: the blended input, or the last measured one.
-    input_ = has_blend_ ? input : a_now;
-    input_cov_ = has_blend_ ? input_cov : cov_now;
   }
   if (!filter_.initialised()) return;
   if (has_accel_) {
@@ -407,7 +404,7 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   // reader of CABLE_STATE applies.
   bool tensions_ok = sizes_ok;
   for (int w = 0; sizes_ok && w < n_w_; ++w) {
-    tensions_ok = tensions_ok && std::isfinite(tension_n[w]) && tension_n[w] >= 0.0 && tension_n[w] <= max_tension_n_[w];
+    tensions_ok = tensions_ok && contract::plausibleWinchTension(tension_n[w], max_tension_n_[w]);
   }
   // With a softer robot than modelled (c > 1) the cable modes are lower, by sqrt(c). The
   // filter's bandwidth is ~ (sigma_d^2 / R)^(1/6), so sigma_d / c^1.5 lowers it with them and

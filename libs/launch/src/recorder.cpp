@@ -19,8 +19,6 @@ void* probe(void* arg) {
 
 }  // namespace
 
-std::string withReceiveBuffer(const std::string& url, int bytes) { return lcmio::withReceiveBuffer(url, bytes); }
-
 bool realtimePriorityAllowed(int priority) {
   if (priority < sched_get_priority_min(SCHED_FIFO) || priority > sched_get_priority_max(SCHED_FIFO)) return false;
   int value = priority;
@@ -68,7 +66,7 @@ RecorderCommand recorderCommand(const std::string& logger, const std::string& lc
                               "may lose messages, which the report counts";
   }
   for (const std::string& a :
-       {logger, "--lcm-url=" + withReceiveBuffer(lcm_url), std::string("--force"), std::string("--quiet"),
+       {logger, "--lcm-url=" + lcmio::withReceiveBuffer(lcm_url, kRecorderReceiveBufferBytes), std::string("--force"), std::string("--quiet"),
         std::string("--flush-interval=100"), log_path})
     c.argv.push_back(a);
   return c;

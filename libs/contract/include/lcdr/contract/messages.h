@@ -14,6 +14,7 @@
 // name part, a JSON string, a markdown table or a gnuplot title.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 
@@ -49,6 +50,12 @@ struct Bounds {
   double t_max_n = 0.0;
 };
 Bounds boundsFor(const config::LcdrConfig& config);
+
+/// A winch tension (measured, or a setpoint) any reader of CABLE_STATE accepts: finite and in
+/// [0, max_winch_n] (Bounds::max_winch_tension_n of its winch).
+inline bool plausibleWinchTension(double t_n, double max_winch_n) {
+  return std::isfinite(t_n) && t_n >= 0.0 && t_n <= max_winch_n;
+}
 
 /// Per-winch readings of a CABLE_STATE that cannot be used (bit w = winch w); the sample itself
 /// is usable (structure and enums are right, and at least one reading is; a sample with none is

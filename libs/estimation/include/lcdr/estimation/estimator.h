@@ -58,8 +58,8 @@
 //      dynamics and friction add); the covariance is then the measured one times
 //      alpha / (2 - alpha), alpha = 1 - exp(-dt / tau), the low-pass's share of white noise.
 //      A sample without usable tensions holds the last input; one without setpoints takes
-//      the measured tensions alone and restarts the low-pass at the next one. Initial std devs: limits.max_speed_mps
-//      for the velocity, limits.max_accel_mps2 for d. A sample older than the previous one
+//      the measured tensions alone and restarts the low-pass at the next one. Initial std
+//      devs: limits.max_speed_mps for the velocity, limits.max_accel_mps2 for d. A sample older than the previous one
 //      restarts the estimator (log replay from the start); a gap without fixes longer than
 //      kMaxFilterGapS, or kReacquireAfterLost LOST samples in a row, re-acquire from the
 //      closed form as at start-up (the estimator never stays LOST on healthy data). With compliance
@@ -242,12 +242,13 @@ class Estimator {
   Eigen::Vector3d accel_ = Eigen::Vector3d::Zero();        // the last usable sample's acceleration [m/s^2]
   Eigen::Matrix3d accel_cov_ = Eigen::Matrix3d::Zero();    // and its covariance
   // The blend of step 6: the low-passed difference measured - setpoint acceleration, and the
-  // last input (held over a sample without usable tensions).
+  // blended input with its covariance (what a sample without usable tensions holds; without
+  // the blend it holds accel_).
   bool has_blend_ = false;
   std::int64_t blend_utime_ = 0;
   Eigen::Vector3d blend_diff_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d input_ = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d input_cov_ = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d blend_input_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d blend_input_cov_ = Eigen::Matrix3d::Zero();
   Estimate out_;
 };
 

@@ -25,8 +25,9 @@
 
 namespace lcdr::launch {
 
-/// `url` with recv_buf_size=`bytes` added (udpm:// URLs without one only).
-std::string withReceiveBuffer(const std::string& url, int bytes = 8 << 20);
+/// The receive buffer the recorder (and lcdr-launch's own listener) asks for
+/// (lcmio::withReceiveBuffer) [bytes].
+inline constexpr int kRecorderReceiveBufferBytes = 8 << 20;
 
 /// True if this process may start a child under SCHED_FIFO priority `priority` (probed on
 /// a short-lived thread: root without CAP_SYS_NICE, e.g. in a container, may not).
