@@ -185,6 +185,21 @@ TEST_F(SimProcessTest, LockstepRunsAreBitIdentical) {
       cable_cmd_t c = command(cable_cmd_t::MODE_TRACK, s.utime, 1.0 + 0.01 * ((s.utime / 1000) % 5));
       n.publish(channels::CABLE_CMD, c);
     });
+    // Each sample reports the setpoints of the command that governed the step it ends, not its
+    // measured tensions (elastic: drums and stretch). The answer to sample k is latched at
+    // boundary k + 1 (the actuator contract's constant timing), so it governs the step that
+    // sample k + 2 ends; samples 0 and 1 end steps of the start-up hold.
+    int differs = 0;
+    for (const cable_state_t& st : rec.states) {
+      if (st.utime < 2000) continue;
+      const double scale = 1.0 + 0.01 * (((st.utime - 2000) / 1000) % 5);
+      const cable_cmd_t applied = command(cable_cmd_t::MODE_TRACK, st.utime - 2000, scale);
+      for (int w = 0; w < 6; ++w) {
+        EXPECT_NEAR(st.setpoint_tension_n[w], applied.winch_tension_n[w], 1e-9) << "sample " << st.utime;
+        if (std::abs(st.tension_n[w] - st.setpoint_tension_n[w]) > 0.01) ++differs;
+      }
+    }
+    EXPECT_GT(differs, 0);
     std::vector<std::uint8_t> bytes;
     for (auto& t : rec.truths) {
       t.seq = 0;
