@@ -184,6 +184,11 @@ estimator:
                                       # drum oscillation, an unmodelled moment such as a centre-of-mass
                                       # offset, which leaves ~10..30 um); residuals that the scale cannot
                                       # explain at this level (a stuck encoder) do not feed it
+  # With identify_compliance: the centre of mass's x, y offset from robot.p_MG (a payload off
+  # centre), which sets the gravity moment the tilt correction balances. Two more states of the
+  # same filter, measured by the same residuals: constant, within robot.com_uncertainty_m
+  # (also their prior std dev; 0 there: not identified).
+  identify_com_offset: true
 
 planner:
   check_step_s: 0.002                 # every path is checked (box, tensions) at this interval

@@ -132,7 +132,8 @@ std::string toYaml(const config::LcdrConfig& c, const std::string& header_commen
     << "  compliance_scale_max: " << num(e.compliance_scale_max) << "\n"
     << "  compliance_prior_sigma: " << num(e.compliance_prior_sigma) << "\n"
     << "  compliance_walk_per_sqrt_s: " << num(e.compliance_walk_per_sqrt_s) << "\n"
-    << "  compliance_noise_m: " << num(e.compliance_noise_m) << "\n\n";
+    << "  compliance_noise_m: " << num(e.compliance_noise_m) << "\n"
+    << "  identify_com_offset: " << boolean(e.identify_com_offset) << "\n\n";
 
   const auto& p = c.planner;
   y << "planner:\n"

@@ -511,6 +511,7 @@ EstimatorConfig parseEstimator(MapReader& r) {
   e.compliance_prior_sigma = r.positive("compliance_prior_sigma");
   e.compliance_walk_per_sqrt_s = r.nonNegative("compliance_walk_per_sqrt_s");
   e.compliance_noise_m = r.positive("compliance_noise_m");
+  e.identify_com_offset = r.boolean("identify_com_offset");
   return e;
 }
 

@@ -261,6 +261,7 @@ TEST(Config, ComplianceIdentificationKeysAreValidated) {
   expectError("compliance_walk_per_sqrt_s: 0.01", "compliance_walk_per_sqrt_s: -1",
               {"estimator.compliance_walk_per_sqrt_s must be >= 0"});
   expectError("compliance_noise_m: 2.0e-5", "compliance_noise_m: 0", {"estimator.compliance_noise_m must be > 0"});
+  expectError("identify_com_offset: true", "identify_com_offset: 3", {"estimator.identify_com_offset"});
   expectError("identify_compliance: true", "identify_compliance: often",
               {"estimator.identify_compliance must be true or false"});
   expectError("  identify_compliance: true\n", "\n", {"estimator.identify_compliance is missing"});

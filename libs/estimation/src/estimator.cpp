@@ -48,13 +48,14 @@ Eigen::VectorXd encoderSigmas(const config::LcdrConfig& config) {
   return sigma;
 }
 
-ComplianceSettings complianceSettings(const config::EstimatorConfig& e) {
+ComplianceSettings complianceSettings(const config::EstimatorConfig& e, const config::RobotConfig& robot) {
   ComplianceSettings s;
   s.scale_min = e.compliance_scale_min;
   s.scale_max = e.compliance_scale_max;
   s.prior_sigma = e.compliance_prior_sigma;
   s.walk_per_sqrt_s = e.compliance_walk_per_sqrt_s;
   s.noise_m = e.compliance_noise_m;
+  s.com_radius_m = e.identify_com_offset ? robot.com_uncertainty_m : 0.0;
   return s;
 }
 
@@ -99,7 +100,7 @@ Estimator::Estimator(const config::LcdrConfig& config)
               initialDisturbanceSigma(config)),
       tilt_(model_, config.robot.cable_axial_stiffness_n),
       identify_(config.estimator.identify_compliance && config.estimator.compensate_stretch),
-      compliance_(model_.numWinches(), resolutionSigmas(config), complianceSettings(config.estimator)) {
+      compliance_(model_.numWinches(), resolutionSigmas(config), complianceSettings(config.estimator, config.robot)) {
   if (!(settings_.encoder_sigma_counts > 0.0) || !std::isfinite(settings_.encoder_sigma_counts)) {
     throw std::invalid_argument("estimator.encoder_sigma_counts must be > 0, got " +
                                 std::to_string(settings_.encoder_sigma_counts));
@@ -144,7 +145,8 @@ Estimator::Estimator(const config::LcdrConfig& config)
   usable_ = Eigen::VectorXd::Ones(n_w_);
   predicted_m_ = Eigen::VectorXd::Zero(n_w_);
   J_ = Eigen::MatrixX3d::Zero(n_w_, 3);
-  regressor_m_ = Eigen::VectorXd::Zero(n_w_);
+  regressors_m_ = Eigen::MatrixX3d::Zero(n_w_, 3);
+  tilt_dl_m_ = Eigen::VectorXd::Zero(n_w_);
   fault_sigma_m_ = sigma_m_;
   fit_sigma_m_ = sigma_m_;
   fit_weight_ = Eigen::VectorXd::Ones(n_w_);
@@ -367,6 +369,9 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   const double c = identify_ ? compliance_.scale() : 1.0;
   out_.compliance_scale = c;
   out_.compliance_sigma = identify_ ? compliance_.sigma() : 0.0;
+  const Eigen::Vector2d com = identify_ ? compliance_.comOffset() : Eigen::Vector2d::Zero();
+  out_.com_offset_m = com;
+  regressors_m_.setZero();
   int unusable = 0, forced = -1;
   for (int w = 0; w < n_w_; ++w) {
     // The encoder's zero error (robot.winches[*].length_offset_m, calibrated) first.
@@ -385,7 +390,7 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
     const bool ok = ((invalid_winches >> w) & 1u) == 0u && std::isfinite(z) && z > 0.0 && z <= max_length_m_;
     usable_[w] = ok ? 1.0 : 0.0;
     z_m_[w] = ok ? z : 0.0;   // an excluded winch's length never reaches the arithmetic
-    regressor_m_[w] = ok ? g : 0.0;
+    regressors_m_(w, 0) = ok ? g : 0.0;
     out_.length_m[w] = z_m_[w];
     if (!ok) {
       ++unusable;
@@ -431,13 +436,36 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   // differential stretch, predicted at the identified stiffness EA / c. To first order it is
   // proportional to c, so its share of the regressor g = dz/dc is -(length change) / c.
   if (settings_.compensate_stretch && settings_.compensate_tilt && tensions_ok && unusable <= 1 && guess.allFinite()) {
-    if (tilt_.predict(model_, guess, tension_n, ea_n_ / c)) {
+    // With the centre of mass identified, its regressors first: the tilt's length change per
+    // metre of offset in x and y, by differences of kComStepM (the tilt is linear in the
+    // offset's gravity moment to first order); the prediction at the identified point last, so
+    // that tilt_ holds it. The balance says something about the centre of mass only while the
+    // cables carry the platform: with less than its weight in them the tensions are not the
+    // robot's (a drive off, a test without tensions).
+    const Eigen::Vector3d r_g = model_.comOffset() + Eigen::Vector3d(com.x(), com.y(), 0.0);
+    bool com_ok = identify_ && compliance_.identifiesCom() &&
+                  tension_n.sum() > model_.massKg() * model_.gravity().norm();
+    for (int axis = 0; com_ok && axis < 2; ++axis) {
+      com_ok = tilt_.predict(model_, guess, tension_n, ea_n_ / c, r_g + kComStepM * Eigen::Vector3d::Unit(axis));
+      if (com_ok) regressors_m_.col(1 + axis) = tilt_.lengthChange();
+    }
+    if (tilt_.predict(model_, guess, tension_n, ea_n_ / c, r_g)) {
+      tilt_dl_m_ = tilt_.lengthChange();
       for (int w = 0; w < n_w_; ++w) {
-        z_m_[w] -= tilt_.lengthChange()[w];
-        regressor_m_[w] -= tilt_.lengthChange()[w] / c;
+        z_m_[w] -= tilt_dl_m_[w];
+        regressors_m_(w, 0) -= tilt_dl_m_[w] / c;
         out_.length_m[w] = z_m_[w];
       }
       out_.tilt_rad = tilt_.tilt();
+      if (com_ok) {
+        for (int axis = 0; axis < 2; ++axis) {
+          regressors_m_.col(1 + axis) = (tilt_dl_m_ - regressors_m_.col(1 + axis)) / kComStepM;
+        }
+      }
+    }
+    if (!com_ok) regressors_m_.rightCols<2>().setZero();
+    for (int w = 0; w < n_w_; ++w) {
+      if (usable_[w] == 0.0) regressors_m_.row(w).setZero();
     }
   }
 
@@ -448,13 +476,17 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   // them, and a least-squares residual (a projection) is never longer than what it projects
   // (estimator.h, steps 3-4).
   if (identify_) {
-    const double sc = compliance_.sigma();
-    const double k = kComplianceSigmas * sc * regressor_m_.norm() / settings_.fault_threshold_sigma;
+    const Eigen::Matrix3d& cov = compliance_.covariance();
+    double total_var = 0.0;
     for (int w = 0; w < n_w_; ++w) {
-      fault_sigma_m_[w] = std::hypot(sigma_m_[w], k);
-      fit_sigma_m_[w] = std::hypot(sigma_m_[w], sc * regressor_m_[w]);
+      const Eigen::RowVector3d g = regressors_m_.row(w);
+      const double var = std::max(0.0, g.dot(cov * g.transpose()));
+      total_var += var;
+      fit_sigma_m_[w] = std::sqrt(sigma_m_[w] * sigma_m_[w] + var);
       fit_weight_[w] = sigma_m_[w] / fit_sigma_m_[w];
     }
+    const double k = kComplianceSigmas * std::sqrt(total_var) / settings_.fault_threshold_sigma;
+    for (int w = 0; w < n_w_; ++w) fault_sigma_m_[w] = std::hypot(sigma_m_[w], k);
   }
 
   // 3-4. Refinement and fault isolation.
@@ -531,7 +563,7 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   if (identify_ && ok && out_.health != Health::kLost) {
     for (int w = 0; w < n_w_; ++w) in_fit_[w] = (usable_[w] != 0.0 && w != a.excluded) ? 1.0 : 0.0;
     const double dt_s = has_compliance_utime_ ? static_cast<double>(utime - compliance_utime_) * 1e-6 : 0.0;
-    compliance_.update(dt_s, out_.residual_m, regressor_m_, J_, in_fit_);
+    compliance_.updateWithCom(dt_s, out_.residual_m, regressors_m_, J_, in_fit_);
     has_compliance_utime_ = true;
     compliance_utime_ = utime;
   }

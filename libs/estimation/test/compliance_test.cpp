@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <gtest/gtest.h>
 
 #include "lcdr/config/config.h"
@@ -341,18 +342,98 @@ TEST(Compliance, IdentifierRecoversAScaleFromExactLinearResiduals) {
   }
 }
 
+// With the centre of mass the filter has three states for the three redundant directions of six
+// winches: one sample of exact, nearly noise-free residuals must give the scale and the offset
+// that solve the full system [J, g, G] (p, c, r) = lengths, here solved directly (6 x 6, an
+// independent reference), for 200 seeded random geometries and truths.
+TEST(Compliance, IdentifierRecoversScaleAndCentreOfMassFromExactLinearResiduals) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  int checked = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    ComplianceSettings s;
+    s.noise_m = 1e-10;
+    s.com_radius_m = 0.05;
+    ComplianceIdentifier id(6, Eigen::VectorXd::Zero(6), s);
+    Eigen::MatrixX3d J(6, 3), G(6, 3);
+    for (int w = 0; w < 6; ++w) {
+      J.row(w) = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized().transpose();
+      G(w, 0) = 1e-4 * (1.0 + n01(rng));            // dz/dc [m]
+      G(w, 1) = 4e-3 * n01(rng);                    // dz/dr_x [m/m]
+      G(w, 2) = 4e-3 * n01(rng);
+    }
+    const Eigen::Vector3d truth(std::exp(0.3 * n01(rng)), 0.01 * n01(rng), 0.01 * n01(rng));
+    if (truth[0] < s.scale_min || truth[0] > s.scale_max || truth.tail<2>().norm() > s.com_radius_m) continue;
+    // Residuals of the least-squares fit at x^ = (1, 0, 0): z(x^) - z(truth) less its best translation.
+    const Eigen::VectorXd d = G * (Eigen::Vector3d(1.0, 0.0, 0.0) - truth);
+    const Eigen::VectorXd r = d - J * (J.transpose() * J).ldlt().solve(J.transpose() * d);
+    // The reference: the square system [J, G] [dp; x^ - x] = r solved as it stands.
+    Eigen::MatrixXd full(6, 6);
+    full << J, G;
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(full);
+    if (!lu.isInvertible() || lu.rcond() < 1e-6) continue;
+    const Eigen::VectorXd sol = lu.solve(r);
+    const Eigen::Vector3d reference = Eigen::Vector3d(1.0, 0.0, 0.0) - sol.tail<3>();
+    ASSERT_TRUE(id.updateWithCom(0.001, r, G, J, Eigen::VectorXd::Ones(6))) << "trial " << trial;
+    EXPECT_NEAR(id.scale(), reference[0], 1e-6 * reference[0]) << "trial " << trial;
+    EXPECT_NEAR(id.comOffset().x(), reference[1], 1e-7) << "trial " << trial;
+    EXPECT_NEAR(id.comOffset().y(), reference[2], 1e-7) << "trial " << trial;
+    EXPECT_NEAR(reference[0], truth[0], 1e-9 * truth[0]);   // the reference is the truth here
+    ++checked;
+  }
+  EXPECT_GT(checked, 150);
+}
+
+// Three states take all three redundant directions, so a sample's own best change of them
+// explains any residual. The gate must test the filter's prediction instead: once converged, a
+// 1 mm jump of one winch is refused, and with the offset not identified (one state) the same.
+TEST(Compliance, AConvergedFilterWithTheCentreOfMassStillRefusesAJump) {
+  Eigen::MatrixX3d J(6, 3), G(6, 3);
+  J << 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0.6, 0, 0.8, 0, 0.6, -0.8;
+  G << 1e-4, 4e-3, -1e-3, 2e-4, -2e-3, 3e-3, 0.5e-4, 1e-3, 2e-3, 3e-4, -3e-3, -1e-3, 1.5e-4, 2e-3, -4e-3,
+      0.2e-4, -1e-3, 1e-3;
+  for (double radius : {0.01, 0.0}) {
+    ComplianceSettings s;
+    s.com_radius_m = radius;
+    ComplianceIdentifier id(6, Eigen::VectorXd::Constant(6, 2e-6), s);
+    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(6);
+    for (int i = 0; i < 1000; ++i) ASSERT_TRUE(id.updateWithCom(0.001, zero, G, J, Eigen::VectorXd::Ones(6)));
+    Eigen::VectorXd d = Eigen::VectorXd::Zero(6);
+    d[2] = 1e-3;
+    const Eigen::VectorXd r = d - J * (J.transpose() * J).ldlt().solve(J.transpose() * d);
+    const Eigen::Vector3d before(id.scale(), id.comOffset().x(), id.comOffset().y());
+    EXPECT_FALSE(id.updateWithCom(0.001, r, G, J, Eigen::VectorXd::Ones(6))) << "radius " << radius;
+    EXPECT_EQ(id.gated(), 1);
+    EXPECT_EQ(Eigen::Vector3d(id.scale(), id.comOffset().x(), id.comOffset().y()), before);
+    if (radius == 0.0) {
+      EXPECT_EQ(id.comOffset(), Eigen::Vector2d::Zero());
+    }
+  }
+}
+
 TEST(Compliance, IdentifierIsBoundedGatedAndMasked) {
   ComplianceSettings s;
   Eigen::MatrixX3d J(6, 3);
   J << 1, 0, 0, -1, 0, 0, 0, 1, 0, 0, -1, 0, 0.6, 0, 0.8, 0, 0.6, -0.8;
   const Eigen::VectorXd g = (Eigen::VectorXd(6) << 1e-4, 2e-4, 0.5e-4, 3e-4, 1.5e-4, 0.2e-4).finished();
-  // Bounded: residuals that ask for c = 10 leave it at scale_max.
+  // Bounded: residuals that ask for c = 10 leave it at scale_max, with a prior that allows it ...
+  {
+    ComplianceSettings wide = s;
+    wide.prior_sigma = 10.0;
+    ComplianceIdentifier id(6, Eigen::VectorXd::Constant(6, 2e-6), wide);
+    const Eigen::VectorXd d = (1.0 - 10.0) * g;
+    const Eigen::VectorXd r = d - J * (J.transpose() * J).ldlt().solve(J.transpose() * d);
+    for (int i = 0; i < 100; ++i) id.update(0.001, r, g, J, Eigen::VectorXd::Ones(6));
+    EXPECT_EQ(id.scale(), wide.scale_max);
+  }
+  // ... and gated with the default one (c = 1 +- 0.5): 18 sigmas off is not a compliance.
   {
     ComplianceIdentifier id(6, Eigen::VectorXd::Constant(6, 2e-6), s);
     const Eigen::VectorXd d = (1.0 - 10.0) * g;
     const Eigen::VectorXd r = d - J * (J.transpose() * J).ldlt().solve(J.transpose() * d);
-    for (int i = 0; i < 100; ++i) id.update(0.001, r, g, J, Eigen::VectorXd::Ones(6));
-    EXPECT_EQ(id.scale(), s.scale_max);
+    EXPECT_FALSE(id.update(0.001, r, g, J, Eigen::VectorXd::Ones(6)));
+    EXPECT_EQ(id.scale(), 1.0);
+    EXPECT_EQ(id.gated(), 1);
   }
   // Gated: one winch 1 mm off (a jumped encoder) is not a compliance.
   {

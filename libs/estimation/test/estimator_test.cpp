@@ -407,12 +407,14 @@ TEST(Estimator, StretchCompensationUsesTheMeanTensionOfEachDrum) {
 // The elastic circle with the loop closed on the true pose, so that the motion is the same
 // whatever the estimator does. `each` sees every estimate (winches in `bad_winches` marked
 // invalid) beside the simulator's truth; it returns false to stop.
+// The simulated robot is `robot` (the model's config when absent).
 void elasticCircleOnTruth(config::LcdrConfig c, bool compensate_tilt, std::uint32_t bad_winches,
-                          const std::function<bool(const Estimate&, const physics::PlatformSim&)>& each) {
+                          const std::function<bool(const Estimate&, const physics::PlatformSim&)>& each,
+                          const config::LcdrConfig* robot = nullptr) {
   c.estimator.compensate_stretch = true;
   c.estimator.compensate_tilt = compensate_tilt;
   c.estimator.model_sigma_m = c.estimator.elastic_model_sigma_m;
-  physics::PlatformSim sim(c, config::CableModel::kElastic);
+  physics::PlatformSim sim(robot != nullptr ? *robot : c, config::CableModel::kElastic);
   sim.reset(Eigen::Vector3d(0, 0, -0.4), physics::InitialTensions::kStatic);
   control::Controller controller(c);
   Estimator est(c);
@@ -483,6 +485,52 @@ TEST(Estimator, TiltCorrectionBalancesTheConfiguredCentreOfMassOffset) {
               with, tilt_error);
   EXPECT_LT(with, 10e-6);
   EXPECT_LT(tilt_error, 2e-4);
+}
+
+// A centre of mass the model does not know (a payload off centre): the tilt correction then
+// balances the wrong gravity moment, about 40 um of length error per winch at 10 mm. The
+// identification (docs/model.md §10, "Centre of mass") must find the offset from the length
+// redundancy and remove that error; with it off, the same robot is estimated worse. What it
+// finds is the offset the quasi-static tilt needs, ~0.8 of the simulator's (docs/model.md §10):
+// the test allows 0.35 of the offset. With no offset it must find none and cost nothing.
+TEST(Estimator, IdentifiesACentreOfMassTheModelDoesNotKnow) {
+  const auto model = defaultConfig();
+  ASSERT_GT(model.robot.com_uncertainty_m, 0.0);
+  for (const Eigen::Vector2d& offset : {Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(0.01, 0.0), Eigen::Vector2d(-0.004, 0.007)}) {
+    auto robot = model;
+    robot.robot.p_MG = Eigen::Vector3d(offset.x(), offset.y(), 0.0);
+    double rms[2] = {0.0, 0.0};
+    Eigen::Vector2d identified = Eigen::Vector2d::Zero();
+    for (int identify = 0; identify < 2; ++identify) {
+      auto c = model;
+      c.estimator.identify_com_offset = identify == 1;
+      double sum_sq = 0.0;
+      int n = 0;
+      elasticCircleOnTruth(c, true, 0u, [&](const Estimate& e, const physics::PlatformSim& sim) {
+        if (sim.truth().time_s >= 1.0) {   // after the identification's start-up
+          sum_sq += (e.p_OM - sim.truth().p_OM).squaredNorm();
+          ++n;
+        }
+        if (identify == 0) {
+          EXPECT_EQ(e.com_offset_m, Eigen::Vector2d::Zero());
+        }
+        identified = e.com_offset_m;
+        return true;
+      }, &robot);
+      rms[identify] = std::sqrt(sum_sq / n);
+    }
+    std::printf("elastic circle, CoM (%.1f, %.1f) mm unknown to the model: identified (%.2f, %.2f) mm; RMS "
+                "estimation error %.3g m with the identification, %.3g m without\n",
+                1e3 * offset.x(), 1e3 * offset.y(), 1e3 * identified.x(), 1e3 * identified.y(), rms[1], rms[0]);
+    EXPECT_LT(rms[1], 10e-6);
+    if (offset.isZero()) {
+      EXPECT_LT(identified.norm(), 0.2e-3);
+      EXPECT_LT(rms[1], 1.05 * rms[0]);
+    } else {
+      EXPECT_LT((identified - offset).norm(), 0.35 * offset.norm());
+      EXPECT_GT(rms[0], 1.4 * rms[1]);
+    }
+  }
 }
 
 // Cables half as stiff (model and simulator alike): twice the tilt, up to ~9 mrad on the circle,

@@ -26,6 +26,12 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
 
 bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_OM,
                              const Eigen::Ref<const Eigen::VectorXd>& winch_tension_n, double ea_n) {
+  return predict(model, p_OM, winch_tension_n, ea_n, model.comOffset());
+}
+
+bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_OM,
+                             const Eigen::Ref<const Eigen::VectorXd>& winch_tension_n, double ea_n,
+                             const Eigen::Vector3d& r_g) {
   // With elastic cables on shared drums the two cables of a pair have one free length,
   // so they can carry the different tensions the moment balance needs only if the
   // platform tilts by a small rotation phi. Quasi-statically (no external moment):
@@ -64,7 +70,7 @@ bool TiltCorrection::predict(const RobotModel& model, const Eigen::Vector3d& p_O
     pair_winch_[pair++] = w;
   }
   if (pair != 3) return false;
-  const Eigen::Vector3d& r_g = model.comOffset();   // as Eq. 16 takes it (requiredWrench)
+  if (!r_g.allFinite()) return false;
   const Eigen::Vector3d weight = model.massKg() * model.gravity();
   Eigen::Vector3d phi = Eigen::Vector3d::Zero(), phi_linear = Eigen::Vector3d::Zero();
   for (int step = 0; step < kRefinementSteps; ++step) {

@@ -171,6 +171,10 @@ struct EstimatorConfig {
   double compliance_prior_sigma = 0.5;      ///< std dev of c = 1 at start-up (> 0)
   double compliance_walk_per_sqrt_s = 0.01; ///< random walk of c [1/sqrt(s)] (>= 0)
   double compliance_noise_m = 2e-5;         ///< residual noise per winch the identification assumes [m] (> 0)
+  // With identify_compliance and robot.com_uncertainty_m > 0: the centre of mass's x, y offset
+  // from robot.p_MG, within that radius; two more states of the same filter (docs/model.md §10,
+  // "Centre of mass").
+  bool identify_com_offset = true;
 };
 
 /// Trajectory planner settings (services/planner).

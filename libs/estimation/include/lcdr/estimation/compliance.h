@@ -16,11 +16,24 @@
 //
 // The scale is one state of a scalar Kalman filter: a random walk (EA drifts with temperature
 // and creep, it does not jump) updated by the vector measurement r with white noise of
-// noise_m per winch. A sample whose projected residual is not explained by a change of c (a
-// chi-square gate on P r - h dc, h = P g) is skipped: a stuck or jumping encoder that the
+// noise_m per winch. A sample whose projected residual P r the filter does not expect (a
+// chi-square gate on its innovation, h = P g) is skipped: a stuck or jumping encoder that the
 // fault isolation has not excluded yet must not drag the scale. Winches outside the fit
 // (excluded by the fault isolation, unusable readings) do not enter. The scale stays within
 // [scale_min, scale_max], its variance within [0, prior_sigma^2].
+//
+// The centre of mass (docs/model.md §10, "Centre of mass"). The tilt correction's moment
+// balance takes the gravity moment r_g x m g at the configured centre of mass; an offset dr_g
+// in x and y (z has no gravity moment) changes the predicted tilt, and with it the compensated
+// lengths, by G dr_g to first order (G: n_w x 2, the tilt's length change per metre of offset,
+// from the estimator). With com_radius_m > 0 the offset is two more states of the same
+// filter, x = (c, dr_x, dr_y), measured by the same residuals: r = -[h, P G] (x - x^) + noise.
+// Together they take all three redundant directions, so the gate tests a sample against the
+// filter's own prediction instead of its best change of x: the innovation's chi-square,
+// P r's weighted norm less what a change of x within its covariance explains, with m - 3
+// degrees of freedom. A converged filter thus still refuses a jumping encoder, and with the
+// offset off (one state) the test is the same. The offset is constant (no walk) and within
+// com_radius_m, which is also its prior std dev per axis.
 //
 // Cost per update: a few dozen flops on 3x3 and 6-vectors, no allocation after construction.
 // Deterministic: the result depends on the inputs only.
@@ -36,13 +49,16 @@ struct ComplianceSettings {
   double prior_sigma = 0.5;         ///< std dev of c = 1 at start-up (> 0)
   double walk_per_sqrt_s = 0.01;    ///< random walk of c [1/sqrt(s)] (>= 0)
   double noise_m = 2e-5;            ///< residual noise per winch [m] (> 0), with each winch's encoder sigma in quadrature
+  /// The centre of mass's x, y offset stays within this radius, also its prior std dev per axis
+  /// [m] (>= 0; 0: not identified).
+  double com_radius_m = 0.0;
 };
 
 class ComplianceIdentifier {
  public:
-  /// A sample whose residuals left after the best change of c exceed this many sigmas per
-  /// degree of freedom (chi-square, m - 4 degrees of freedom for m winches in the fit) does
-  /// not feed the scale: 3 sigmas per degree of freedom is a 1e-4 false-alarm rate for two.
+  /// A sample whose innovation exceeds this many sigmas per degree of freedom (chi-square, m - 3
+  /// degrees of freedom for m winches in the fit) does not feed the filter: 3 sigmas per degree
+  /// of freedom is a 1e-6 false-alarm rate for three.
   static constexpr double kGateSigmas = 3.0;
   /// A sample with less information than this about c (sum of (h_w / sigma_w)^2: the stretch
   /// pattern is nearly a translation, or the tensions are nearly 0) is not used either; it
@@ -66,10 +82,21 @@ class ComplianceIdentifier {
   bool update(double dt_s, const Eigen::Ref<const Eigen::VectorXd>& residual_m,
               const Eigen::Ref<const Eigen::VectorXd>& regressor_m, const Eigen::Ref<const Eigen::MatrixX3d>& J,
               const Eigen::Ref<const Eigen::VectorXd>& in_fit);
+  /// The same with the centre of mass: regressors_m columns dz_w/dc, dz_w/dr_x, dz_w/dr_y (the
+  /// last two ignored when the offset is not identified).
+  bool updateWithCom(double dt_s, const Eigen::Ref<const Eigen::VectorXd>& residual_m,
+                     const Eigen::Ref<const Eigen::MatrixX3d>& regressors_m,
+                     const Eigen::Ref<const Eigen::MatrixX3d>& J, const Eigen::Ref<const Eigen::VectorXd>& in_fit);
 
-  double scale() const { return scale_; }
+  double scale() const { return x_[0]; }
   double sigma() const;
-  double variance() const { return variance_; }
+  double variance() const { return cov_(0, 0); }
+  bool identifiesCom() const { return settings_.com_radius_m > 0.0; }
+  /// The identified offset of the centre of mass from the configured one, x and y [m] (0 when
+  /// not identified).
+  Eigen::Vector2d comOffset() const { return x_.tail<2>(); }
+  /// The covariance of (c, dr_x, dr_y).
+  const Eigen::Matrix3d& covariance() const { return cov_; }
   /// Samples that changed the scale, and samples refused by the gate, since reset().
   long used() const { return used_; }
   long gated() const { return gated_; }
@@ -78,9 +105,11 @@ class ComplianceIdentifier {
  private:
   ComplianceSettings settings_;
   Eigen::VectorXd inv_var_;   // 1 / (encoder sigma^2 + noise^2) per winch
-  Eigen::VectorXd h_, rp_;    // P g, P r (work space)
-  double scale_ = 1.0;
-  double variance_ = 0.0;
+  Eigen::MatrixX3d h_;        // P [g, G] (work space)
+  Eigen::MatrixX3d g_;        // the regressors of the one-state overload (work space)
+  Eigen::VectorXd rp_;        // P r (work space)
+  Eigen::Vector3d x_ = Eigen::Vector3d(1.0, 0.0, 0.0);   // c, dr_x, dr_y
+  Eigen::Matrix3d cov_ = Eigen::Matrix3d::Zero();
   long used_ = 0, gated_ = 0;
 };
 

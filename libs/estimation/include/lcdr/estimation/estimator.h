@@ -124,6 +124,9 @@ struct Estimate {
   Eigen::VectorXd length_m;     ///< per winch: z_w, the stretch-compensated lengths used [m]
   double compliance_scale = 1.0;  ///< c used for this sample's stretch and tilt (1 without identification)
   double compliance_sigma = 0.0;  ///< its std dev (0 without identification)
+  /// The identified offset of the centre of mass from the configured one, x and y, used for this
+  /// sample's tilt [m] (0 without identification; docs/model.md §10, "Centre of mass").
+  Eigen::Vector2d com_offset_m = Eigen::Vector2d::Zero();
   int iterations = 0;           ///< Ceres iterations, summed over this sample's fits
   int fits = 0;                 ///< least-squares solves for this sample (1 when all is well)
   double solve_time_us = 0.0;   ///< wall-clock time of update() [us]
@@ -151,6 +154,9 @@ class Estimator {
   /// (step 4): the scale's Kalman variance is a Gaussian uncertainty, unlike the encoder
   /// sigma the fault threshold multiplies.
   static constexpr double kComplianceSigmas = 4.0;
+  /// The step of the centre-of-mass regressors' differences [m]: small against the offsets
+  /// identified (millimetres), large against rounding.
+  static constexpr double kComStepM = 1e-3;
 
   /// Uses config.robot, config.estimator and config.limits (max_speed_mps, workspace box:
   /// its centre is the guess of last resort). Throws std::invalid_argument for unusable
@@ -217,7 +223,10 @@ class Estimator {
   Eigen::VectorXd predicted_m_;     // L_w(p)
   Eigen::MatrixX3d J_;              // dL/dp (m_w x 3)
   Eigen::VectorXd usable_;          // 1 = the winch's reading is usable, 0 = not
-  Eigen::VectorXd regressor_m_;     // g_w = dz_w/dc: stretch minus tilt change at the model's EA
+  // Per winch dz_w/dc (stretch minus tilt change at the model's EA), dz_w/dr_x, dz_w/dr_y
+  // (the tilt's length change per metre of centre-of-mass offset).
+  Eigen::MatrixX3d regressors_m_;
+  Eigen::VectorXd tilt_dl_m_;       // the tilt's length change at the identified centre of mass
   Eigen::VectorXd fault_sigma_m_;   // s_w of the fault test (step 4)
   Eigen::VectorXd fit_sigma_m_;     // f_w, the fit's per-winch sigma (step 3)
   Eigen::VectorXd fit_weight_;      // sigma_w / f_w

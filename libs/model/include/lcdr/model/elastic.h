@@ -48,6 +48,10 @@ class TiltCorrection {
   /// identified EA); false for an ea_n that is not finite and > 0.
   bool predict(const RobotModel& model, const Eigen::Vector3d& p_OM,
                const Eigen::Ref<const Eigen::VectorXd>& winch_tension_n, double ea_n);
+  /// The same with the centre of mass at r_g_m (in the platform frame) instead of the model's
+  /// (the estimator's identified one).
+  bool predict(const RobotModel& model, const Eigen::Vector3d& p_OM,
+               const Eigen::Ref<const Eigen::VectorXd>& winch_tension_n, double ea_n, const Eigen::Vector3d& r_g_m);
   /// The last predicted tilt (small rotation vector) [rad].
   const Eigen::Vector3d& tilt() const { return phi_; }
   /// Per winch: the change of its cables' mean length due to tilt() [m]; subtract it from
