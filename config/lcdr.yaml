@@ -150,12 +150,14 @@ estimator:
   fault_threshold_sigma: 40.0         # residual beyond this many sigmas: that winch is excluded (stuck/jumping encoder)
   # The velocity filter (Kalman: position, velocity, unexplained acceleration d) is driven by
   # the acceleration the measured winch tensions give the platform (W t / m + g); the position
-  # fixes correct it. d (an external force, a mass error) is a random walk. The loop holds for
-  # a walk of 0.5..50, but a robot far from its model (EA x 0.5, CoM 10 mm, mass +20 %, noise,
-  # 1 ms delay together) only up to 20 (docs/stability.md, "The velocity filter"). With
-  # identify_compliance a softer robot (scale c > 1) gets walk / c^1.5, for its lower cable modes.
+  # fixes correct it. d (an external force, a mass error) is a random walk. The robot as
+  # modelled holds for a walk of 0.5..50; the robustness suite's weakest robots less: drums half
+  # as heavy (a faster drum mode) up to 20 (lost at 25), the extreme combination (a 10 mm centre
+  # of mass with 1 ms of delay in it) up to 30. Every suite target is met from 10 to 20
+  # (docs/stability.md, "The velocity filter").
+  # With identify_compliance a softer robot (scale c > 1) gets walk / c^1.5, for its lower cable modes.
   tension_sigma_n: 0.5                # std dev of a winch's tension measurement (the load cell's noise)
-  disturbance_walk_mps2_per_sqrt_s: 20.0
+  disturbance_walk_mps2_per_sqrt_s: 12.0
   # The input's fast part is the acceleration of the tension setpoints CABLE_STATE reports
   # (no load-cell noise in them); the measured tensions correct it through a low-pass of this
   # time constant (what the drums' own dynamics add). The load cells' noise then reaches the

@@ -272,9 +272,9 @@ TEST(Config, VelocityFilterKeysAreValidated) {
   EXPECT_GT(c.estimator.disturbance_walk_mps2_per_sqrt_s, 0.0);
   EXPECT_GE(c.estimator.tension_sigma_n, 0.0);
   expectError("tension_sigma_n: 0.5 ", "tension_sigma_n: -0.1 ", {"estimator.tension_sigma_n must be in [0, 100] N", "got -0.1"});
-  expectError("disturbance_walk_mps2_per_sqrt_s: 20.0", "disturbance_walk_mps2_per_sqrt_s: 0",
+  expectError("disturbance_walk_mps2_per_sqrt_s: 12.0", "disturbance_walk_mps2_per_sqrt_s: 0",
               {"estimator.disturbance_walk_mps2_per_sqrt_s must be in (0, 1e4]", "got 0"});
-  expectError("  disturbance_walk_mps2_per_sqrt_s: 20.0\n", "\n", {"estimator.disturbance_walk_mps2_per_sqrt_s is missing"});
+  expectError("  disturbance_walk_mps2_per_sqrt_s: 12.0\n", "\n", {"estimator.disturbance_walk_mps2_per_sqrt_s is missing"});
   EXPECT_GT(c.estimator.tension_blend_tau_s, 0.0);
   expectError("tension_blend_tau_s: 0.05", "tension_blend_tau_s: -0.01",
               {"estimator.tension_blend_tau_s must be in [0, 10] s", "got -0.01"});
