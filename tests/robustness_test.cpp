@@ -45,7 +45,7 @@ std::vector<Row> readTsv(const std::string& path) {
   return rows;
 }
 
-TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
+TEST(Robustness, SuiteRunsAndEveryCaseMeetsEveryTarget) {
   testing::TempDir dir;
   const std::string out = dir.path() + "/robustness";
   const auto start = std::chrono::steady_clock::now();
@@ -60,21 +60,10 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
   std::printf("%s\nthe suite took %.1f s of wall time\n", testing::readFile(out + "/robustness.md").c_str(), wall);
   const std::vector<Row> rows = readTsv(out + "/robustness.tsv");
   ASSERT_EQ(rows.size(), 2u * 19u);   // 19 cases x 2 scenarios
-  // The targets (libs/composition/robustness.h) each case meets today, asserted so that they
-  // stay met: T = no true tension below 10 N, L = no LOST estimate, P = the circle's RMS and max
-  // error, S = the disturbance settles within 0.3 s. What a case misses is not asserted; it is
-  // marked in robustness.md and explained in docs/stability.md ("The velocity filter with the
-  // setpoints as input"): every case holds the circle and the disturbance settles, except the
-  // extreme combination, whose estimate is 40-60 um off for a second after the load changes
-  // (its centre of mass, which the chain does not know).
-  const std::map<std::string, std::string> meets = {
-      {"nominal", "TLPS"},          {"ea_x0.5", "TLPS"},         {"ea_x0.8", "TLPS"},
-      {"ea_x1.25", "TLPS"},         {"ea_x2", "TLPS"},           {"mass_-20%", "TLPS"},
-      {"mass_+20%", "TLPS"},        {"com_10mm_x", "TLPS"},          {"com_10mm_z", "TLPS"},
-      {"com_7mm_xy", "TLPS"},       {"drum_-1%", "TLPS"},        {"drum_+1%", "TLPS"},
-      {"noise", "TLPS"},            {"delay_1ms", "TLPS"},       {"combo_soft_heavy", "TLPS"},
-      {"combo_stiff_light", "TLPS"}, {"combo_extremes", "TLP"},   {"drum_dynamics_x0.5", "TLPS"},
-      {"drum_dynamics_x2", "TLPS"}};
+  // Every case meets every target (libs/composition/robustness.h), each asserted here on its
+  // own so that a failure names it: no true tension below 10 N, no LOST estimate, the circle's
+  // RMS and max error, the disturbance settled within 0.3 s (docs/stability.md, "The centre of
+  // mass identified, and the walk at 12").
   for (const Row& r : rows) {
     const std::string what = r.at("case") + " on " + r.at("scenario");
     const bool disturbance = r.at("disturbance") == "1";
@@ -83,26 +72,19 @@ TEST(Robustness, SuiteRunsAndMeetsTheTargetsItMeets) {
     const long lost = std::stol(r.at("estimates_lost"));
     EXPECT_EQ(r.at("completed"), "1") << what;
     EXPECT_TRUE(std::isfinite(rms) && std::isfinite(max) && std::isfinite(t_min)) << what;
-    ASSERT_TRUE(meets.count(r.at("case"))) << "a case without expectations: " << r.at("case");
-    const std::string& m = meets.at(r.at("case"));
-    if (m.find('T') != std::string::npos) {
-      EXPECT_GE(t_min, 10.0) << what;
-    }
-    if (m.find('L') != std::string::npos) {
-      EXPECT_EQ(lost, 0) << what;
-    }
-    if (!disturbance && m.find('P') != std::string::npos) {
+    EXPECT_GE(t_min, 10.0) << what;
+    EXPECT_EQ(lost, 0) << what;
+    if (!disturbance) {
       EXPECT_LE(rms, 0.1e-3) << what;
       EXPECT_LE(max, 0.3e-3) << what;
-    }
-    if (disturbance && m.find('S') != std::string::npos) {
+    } else {
       EXPECT_GE(settling, 0.0) << what << ": never settled";
       EXPECT_LE(settling, 0.3) << what;
     }
+    EXPECT_EQ(r.at("pass"), "1") << what;
   }
-  // Exit 1 exactly when a run misses a target.
-  const bool all_pass = std::all_of(rows.begin(), rows.end(), [](const Row& r) { return r.at("pass") == "1"; });
-  EXPECT_EQ(code, all_pass ? 0 : 1);
+  // Exit 1 exactly when a run misses a target: here none.
+  EXPECT_EQ(code, 0);
   EXPECT_TRUE(std::ifstream(out + "/robustness.png").good());
 }
 
@@ -123,6 +105,27 @@ TEST(Robustness, MonteCarloRobotsMeetEveryTarget) {
   ASSERT_EQ(rows.size(), 2u * 6u);
   for (const Row& r : rows) EXPECT_EQ(r.at("pass"), "1") << r.at("case") << " on " << r.at("scenario");
   EXPECT_TRUE(std::filesystem::exists(out + "/cases/mc20261224_5.yaml"));
+}
+
+// A robot the loop cannot hold (14 ms of extra delay, beyond the delay margin of
+// docs/stability.md) beside one it can: the sweep must mark the miss and exit 1, so that a
+// script or CI running a suite sees it.
+TEST(Robustness, ACaseThatMissesATargetFailsTheSweep) {
+  testing::TempDir dir;
+  const std::string cases = dir.path() + "/cases", out = dir.path() + "/out";
+  std::filesystem::create_directories(cases);
+  std::ofstream(cases + "/a.yaml") << "name: as_modelled\ndescription: the model\nsim: {}\n";
+  std::ofstream(cases + "/b.yaml") << "name: late\ndescription: 14 ms of delay\nsim: {extra_delay_ms: 14}\n";
+  testing::ChildProcess sweep({testing::binary("lcdr-sweep"), kSourceDir + "/config/scenarios/paper_circle_elastic.yaml",
+                               "--suite", cases, "--out", out, "--jobs", "2"},
+                              dir.path() + "/sweep.log");
+  int code = -1;
+  ASSERT_TRUE(sweep.wait(std::chrono::seconds(120), &code)) << sweep.log();
+  EXPECT_EQ(code, 1) << sweep.log();
+  const std::vector<Row> rows = readTsv(out + "/robustness.tsv");
+  ASSERT_EQ(rows.size(), 2u);
+  for (const Row& r : rows) EXPECT_EQ(r.at("pass"), r.at("case") == "late" ? "0" : "1") << r.at("case");
+  EXPECT_NE(testing::readFile(out + "/robustness.md").find("FAIL"), std::string::npos);
 }
 
 }  // namespace
