@@ -90,7 +90,9 @@ std::string runScenarioFile(const std::string& name, const std::string& file, in
   }
   const bool realtime_recorder = run.log().find("recorder under SCHED_FIFO") != std::string::npos;
   EXPECT_LT(metric(ss.str(), "incomplete_steps"), 0.01 * metric(ss.str(), "steps")) << ss.str();
-  if (!foreign_publisher) EXPECT_LT(metric(ss.str(), "lost_messages"), 0.01 * events["SIM_TRUTH"] * 5) << ss.str();
+  if (!foreign_publisher) {
+    EXPECT_LT(metric(ss.str(), "lost_messages"), 0.01 * events["SIM_TRUTH"] * 5) << ss.str();
+  }
   std::printf("%s: the log holds %d SIM_TRUTH of %g steps (real-time recorder: %s)\n", name.c_str(),
               events["SIM_TRUTH"], metric(ss.str(), "steps"), realtime_recorder ? "yes" : "no");
   // The report: every plot, and report.md showing them.
@@ -126,6 +128,9 @@ TEST(EndToEnd, PaperCircleIdealCables) {
 TEST(EndToEnd, PaperCircleElasticCables) {
   const std::string m = runScenario("paper_circle_elastic", 41);
   EXPECT_LE(metric(m, "rms_error_m"), 0.5e-3);
+  // The estimator publishes what it identified, and the report shows it: here the model's own
+  // cables (docs/model.md §10).
+  EXPECT_NEAR(metric(m, "compliance_scale"), 1.0, 0.02) << m;
   EXPECT_GT(metric(m, "min_tension_n"), 0.0);   // no slack cable
   EXPECT_GT(metric(m, "steps"), 4900);
 }

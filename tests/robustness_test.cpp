@@ -82,6 +82,23 @@ TEST(Robustness, SuiteRunsAndEveryCaseMeetsEveryTarget) {
       EXPECT_LE(settling, 0.3) << what;
     }
     EXPECT_EQ(r.at("pass"), "1") << what;
+    // What the estimator identified (the log's last POSE_ESTIMATE): the cables' compliance
+    // scale where EA differs alone, the centre of mass's offset where it alone differs. The
+    // offset is the one the quasi-static tilt needs, 0.8-1 of the simulator's (docs/model.md §10).
+    const double c = std::stod(r.at("identified_compliance_scale"));
+    const double cx = std::stod(r.at("identified_com_offset_x_m")), cy = std::stod(r.at("identified_com_offset_y_m"));
+    const std::map<std::string, double> scale = {{"nominal", 1.0}, {"ea_x0.5", 2.0}, {"ea_x0.8", 1.25},
+                                                 {"ea_x1.25", 0.8}, {"ea_x2", 0.5}};
+    if (scale.count(r.at("case"))) {
+      EXPECT_NEAR(c, scale.at(r.at("case")), 0.02 * scale.at(r.at("case"))) << what;
+      EXPECT_LT(std::hypot(cx, cy), 0.5e-3) << what;
+    }
+    if (r.at("case") == "com_10mm_x") {
+      EXPECT_NEAR(c, 1.0, 0.02) << what;
+      EXPECT_GT(cx, 7e-3) << what;
+      EXPECT_LT(cx, 10.5e-3) << what;
+      EXPECT_LT(std::abs(cy), 0.5e-3) << what;
+    }
   }
   // Exit 1 exactly when a run misses a target: here none.
   EXPECT_EQ(code, 0);

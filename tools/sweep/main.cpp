@@ -85,6 +85,10 @@ int runOne(const Args& a) {
     << "\nsettling_time_s=" << (m.settling_time_s ? *m.settling_time_s : -1.0) << "\nsteps=" << m.steps
     << "\nestimates_lost=" << r.estimates_lost << "\nestimates_degraded=" << r.estimates_degraded
     << "\nrealtime_factor=" << r.realtimeFactor() << "\ncpu_realtime_factor=" << r.cpuRealtimeFactor() << "\nmissed_deadlines=" << r.missed_deadlines << "\n";
+  if (m.identified) {
+    s << "identified_compliance_scale=" << m.identified->compliance_scale << "\nidentified_com_offset_x_m="
+      << m.identified->com_offset_x_m << "\nidentified_com_offset_y_m=" << m.identified->com_offset_y_m << "\n";
+  }
   std::printf("%s: RMS %.4f mm, max %.4f mm, min tension %.2f N, settling %s, LOST %lld, real-time factor %.1f\n"
               "report: %s\n",
               o.scenario.name.c_str(), m.rms_error_m * 1e3, m.max_error_m * 1e3, m.min_tension_n,
@@ -172,7 +176,8 @@ int runSuite(const Args& a) {
   std::vector<composition::SuiteRow> rows;
   std::ofstream tsv(a.out_dir + "/robustness.tsv");
   tsv << "case\tscenario\tdisturbance\tcompleted\trms_error_m\tmax_error_m\tmin_tension_n\tsettling_time_s\t"
-         "estimates_lost\testimates_degraded\trealtime_factor\tpass\n";
+         "estimates_lost\testimates_degraded\trealtime_factor\tpass\tidentified_compliance_scale\t"
+         "identified_com_offset_x_m\tidentified_com_offset_y_m\n";
   for (const Job& j : jobs) {
     auto s = readSummary(j.dir + "/summary.txt");
     composition::SuiteRow row;
@@ -190,11 +195,18 @@ int runSuite(const Args& a) {
     row.estimates_lost = s.count("estimates_lost") ? std::stoll(s["estimates_lost"]) : -1;
     row.estimates_degraded = s.count("estimates_degraded") ? std::stoll(s["estimates_degraded"]) : -1;
     row.realtime_factor = d("realtime_factor");
+    if (s.count("identified_compliance_scale")) {
+      row.metrics.identified = scenario::IdentifiedModel{d("identified_compliance_scale"), d("identified_com_offset_x_m"),
+                                                         d("identified_com_offset_y_m")};
+    }
     composition::judge(row, targets);
     tsv << row.case_name << "\t" << row.scenario << "\t" << row.disturbance << "\t" << row.completed << "\t"
         << row.metrics.rms_error_m << "\t" << row.metrics.max_error_m << "\t" << row.metrics.min_tension_n << "\t"
         << (row.metrics.settling_time_s ? *row.metrics.settling_time_s : -1.0) << "\t" << row.estimates_lost << "\t"
-        << row.estimates_degraded << "\t" << row.realtime_factor << "\t" << row.pass() << "\n";
+        << row.estimates_degraded << "\t" << row.realtime_factor << "\t" << row.pass() << "\t"
+        << (row.metrics.identified ? row.metrics.identified->compliance_scale : NAN) << "\t"
+        << (row.metrics.identified ? row.metrics.identified->com_offset_x_m : NAN) << "\t"
+        << (row.metrics.identified ? row.metrics.identified->com_offset_y_m : NAN) << "\n";
     rows.push_back(row);
   }
   tsv.close();

@@ -191,21 +191,28 @@ std::string writeRobustnessReport(const std::vector<SuiteRow>& rows, const Targe
         "lockstep processes).\n\n"
      << "Targets: circle RMS <= " << targets.rms_error_m * 1e3 << " mm and max <= " << targets.max_error_m * 1e3
      << " mm; no true tension below " << targets.min_tension_n << " N; disturbance settling <= " << targets.settling_s
-     << " s; no LOST estimate. ✗ marks a figure that misses its target.\n\n"
+     << " s; no LOST estimate. ✗ marks a figure that misses its target. \"identified\": the cables' compliance "
+        "scale c = EA_model / EA_true and the centre of mass's x, y offset as the estimator had them at the end "
+        "(docs/model.md §10).\n\n"
      << "![max error and min tension per case](robustness.png)\n\n"
      << "| case | scenario | RMS error [mm] | max error [mm] | min tension [N] | settling [s] | LOST | DEGRADED | "
-        "real time x | result |\n|---|---|---|---|---|---|---|---|---|---|\n";
+        "real time x | identified c, CoM [mm] | result |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   char b[512];
   int failed = 0;
   for (const auto& r : rows) {
     const auto& m = r.metrics;
     std::string settling = "";
     if (r.disturbance) settling = m.settling_time_s ? num(*m.settling_time_s) : "none";
-    std::snprintf(b, sizeof b, "| %s | %s | %.4f%s | %.4f%s | %.1f%s | %s%s | %lld%s | %lld | %.0f | %s |\n",
+    char identified[96] = "";
+    if (m.identified) {
+      std::snprintf(identified, sizeof identified, "%.3f, (%.1f, %.1f)", m.identified->compliance_scale,
+                    m.identified->com_offset_x_m * 1e3, m.identified->com_offset_y_m * 1e3);
+    }
+    std::snprintf(b, sizeof b, "| %s | %s | %.4f%s | %.4f%s | %.1f%s | %s%s | %lld%s | %lld | %.0f | %s | %s |\n",
                   r.case_name.c_str(), r.scenario.c_str(), m.rms_error_m * 1e3, mark(r.rms_ok).c_str(),
                   m.max_error_m * 1e3, mark(r.max_ok).c_str(), m.min_tension_n, r.tension_ok ? "" : " ✗",
                   settling.c_str(), mark(r.settling_ok).c_str(), static_cast<long long>(r.estimates_lost),
-                  r.lost_ok ? "" : " ✗", static_cast<long long>(r.estimates_degraded), r.realtime_factor,
+                  r.lost_ok ? "" : " ✗", static_cast<long long>(r.estimates_degraded), r.realtime_factor, identified,
                   r.pass() ? "pass" : (r.completed ? "FAIL" : ("FAIL: " + r.message).c_str()));
     md << b;
     if (!r.pass()) ++failed;

@@ -225,9 +225,6 @@ RobotConfig parseRobot(MapReader& r) {
   robot.mass_kg = r.positive("mass_kg");
   robot.inertia_kgm2 = r.positiveVector3("inertia_kgm2");
   robot.p_MG = r.vector3("com_offset_m");
-  // The platform is ~0.2 m across (attachment points within ~0.1 m of M): a centre of mass
-  // further than this from M is a wrong config, not a tool on the platform.
-  constexpr double kMaxComOffsetM = 0.05;
   if (!(robot.p_MG.norm() <= kMaxComOffsetM)) {
     fail(r.key("com_offset_m"), "must have a length <= " + fmt(kMaxComOffsetM) + " m, got " + fmt(robot.p_MG.norm()));
   }
@@ -507,7 +504,8 @@ EstimatorConfig parseEstimator(MapReader& r) {
   e.compliance_scale_min = r.number(
       "compliance_scale_min", [](double v) { return v > 0.0 && v <= 1.0; }, "in (0, 1] (c = 1 is the model's EA)");
   e.compliance_scale_max = r.number(
-      "compliance_scale_max", [](double v) { return v >= 1.0 && v <= 100.0; }, "in [1, 100] (c = 1 is the model's EA)");
+      "compliance_scale_max", [](double v) { return v >= 1.0 && v <= kMaxComplianceScale; },
+      "in [1, " + fmt(kMaxComplianceScale) + "] (c = 1 is the model's EA)");
   e.compliance_prior_sigma = r.positive("compliance_prior_sigma");
   e.compliance_walk_per_sqrt_s = r.nonNegative("compliance_walk_per_sqrt_s");
   e.compliance_noise_m = r.positive("compliance_noise_m");

@@ -155,6 +155,14 @@ std::string validatePoseEstimate(const pose_estimate_t& msg, const Bounds& b) {
     if (!std::isfinite(r)) return p + "non-finite residual";
   }
   if (!std::isfinite(msg.solve_time_us)) return p + "non-finite solve_time_us";
+  if (!(msg.compliance_scale >= 0.0 && msg.compliance_scale <= config::kMaxComplianceScale)) {
+    return p + "compliance_scale = " + num(msg.compliance_scale) + " is not in [0, " + num(config::kMaxComplianceScale) + "]";
+  }
+  if (!(std::isfinite(msg.com_offset_m[0]) && std::isfinite(msg.com_offset_m[1]) &&
+        std::hypot(msg.com_offset_m[0], msg.com_offset_m[1]) <= config::kMaxComOffsetM)) {
+    return p + "com_offset_m = (" + num(msg.com_offset_m[0]) + ", " + num(msg.com_offset_m[1]) + ") m is not an offset within " +
+           num(config::kMaxComOffsetM) + " m";
+  }
   return "";
 }
 

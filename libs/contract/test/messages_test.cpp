@@ -171,6 +171,26 @@ TEST(PoseEstimate, AbsurdButWellFormedEstimatesAreRejected) {
   EXPECT_EQ(validatePoseEstimate(m, b), "");
   m.position_m[2] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_NE(validatePoseEstimate(m, b), "");
+  // The identified model: a compliance scale of 0 (not identified) or in (0, 100]; a centre-of-
+  // mass offset within 50 mm.
+  for (double c : {0.0, 0.3, 2.0, 100.0}) {
+    m = goodEstimate();
+    m.compliance_scale = c;
+    EXPECT_EQ(validatePoseEstimate(m, b), "") << c;
+  }
+  for (double c : {-0.5, 101.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    m = goodEstimate();
+    m.compliance_scale = c;
+    EXPECT_NE(validatePoseEstimate(m, b).find("compliance_scale"), std::string::npos) << c;
+  }
+  m = goodEstimate();
+  m.com_offset_m[0] = 0.04;
+  m.com_offset_m[1] = -0.02;
+  EXPECT_EQ(validatePoseEstimate(m, b), "");
+  m.com_offset_m[1] = -0.04;
+  EXPECT_NE(validatePoseEstimate(m, b).find("com_offset_m"), std::string::npos);
+  m.com_offset_m[1] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(validatePoseEstimate(m, b).find("com_offset_m"), std::string::npos);
 }
 
 TEST(PlannerAndControllerStatus, EnumsRangesAndProgress) {

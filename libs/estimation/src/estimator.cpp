@@ -369,6 +369,7 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
   const double c = identify_ ? compliance_.scale() : 1.0;
   out_.compliance_scale = c;
   out_.compliance_sigma = identify_ ? compliance_.sigma() : 0.0;
+  out_.identified = identify_;
   const Eigen::Vector2d com = identify_ ? compliance_.comOffset() : Eigen::Vector2d::Zero();
   out_.com_offset_m = com;
   regressors_m_.setZero();

@@ -48,6 +48,9 @@ void EstimatorNode::toMessage(const Estimate& e, pose_estimate_t& msg) {
   for (int w = 0; w < msg.num_winches; ++w) msg.residual_m[static_cast<std::size_t>(w)] = e.residual_m[w];
   msg.solver_iterations = e.iterations;
   msg.solve_time_us = e.solve_time_us;
+  msg.compliance_scale = e.identified ? e.compliance_scale : 0.0;
+  msg.com_offset_m[0] = e.com_offset_m.x();
+  msg.com_offset_m[1] = e.com_offset_m.y();
 }
 
 void EstimatorNode::onCableState(const cable_state_t& msg) {

@@ -73,9 +73,33 @@ TEST_F(EstimatorNodeTest, AnswersEverySampleWithItsSensorTime) {
     EXPECT_GT(e.covariance_m2[0][0], 0.0);
     EXPECT_EQ(e.covariance_m2[0][1], e.covariance_m2[1][0]);
     EXPECT_GE(e.solve_time_us, 0.0);
+    // The identification runs (the default config): a scale near the model's, no offset yet
+    // from five samples of the model's own lengths.
+    EXPECT_GT(e.compliance_scale, 0.9);
+    EXPECT_LT(e.compliance_scale, 1.1);
+    EXPECT_LT(std::hypot(e.com_offset_m[0], e.com_offset_m[1]), 1e-3);
   }
   EXPECT_EQ(node_.counters().value("estimates"), 5);
   EXPECT_EQ(node_.state(), heartbeat_t::STATE_RUNNING);
+}
+
+// Without identification the published scale says so: 0, and no offset.
+TEST(EstimatorNode, PublishesNoIdentificationWhenItIsOff) {
+  config::LcdrConfig c = config::loadConfig(LCDR_DEFAULT_CONFIG);
+  c.estimator.identify_compliance = false;
+  const model::RobotModel model(c.robot);
+  lcmio::Node node("estimator", "memq://");
+  EstimatorNode estimator(c, node);
+  std::vector<pose_estimate_t> got;
+  node.subscribe<pose_estimate_t>(channels::POSE_ESTIMATE, [&](const pose_estimate_t& m) { got.push_back(m); });
+  cable_state_t sample = cableState(model, Eigen::Vector3d(0.0, 0.0, -0.4), 1000);
+  node.publish(channels::CABLE_STATE, sample);
+  while (node.handle(10) > 0) {
+  }
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].compliance_scale, 0.0);
+  EXPECT_EQ(got[0].com_offset_m[0], 0.0);
+  EXPECT_EQ(got[0].com_offset_m[1], 0.0);
 }
 
 TEST_F(EstimatorNodeTest, MalformedSamplesAreRejectedCountedAndUnanswered) {

@@ -148,6 +148,12 @@ std::string markdown(const runlog::Analysis& a, const std::vector<std::string>& 
   o << "| RMS tracking error (truth vs path) | " << fmt("%.3f", m.rms_error_m * 1e6) << " µm |\n";
   o << "| max tracking error (truth vs path) | " << fmt("%.3f", m.max_error_m * 1e6) << " µm |\n";
   o << "| RMS estimation error | " << fmt("%.3f", m.rms_estimation_error_m * 1e6) << " µm |\n";
+  if (m.identified) {
+    o << "| identified by the estimator, at the end | compliance scale c = " << fmt("%.4f", m.identified->compliance_scale)
+      << " (EA × " << fmt("%.3f", 1.0 / m.identified->compliance_scale) << "), centre of mass offset ("
+      << fmt("%.2f", m.identified->com_offset_x_m * 1e3) << ", " << fmt("%.2f", m.identified->com_offset_y_m * 1e3)
+      << ") mm |\n";
+  }
   o << "| true tension min / max, whole run | " << fmt("%.2f", m.min_tension_n) << " / "
     << fmt("%.2f", m.max_tension_n) << " N |\n";
   o << "| true tension min / max, window | " << fmt("%.2f", m.window_min_tension_n) << " / "

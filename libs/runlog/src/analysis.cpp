@@ -166,6 +166,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
   int last_excluded = -1;   // 0-based winch of the last DEGRADED estimate, -1: none
   std::map<std::string, int> last_state;   // HEARTBEAT name/pid -> state
   std::optional<scenario::ActuatorLatency> actuator;
+  std::optional<scenario::IdentifiedModel> identified;   // the last POSE_ESTIMATE's
   // The sim time when an event was recorded: the newest sample recorded before it. A
   // HEARTBEAT's utime is its publisher's clock, which is not the sim time for every process
   // (the DDS bridge's is the wall clock).
@@ -255,6 +256,10 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
         s.has_estimate = true;
         s.p_estimate = vec3(m.position_m);
         s.estimate_health = m.health;
+        if (m.compliance_scale > 0.0 && std::isfinite(m.compliance_scale) && std::isfinite(m.com_offset_m[0]) &&
+            std::isfinite(m.com_offset_m[1])) {
+          identified = scenario::IdentifiedModel{m.compliance_scale, m.com_offset_m[0], m.com_offset_m[1]};
+        }
         // A change of health, or of the winch a DEGRADED estimate excludes (which winch is
         // the news of a DEGRADED estimate).
         const int excluded = m.health == pose_estimate_t::HEALTH_DEGRADED ? m.excluded_winch : -1;
@@ -640,6 +645,7 @@ Analysis analyzeLog(const std::string& log_path, const AnalysisOptions& options)
   a.metrics.faults = faults.list();
   a.metrics.faults_total = faults.total();
   a.metrics.actuator_latency = actuator;
+  a.metrics.identified = identified;
   a.metrics.latency_floor_us = options.latency_floor_us;
 
   a.metrics.loop_latency_us_p50 = scenario::percentile(a.latencies_us, 50);

@@ -197,6 +197,13 @@ std::string toJson(const Metrics& m, const std::string& scenario_name) {
   o << "  \"loop_latency_us_p50\": " << num(m.loop_latency_us_p50) << ",\n";
   o << "  \"loop_latency_us_p99\": " << num(m.loop_latency_us_p99) << ",\n";
   o << "  \"latency_samples\": " << m.latency_samples << ",\n";
+  o << "  \"identified\": ";
+  if (m.identified) {
+    o << "{\"compliance_scale\": " << num(m.identified->compliance_scale) << ", \"com_offset_m\": ["
+      << num(m.identified->com_offset_x_m) << ", " << num(m.identified->com_offset_y_m) << "]},\n";
+  } else {
+    o << "null,\n";
+  }
   o << "  \"actuator_latency\": ";
   if (m.actuator_latency) {
     const ActuatorLatency& a = *m.actuator_latency;

@@ -18,6 +18,12 @@
 
 namespace lcdr::config {
 
+/// The platform is ~0.2 m across (attachment points within ~0.1 m of M): a centre of mass
+/// further than this from M is a wrong config or message, not a tool on the platform [m].
+inline constexpr double kMaxComOffsetM = 0.05;
+/// The largest cable compliance scale c = EA_model / EA_true a config or message may state.
+inline constexpr double kMaxComplianceScale = 100.0;
+
 /// A set-up error in a configuration file (bad key, value or structure).
 class ConfigError : public std::runtime_error {
  public:

@@ -124,6 +124,7 @@ struct Estimate {
   Eigen::VectorXd length_m;     ///< per winch: z_w, the stretch-compensated lengths used [m]
   double compliance_scale = 1.0;  ///< c used for this sample's stretch and tilt (1 without identification)
   double compliance_sigma = 0.0;  ///< its std dev (0 without identification)
+  bool identified = false;        ///< the scale (and the offset, if on) are identified, not the config's
   /// The identified offset of the centre of mass from the configured one, x and y, used for this
   /// sample's tilt [m] (0 without identification; docs/model.md §10, "Centre of mass").
   Eigen::Vector2d com_offset_m = Eigen::Vector2d::Zero();

@@ -52,6 +52,13 @@ struct ActuatorLatency {
 /// completes within 0.5 mm"; a cable below the slack threshold has lost its tension (t_min of
 /// the config is 10-20 N, so 1 N is far below any commanded value but above the simulator's
 /// rounding of a slack cable, 0).
+/// The robot as the estimator identified it (docs/model.md §10), from the run's last
+/// POSE_ESTIMATE that carried an identification.
+struct IdentifiedModel {
+  double compliance_scale = 1.0;                      ///< c = EA_model / EA_true
+  double com_offset_x_m = 0.0, com_offset_y_m = 0.0;  ///< from the configured centre of mass, in {m}
+};
+
 constexpr double kDefaultPathBoundM = 0.5e-3;
 constexpr double kSlackTensionN = 1.0;
 
@@ -70,6 +77,7 @@ struct Metrics {
   double loop_latency_us_p50 = 0.0, loop_latency_us_p99 = 0.0;   ///< recorder-measured
   int latency_samples = 0;
   std::optional<ActuatorLatency> actuator_latency;   ///< none: not measured
+  std::optional<IdentifiedModel> identified;         ///< none: no estimate identified anything
   std::optional<double> latency_floor_us;            ///< one LCM round trip, given to the tool
   std::int64_t missed_deadlines = 0;
   double sim_realtime_factor = 0.0;
