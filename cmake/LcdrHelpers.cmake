@@ -47,6 +47,8 @@ function(lcdr_add_test name)
   if(ARG_CASES)
     foreach(_case IN LISTS ARG_CASES)
       add_test(NAME ${name}.${_case} COMMAND lcdr-test-${name} --gtest_filter=${_case})
+      # A case renamed in its source would otherwise match nothing and pass without running.
+      set_tests_properties(${name}.${_case} PROPERTIES FAIL_REGULAR_EXPRESSION "\\[==========\\] 0 tests from")
       list(APPEND _tests ${name}.${_case})
     endforeach()
     if(ARG_OTHERS)

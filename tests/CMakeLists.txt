@@ -275,6 +275,7 @@ lcdr_add_test(robustness
   LABELS e2e
   TIMEOUT 600
   CASES
-    Robustness.SuiteRunsAndMeetsTheTargetsItMeets
-    Robustness.MonteCarloRobotsMeetEveryTarget)
+    Robustness.SuiteRunsAndEveryCaseMeetsEveryTarget
+    Robustness.MonteCarloRobotsMeetEveryTarget
+  OTHERS)
 add_dependencies(lcdr-test-robustness lcdr-sweep)
