@@ -103,6 +103,12 @@ control:
   # the controller acts for the middle of that interval, 1.5 control periods after the sample
   # (feedback predicted, the trajectory sampled that much ahead). 0 = no compensation.
   actuation_delay_ms: 1.5
+  # A first-order low-pass on the feedback Kd*Ed + Kp*E of Eq. 19 (not the integral, not the
+  # reference's acceleration): the drums (a cable on a drum is a spring on an inertia) and the
+  # platform's rotation about its centre of mass have modes at 70-85 Hz that the 3-DOF law
+  # cannot see and must not drive. 30 Hz keeps the loop stable for any velocity-filter walk
+  # from 0.5 to 100, at 2 ms of delay margin (docs/stability.md, "The feedback's low-pass"). 0 = off.
+  feedback_lowpass_hz: 30.0
 
 rates:
   control_rate_hz: 1000.0             # CABLE_STATE / CABLE_CMD rate
@@ -150,14 +156,12 @@ estimator:
   fault_threshold_sigma: 40.0         # residual beyond this many sigmas: that winch is excluded (stuck/jumping encoder)
   # The velocity filter (Kalman: position, velocity, unexplained acceleration d) is driven by
   # the acceleration the measured winch tensions give the platform (W t / m + g); the position
-  # fixes correct it. d (an external force, a mass error) is a random walk. The robot as
-  # modelled holds for a walk of 0.5..50; the robustness suite's weakest robots less: drums half
-  # as heavy (a faster drum mode) up to 20 (lost at 25), the extreme combination (a 10 mm centre
-  # of mass with 1 ms of delay in it) up to 30. Every suite target is met from 10 to 20
-  # (docs/stability.md, "The velocity filter").
+  # fixes correct it. d (an external force, a mass error) is a random walk. With the feedback's
+  # low-pass (control.feedback_lowpass_hz) every robot of the robustness suite holds for a walk
+  # of 0.5..100 and meets every target from 12 to 100 (docs/stability.md, "The feedback's low-pass").
   # With identify_compliance a softer robot (scale c > 1) gets walk / c^1.5, for its lower cable modes.
   tension_sigma_n: 0.5                # std dev of a winch's tension measurement (the load cell's noise)
-  disturbance_walk_mps2_per_sqrt_s: 12.0
+  disturbance_walk_mps2_per_sqrt_s: 20.0
   # The input's fast part is the acceleration of the tension setpoints CABLE_STATE reports
   # (no load-cell noise in them); the measured tensions correct it through a low-pass of this
   # time constant (what the drums' own dynamics add). The load cells' noise then reaches the

@@ -59,7 +59,7 @@ TEST(Robustness, SuiteRunsAndEveryCaseMeetsEveryTarget) {
   ASSERT_TRUE(code == 0 || code == 1) << sweep.log();
   std::printf("%s\nthe suite took %.1f s of wall time\n", testing::readFile(out + "/robustness.md").c_str(), wall);
   const std::vector<Row> rows = readTsv(out + "/robustness.tsv");
-  ASSERT_EQ(rows.size(), 2u * 19u);   // 19 cases x 2 scenarios
+  ASSERT_EQ(rows.size(), 2u * 20u);   // 20 cases x 2 scenarios
   // Every case meets every target (libs/composition/robustness.h), each asserted here on its
   // own so that a failure names it: no true tension below 10 N, no LOST estimate, the circle's
   // RMS and max error, the disturbance settled within 0.3 s (docs/stability.md, "The centre of
@@ -122,6 +122,51 @@ TEST(Robustness, MonteCarloRobotsMeetEveryTarget) {
   ASSERT_EQ(rows.size(), 2u * 6u);
   for (const Row& r : rows) EXPECT_EQ(r.at("pass"), "1") << r.at("case") << " on " << r.at("scenario");
   EXPECT_TRUE(std::filesystem::exists(out + "/cases/mc20261224_5.yaml"));
+}
+
+// The velocity filter's walk (estimator.disturbance_walk_mps2_per_sqrt_s) at both ends of the
+// range the loop must hold, 5 and 50, on the suite's weakest robots: drums half as heavy, the
+// extreme combination, and a 10 mm centre of mass with 1 ms of delay. Without the feedback's
+// low-pass the last two were lost at 50 and the first at 25 (docs/stability.md, "The
+// feedback's low-pass"). Stable: every run completes, no LOST estimate, no cable below 10 N,
+// the circle within its targets, the disturbance settled (at 5 the extreme one is slow).
+TEST(Robustness, TheWeakestRobotsHoldForAVelocityFilterWalkFrom5To50) {
+  testing::TempDir dir;
+  const std::string cases = dir.path() + "/cases";
+  std::filesystem::create_directories(cases);
+  for (const char* name : {"16_combo_extremes.yaml", "17_drum_dynamics_x0.5.yaml", "19_com_delay.yaml"}) {
+    std::filesystem::copy_file(kSourceDir + "/config/robustness/" + name, cases + "/" + name);
+  }
+  const std::string base = testing::readFile(kSourceDir + "/config/lcdr.yaml");
+  const std::string key = "  disturbance_walk_mps2_per_sqrt_s: ";
+  const std::size_t at = base.find(key);
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t eol = base.find('\n', at);
+  for (const char* walk : {"5.0", "50.0"}) {
+    const std::string config = dir.path() + "/walk" + walk + ".yaml", out = dir.path() + "/out" + walk;
+    std::ofstream(config) << base.substr(0, at) << key << walk << base.substr(eol);
+    testing::ChildProcess sweep({testing::binary("lcdr-sweep"), kSourceDir + "/config/scenarios/paper_circle_elastic.yaml",
+                                 kSourceDir + "/config/scenarios/disturbance_elastic.yaml", "--suite", cases, "--config",
+                                 config, "--out", out, "--jobs", "2"},
+                                dir.path() + "/sweep" + walk + ".log");
+    int code = -1;
+    ASSERT_TRUE(sweep.wait(std::chrono::seconds(300), &code)) << sweep.log();
+    std::printf("walk %s:\n%s\n", walk, testing::readFile(out + "/robustness.md").c_str());
+    const std::vector<Row> rows = readTsv(out + "/robustness.tsv");
+    ASSERT_EQ(rows.size(), 6u);
+    for (const Row& r : rows) {
+      const std::string what = r.at("case") + " on " + r.at("scenario") + ", walk " + walk;
+      EXPECT_EQ(r.at("completed"), "1") << what;
+      EXPECT_EQ(std::stol(r.at("estimates_lost")), 0) << what;
+      EXPECT_GE(std::stod(r.at("min_tension_n")), 10.0) << what;
+      if (r.at("disturbance") == "1") {
+        EXPECT_GE(std::stod(r.at("settling_time_s")), 0.0) << what << ": never settled";
+      } else {
+        EXPECT_LE(std::stod(r.at("rms_error_m")), 0.1e-3) << what;
+        EXPECT_LE(std::stod(r.at("max_error_m")), 0.3e-3) << what;
+      }
+    }
+  }
 }
 
 // A robot the loop cannot hold (14 ms of extra delay, beyond the delay margin of

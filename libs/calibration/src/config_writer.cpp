@@ -85,7 +85,8 @@ std::string toYaml(const config::LcdrConfig& c, const std::string& header_commen
     << "  fallback_max_s: " << num(k.fallback_max_s) << "\n"
     << "  extrapolate_max_ms: " << num(k.extrapolate_max_ms) << "\n"
     << "  max_setpoint_jump_m: " << num(k.max_setpoint_jump_m) << "\n"
-    << "  actuation_delay_ms: " << num(k.actuation_delay_ms) << "\n\n";
+    << "  actuation_delay_ms: " << num(k.actuation_delay_ms) << "\n"
+    << "  feedback_lowpass_hz: " << num(k.feedback_lowpass_hz) << "\n\n";
 
   const auto& ra = c.rates;
   y << "rates:\n"

@@ -367,6 +367,11 @@ ControlConfig parseControl(MapReader& r) {
   c.max_setpoint_jump_m = r.positive("max_setpoint_jump_m");
   c.actuation_delay_ms = r.number(
       "actuation_delay_ms", [](double v) { return v >= 0.0 && v <= 10.0; }, "in [0, 10]");
+  // Far below the control rate (a first-order filter discretised at the sample period) and far
+  // above the loop's own bandwidth (6.4 Hz with the paper's gains), or off.
+  c.feedback_lowpass_hz = r.number(
+      "feedback_lowpass_hz", [](double v) { return v == 0.0 || (v >= 10.0 && v <= 200.0); },
+      "0 (off) or in [10, 200] Hz");
   return c;
 }
 

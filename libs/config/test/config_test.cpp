@@ -262,6 +262,8 @@ TEST(Config, ComplianceIdentificationKeysAreValidated) {
               {"estimator.compliance_walk_per_sqrt_s must be >= 0"});
   expectError("compliance_noise_m: 2.0e-5", "compliance_noise_m: 0", {"estimator.compliance_noise_m must be > 0"});
   expectError("identify_com_offset: true", "identify_com_offset: 3", {"estimator.identify_com_offset"});
+  expectError("feedback_lowpass_hz: 30.0", "feedback_lowpass_hz: 5", {"control.feedback_lowpass_hz must be 0 (off) or in [10, 200] Hz"});
+  expectError("feedback_lowpass_hz: 30.0", "feedback_lowpass_hz: 500", {"control.feedback_lowpass_hz must be 0 (off) or in [10, 200] Hz"});
   expectError("identify_compliance: true", "identify_compliance: often",
               {"estimator.identify_compliance must be true or false"});
   expectError("  identify_compliance: true\n", "\n", {"estimator.identify_compliance is missing"});
@@ -272,9 +274,9 @@ TEST(Config, VelocityFilterKeysAreValidated) {
   EXPECT_GT(c.estimator.disturbance_walk_mps2_per_sqrt_s, 0.0);
   EXPECT_GE(c.estimator.tension_sigma_n, 0.0);
   expectError("tension_sigma_n: 0.5 ", "tension_sigma_n: -0.1 ", {"estimator.tension_sigma_n must be in [0, 100] N", "got -0.1"});
-  expectError("disturbance_walk_mps2_per_sqrt_s: 12.0", "disturbance_walk_mps2_per_sqrt_s: 0",
+  expectError("disturbance_walk_mps2_per_sqrt_s: 20.0", "disturbance_walk_mps2_per_sqrt_s: 0",
               {"estimator.disturbance_walk_mps2_per_sqrt_s must be in (0, 1e4]", "got 0"});
-  expectError("  disturbance_walk_mps2_per_sqrt_s: 12.0\n", "\n", {"estimator.disturbance_walk_mps2_per_sqrt_s is missing"});
+  expectError("  disturbance_walk_mps2_per_sqrt_s: 20.0\n", "\n", {"estimator.disturbance_walk_mps2_per_sqrt_s is missing"});
   EXPECT_GT(c.estimator.tension_blend_tau_s, 0.0);
   expectError("tension_blend_tau_s: 0.05", "tension_blend_tau_s: -0.01",
               {"estimator.tension_blend_tau_s must be in [0, 10] s", "got -0.01"});

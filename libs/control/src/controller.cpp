@@ -82,6 +82,7 @@ void Controller::requestMode(Mode mode, const std::string& reason) {
       mode_ = Mode::kDisabled;
       mode_reason_ = reason;
       integrator_.setZero();
+      has_feedback_ = false;
       reference_.reset();
       trajectory_id_ = 0;
       break;
@@ -205,6 +206,7 @@ const Output& Controller::step(const Estimate& estimate) {
     setpoint_ = trajectory::Sample{};
     setpoint_.p_OM = p;
     integrator_.setZero();
+    has_feedback_ = false;
     out_.integrator = integrator_;
     return out_;
   }
@@ -242,7 +244,18 @@ const Output& Controller::step(const Estimate& estimate) {
   const Eigen::Vector3d E = desired.p_OM - p;
   const Eigen::Vector3d Ed = desired.v_OM - v;
   const auto& g = config_.control;
-  const Eigen::Vector3d a_pd = desired.a_OM + g.kd.cwiseProduct(Ed) + g.kp.cwiseProduct(E);
+  // The feedback through a first-order low-pass (control.feedback_lowpass_hz): the drums' and
+  // the platform's rotation modes (70-85 Hz) are beyond the model of Eq. 12-17 and the loop
+  // (6.4 Hz) need not act there; without it a faster velocity filter drove them unstable
+  // (docs/model.md §6, "The feedback's low-pass").
+  const Eigen::Vector3d feedback = g.kd.cwiseProduct(Ed) + g.kp.cwiseProduct(E);
+  if (g.feedback_lowpass_hz > 0.0 && has_feedback_) {
+    feedback_ += (1.0 - std::exp(-2.0 * M_PI * g.feedback_lowpass_hz * dt)) * (feedback - feedback_);
+  } else {
+    feedback_ = feedback;
+  }
+  has_feedback_ = true;
+  const Eigen::Vector3d a_pd = desired.a_OM + feedback_;
   const Eigen::Vector3d a = a_pd + g.ki.cwiseProduct(integrator_);
 
   // Eq. 16 and 22 at the estimated position.

@@ -1,5 +1,6 @@
 #include "lcdr/control/controller.h"
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -54,8 +55,10 @@ struct LoopResult {
 };
 
 LoopResult runLoop(config::CableModel model, double duration_s, const trajectory::PiecewisePolynomial* traj,
-                   double disturbance_at_s = -1.0, const Eigen::Vector3d& force = Eigen::Vector3d::Zero()) {
-  const config::LcdrConfig config = loadDefault();
+                   double disturbance_at_s = -1.0, const Eigen::Vector3d& force = Eigen::Vector3d::Zero(),
+                   double feedback_lowpass_hz = -1.0) {
+  config::LcdrConfig config = loadDefault();
+  if (feedback_lowpass_hz >= 0.0) config.control.feedback_lowpass_hz = feedback_lowpass_hz;
   physics::PlatformSim sim(config, model);
   sim.reset(kStart, physics::InitialTensions::kStatic);
   Controller controller(config);
@@ -138,9 +141,10 @@ TEST(Controller, TracksThePaperCircleWithIdealCables) {
 // The linearised loop of Eq. 21 with the triple pole at -omega: a step force f gives
 // e(t) = -(a/2) t^2 exp(-omega t), a = f/m, peaking at t = 2/omega with |e| = 2 a e^-2 / omega^2
 // (docs/model.md §6). The simulated loop must match that analytic response.
+// The paper's law alone (no feedback low-pass): the closed form of docs/model.md §6.
 TEST(Controller, StepDisturbanceResponseMatchesTheLinearisedLoop) {
   const double f = 20.0, m = 2.0, omega = 40.0, a = f / m;
-  const LoopResult r = runLoop(config::CableModel::kIdeal, 1.0, nullptr, 0.2, Eigen::Vector3d(f, 0, 0));
+  const LoopResult r = runLoop(config::CableModel::kIdeal, 1.0, nullptr, 0.2, Eigen::Vector3d(f, 0, 0), 0.0);
   double peak = 0.0, t_peak = 0.0, max_model_error = 0.0;
   for (std::size_t i = 0; i < r.t_s.size(); ++i) {
     const double tau = r.t_s[i] - 0.2;
@@ -164,6 +168,58 @@ TEST(Controller, StepDisturbanceResponseMatchesTheLinearisedLoop) {
   }
   EXPECT_LE(settle, 0.3);
   EXPECT_NEAR(settle, 0.22, 0.02);
+}
+
+// With the feedback's low-pass (the shipped control.feedback_lowpass_hz): the step response
+// must be that of the linear loop with the filter in it, x'' = a + Ki int(e) + f, f' = w_c (Kd e' +
+// Kp e - f), e = -x, integrated here with RK4 at 10 us (an independent reference), and still
+// settle within 0.3 s.
+TEST(Controller, StepDisturbanceResponseWithTheFeedbackLowPassMatchesItsLinearModel) {
+  const config::LcdrConfig c = loadDefault();
+  ASSERT_GT(c.control.feedback_lowpass_hz, 0.0);
+  const double f_n = 20.0, m = 2.0, a = f_n / m, wc = 2.0 * M_PI * c.control.feedback_lowpass_hz;
+  const double kp = c.control.kp.x(), kd = c.control.kd.x(), ki = c.control.ki.x();
+  const LoopResult r = runLoop(config::CableModel::kIdeal, 1.0, nullptr, 0.2, Eigen::Vector3d(f_n, 0, 0));
+  // State: x, v, I = int(e), f (the filtered feedback); e = -x.
+  using S = std::array<double, 4>;
+  const auto deriv = [&](const S& s) {
+    const double e = -s[0], e_dot = -s[1];
+    return S{s[1], a + ki * s[2] + s[3], e, wc * (kd * e_dot + kp * e - s[3])};
+  };
+  S s{0.0, 0.0, 0.0, 0.0};
+  const double h = 1e-5;
+  std::vector<double> reference;   // e(t) every millisecond from the onset
+  for (int k = 0; k <= 800; ++k) {
+    reference.push_back(-s[0]);
+    for (int i = 0; i < 100; ++i) {
+      const S k1 = deriv(s);
+      S t;
+      for (int j = 0; j < 4; ++j) t[j] = s[j] + 0.5 * h * k1[j];
+      const S k2 = deriv(t);
+      for (int j = 0; j < 4; ++j) t[j] = s[j] + 0.5 * h * k2[j];
+      const S k3 = deriv(t);
+      for (int j = 0; j < 4; ++j) t[j] = s[j] + h * k3[j];
+      const S k4 = deriv(t);
+      for (int j = 0; j < 4; ++j) s[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+    }
+  }
+  double peak = 0.0, peak_ref = 0.0, worst = 0.0, settle = 0.0;
+  for (double e : reference) peak_ref = std::max(peak_ref, std::abs(e));
+  for (std::size_t i = 0; i < r.t_s.size(); ++i) {
+    const long k = std::lround((r.t_s[i] - 0.2) * 1000.0);
+    if (k < 0 || k >= static_cast<long>(reference.size())) continue;
+    peak = std::max(peak, std::abs(r.error_x_m[i]));
+    worst = std::max(worst, std::abs(r.error_x_m[i] - reference[static_cast<std::size_t>(k)]));
+  }
+  for (std::size_t i = 0; i < r.t_s.size(); ++i) {
+    if (r.t_s[i] > 0.2 && std::abs(r.error_x_m[i]) > 0.02 * peak) settle = r.t_s[i] - 0.2;
+  }
+  std::printf("20 N step, feedback low-pass %.0f Hz: peak %.3f mm (linear model %.3f mm), worst difference %.1f um, "
+              "settled in %.3f s\n", c.control.feedback_lowpass_hz, peak * 1e3, peak_ref * 1e3, worst * 1e6, settle);
+  EXPECT_NEAR(peak, peak_ref, 0.05 * peak_ref);
+  EXPECT_LT(worst, 0.06 * peak_ref);   // 1 kHz sampling and the command's one-step hold
+  EXPECT_GT(peak_ref, 2 * a * std::exp(-2.0) / (40.0 * 40.0));   // the filter costs some peak
+  EXPECT_LE(settle, 0.3);
 }
 
 // With the chain's actuator timing (the command answering sample k acts over step k + 1, 1.5 ms

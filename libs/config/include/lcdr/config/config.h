@@ -94,6 +94,9 @@ struct ControlConfig {
   double extrapolate_max_ms = 0.0;    ///< no usable sample either: extrapolate this long, then a fault stop
   double max_setpoint_jump_m = 0.0;   ///< a trajectory whose setpoint now is further from the current one is refused
   double actuation_delay_ms = 0.0;    ///< from a sample to the middle of its command's application (compensated)
+  /// Cut-off of the first-order low-pass on Eq. 19's feedback, Kd Ed + Kp E [Hz]; 0 = none
+  /// (docs/model.md §6, "The feedback's low-pass").
+  double feedback_lowpass_hz = 0.0;
 };
 
 struct RatesConfig {

@@ -146,6 +146,10 @@ class Controller {
   // The acceleration the platform is expected to have under the last command: Eq. 19 without
   // its integral term (the delay prediction in step()).
   Eigen::Vector3d a_expected_ = Eigen::Vector3d::Zero();
+  // The low-passed feedback Kd Ed + Kp E (control.feedback_lowpass_hz); unset: start from the
+  // next step's unfiltered value.
+  Eigen::Vector3d feedback_ = Eigen::Vector3d::Zero();
+  bool has_feedback_ = false;
   // Workspace (allocated once).
   model::Matrix6Xd W_;
   Eigen::VectorXd t_;
