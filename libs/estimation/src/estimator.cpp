@@ -450,7 +450,9 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
       com_ok = tilt_.predict(model_, guess, tension_n, ea_n_ / c, r_g + kComStepM * Eigen::Vector3d::Unit(axis));
       if (com_ok) regressors_m_.col(1 + axis) = tilt_.lengthChange();
     }
-    if (tilt_.predict(model_, guess, tension_n, ea_n_ / c, r_g)) {
+    const bool tilted = tilt_.predict(model_, guess, tension_n, ea_n_ / c, r_g);
+    com_ok = com_ok && tilted;   // without the prediction at r_g no difference can be taken
+    if (tilted) {
       tilt_dl_m_ = tilt_.lengthChange();
       for (int w = 0; w < n_w_; ++w) {
         z_m_[w] -= tilt_dl_m_[w];
@@ -470,12 +472,12 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
     }
   }
 
-  // 2c. The model's uncertainty: the compliance scale's std dev sigma_c times g. In the fit's
-  // weights, per winch (f_w, 1 sigma of each length). In the fault test, per winch s_w:
-  // kComplianceSigmas sigma_c |g| against fault_threshold_sigma encoder sigmas, with |g| the
-  // 2-norm over the usable winches: a fit spreads a common error of the lengths over all of
-  // them, and a least-squares residual (a projection) is never longer than what it projects
-  // (estimator.h, steps 3-4).
+  // 2c. The identified model's uncertainty, g_w C g_w^T per winch (C the covariance of the scale
+  // and the offset). In the fit's weights, per winch (f_w, 1 sigma of each length). In the fault
+  // test, per winch s_w: kComplianceSigmas times its square root summed over the usable winches
+  // against fault_threshold_sigma encoder sigmas: a fit spreads a common error of the lengths over
+  // all of them, and a least-squares residual (a projection) is never longer than what it
+  // projects (estimator.h, steps 3-4).
   if (identify_) {
     const Eigen::Matrix3d& cov = compliance_.covariance();
     double total_var = 0.0;

@@ -20,16 +20,19 @@
 //      over all usable winches, L_w the inverse kinematics (Eq. 3-9), Cauchy loss rho of
 //      scale robust_loss_scale sigmas, sigma_w = encoder_sigma_counts * 2 pi r_w /
 //      counts_per_rev_w (the encoder's resolution in metres; model_sigma_m in quadrature),
-//      f_w^2 = sigma_w^2 + (sigma_c g_w)^2 with the compliance scale's uncertainty (step 7;
-//      f_w = sigma_w without identification, and once the scale is known).
+//      f_w^2 = sigma_w^2 + g_w C g_w^T with the identified model's uncertainty (step 7: C the
+//      covariance of the compliance scale and the centre-of-mass offset, g_w their regressors;
+//      f_w = sigma_w without identification, and once the model is known).
 //   4. Fault isolation. The fit is consistent if every included winch has
 //      |z_w - L_w(p_OM)| <= fault_threshold_sigma * s_w, where s_w adds to sigma_w the
 //      length error the compliance scale's own uncertainty can cause:
 //          (fault_threshold_sigma s_w)^2 = (fault_threshold_sigma sigma_w)^2
-//                                          + (kComplianceSigmas sigma_c |g|)^2,
-//      g = dz/dc (per winch: stretch minus tilt change at the model's EA; |g| its 2-norm,
-//      which bounds every winch's share of a least-squares residual of sigma_c g), sigma_c
-//      the scale's std dev: a wrong EA alone never reads as a fault. If the fit of all winches is
+//                                          + kComplianceSigmas^2 sum_w g_w C g_w^T,
+//      g_w = (dz/dc, dz/dr_x, dz/dr_y) (per winch: stretch minus tilt change at the model's EA,
+//      the tilt's change per metre of centre-of-mass offset), C their covariance; the sum is the
+//      expected squared 2-norm of the length error the model's uncertainty leaves, which bounds
+//      every winch's share of a least-squares residual of it: a wrong EA or centre of mass alone
+//      never reads as a fault. If the fit of all winches is
 //      not, each winch j is left out in turn (leave-one-out refits from the same guess);
 //      the exclusions after which the others are consistent and winch j itself is not
 //      are the candidates, and the one with the lowest remaining cost wins: DEGRADED,
