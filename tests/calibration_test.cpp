@@ -95,8 +95,9 @@ TEST(Calibration, RecordCalibrateAndRunTheElasticCircleAgainstTheTruth) {
   // The recording is what calibration needs; whether the chain completes the mission on a robot
   // that differs from its config is printed, not asserted (README.md, "Calibration").
   // Recorded without the online compliance identification: on a robot whose geometry is off by
-  // millimetres it takes the geometry's residuals for compliance, and the chain lost the platform
-  // 10 s into the mission, too early for a calibration (README.md, "Calibration").
+  // millimetres it takes the geometry's residuals for compliance (an earlier chain lost the
+  // platform 10 s into the mission with it; today's holds, at 4.3 N lowest, and calibrates a
+  // little worse: README.md, "Calibration").
   // Recorded without the pair margins for an unknown centre of mass too: with them the encoder
   // zeros came out 0.025-0.036 mm off (0.003-0.009 mm without), README.md, "Calibration".
   config::LcdrConfig recording = nominal;
