@@ -169,6 +169,37 @@ TEST(Robustness, TheWeakestRobotsHoldForAVelocityFilterWalkFrom5To50) {
   }
 }
 
+// A scenario's encoder fault is the simulated robot's, in a sweep as in lcdr-run (one rule,
+// composition::scenarioOptions): the 20 mm jump of fault_encoder_jump.yaml must be isolated
+// (DEGRADED from the jump on, winch 3 excluded) and the circle completed, on the robot as
+// modelled and on one that differs from it (EA x 0.5 on the elastic circle).
+TEST(Robustness, ASweepRunsTheScenariosEncoderFault) {
+  testing::TempDir dir;
+  const std::string cases = dir.path() + "/cases", out = dir.path() + "/out";
+  std::filesystem::create_directories(cases);
+  std::ofstream(cases + "/a.yaml") << "name: as_modelled\ndescription: the model\nsim: {}\n";
+  std::ofstream(cases + "/b.yaml") << "name: soft\ndescription: EA x 0.5\nsim: {ea_scale: 0.5}\n";
+  std::string scenario = testing::readFile(kSourceDir + "/config/scenarios/fault_encoder_jump.yaml");
+  const std::string ideal = "cable_model: ideal";
+  ASSERT_NE(scenario.find(ideal), std::string::npos);
+  scenario.replace(scenario.find(ideal), ideal.size(), "cable_model: elastic");
+  std::ofstream(dir.path() + "/jump_elastic.yaml") << scenario;
+  testing::ChildProcess sweep({testing::binary("lcdr-sweep"), dir.path() + "/jump_elastic.yaml", "--suite", cases, "--out",
+                               out, "--jobs", "2"},
+                              dir.path() + "/sweep.log");
+  int code = -1;
+  ASSERT_TRUE(sweep.wait(std::chrono::seconds(120), &code)) << sweep.log();
+  EXPECT_EQ(code, 0) << sweep.log();
+  const std::vector<Row> rows = readTsv(out + "/robustness.tsv");
+  ASSERT_EQ(rows.size(), 2u);
+  for (const Row& r : rows) {
+    // 2.5 s of the 6 s run after the jump: ~3500 DEGRADED samples, none LOST.
+    EXPECT_GT(std::stol(r.at("estimates_degraded")), 3000) << r.at("case");
+    EXPECT_EQ(std::stol(r.at("estimates_lost")), 0) << r.at("case");
+    EXPECT_EQ(r.at("pass"), "1") << r.at("case");
+  }
+}
+
 // A robot the loop cannot hold (14 ms of extra delay, beyond the delay margin of
 // docs/stability.md) beside one it can: the sweep must mark the miss and exit 1, so that a
 // script or CI running a suite sees it.

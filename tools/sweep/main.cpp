@@ -49,13 +49,8 @@ std::string baseName(const std::string& path) { return std::filesystem::path(pat
 
 // One run; writes DIR/{run.lcmlog, report.md, metrics.json, *.png, summary.txt}.
 int runOne(const Args& a) {
-  composition::CompositionOptions o;
-  o.scenario = scenario::loadScenario(a.scenarios.front());
-  const std::string chain_config =
-      !a.config_path.empty() ? a.config_path
-                             : (!o.scenario.config_path.empty() ? o.scenario.config_path : LCDR_DEFAULT_CONFIG);
-  o.config = config::loadConfig(chain_config);
-  o.sim_config = a.sim_config_path.empty() ? o.config : config::loadConfig(a.sim_config_path);
+  composition::CompositionOptions o =
+      composition::scenarioOptions(a.scenarios.front(), a.config_path, a.sim_config_path, LCDR_DEFAULT_CONFIG);
   std::string description = "the model itself";
   if (!a.case_path.empty()) {
     const composition::RobotChange change = composition::loadRobotChange(a.case_path);

@@ -317,6 +317,22 @@ class Composition {
 
 }  // namespace
 
+CompositionOptions scenarioOptions(const std::string& scenario_path, const std::string& chain_config_path,
+                                   const std::string& sim_config_path, const std::string& default_config_path) {
+  CompositionOptions o;
+  o.scenario = scenario::loadScenario(scenario_path);
+  if (!o.scenario.process_faults.empty()) {
+    throw config::ConfigError(scenario_path + ": process_faults need processes: use a deployment manifest, not an in-process run");
+  }
+  const std::string chain = !chain_config_path.empty()       ? chain_config_path
+                            : !o.scenario.config_path.empty() ? o.scenario.config_path
+                                                              : default_config_path;
+  o.config = config::loadConfig(chain);
+  o.sim_config = sim_config_path.empty() ? o.config : config::loadConfig(sim_config_path);
+  if (o.scenario.encoder_fault) o.sim_config.sim.encoder_fault = o.scenario.encoder_fault;
+  return o;
+}
+
 CompositionResult runComposition(const CompositionOptions& options) {
   Composition composition(options);
   return composition.run();

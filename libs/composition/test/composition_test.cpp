@@ -169,15 +169,26 @@ std::map<std::int64_t, std::pair<int, int>> healthOf(const std::string& path) {
 // A scenario's encoder fault on the composition's simulator (what lcdr-run --deploy inprocess
 // does): the same run twice is the same, bit for bit, the stuck winch is left out from the same
 // sample on, and the circle completes.
+// The options every in-process tool builds from a scenario: the encoder fault is the simulated
+// robot's alone; a chain config given wins over the scenario's; process faults are refused.
+TEST(Composition, ScenarioOptionsGiveTheFaultToTheSimulatorAlone) {
+  const CompositionOptions o = scenarioOptions(kScenarios + "fault_encoder_stuck.yaml", "", "", LCDR_DEFAULT_CONFIG);
+  ASSERT_TRUE(o.scenario.encoder_fault.has_value());
+  ASSERT_TRUE(o.sim_config.sim.encoder_fault.has_value());
+  EXPECT_EQ(o.sim_config.sim.encoder_fault->winch, o.scenario.encoder_fault->winch);
+  EXPECT_FALSE(o.config.sim.encoder_fault.has_value());
+  EXPECT_EQ(o.sim_config.robot.cable_axial_stiffness_n, config::loadConfig(LCDR_DEFAULT_CONFIG).robot.cable_axial_stiffness_n);
+  EXPECT_THROW(scenarioOptions(kScenarios + "fault_controller_kill.yaml", "", "", LCDR_DEFAULT_CONFIG), config::ConfigError);
+  EXPECT_THROW(scenarioOptions(kScenarios + "paper_circle.yaml", "/nonexistent/chain.yaml", "", LCDR_DEFAULT_CONFIG),
+               config::ConfigError);
+}
+
 TEST(Composition, AnEncoderFaultRepeatsBitForBit) {
   std::vector<CompositionOptions> runs(2);
   for (int i = 0; i < 2; ++i) {
     CompositionOptions& o = runs[static_cast<std::size_t>(i)];
-    o.scenario = scenario::loadScenario(kScenarios + "fault_encoder_stuck.yaml");
-    ASSERT_TRUE(o.scenario.encoder_fault.has_value());
-    o.config = config::loadConfig(LCDR_DEFAULT_CONFIG);
-    o.sim_config = o.config;
-    o.sim_config.sim.encoder_fault = o.scenario.encoder_fault;
+    o = scenarioOptions(kScenarios + "fault_encoder_stuck.yaml", "", "", LCDR_DEFAULT_CONFIG);
+    ASSERT_TRUE(o.sim_config.sim.encoder_fault.has_value());
     o.log_path = tempLog("stuck" + std::to_string(i) + ".lcmlog");
     const CompositionResult r = runComposition(o);
     ASSERT_EQ(r.exit_code, 0) << r.message;

@@ -23,14 +23,8 @@ RunResult runInProcess(const RunOptions& options) {
                               options.sim_mode + "'");
   if (!(options.path_bound_m > 0.0) || !std::isfinite(options.path_bound_m))
     throw config::ConfigError("--path-bound-mm must be a finite number > 0, got " + std::to_string(options.path_bound_m * 1e3));
-  composition::CompositionOptions o;
-  o.scenario = scenario::loadScenario(options.scenario_path);
-  if (!o.scenario.process_faults.empty())
-    throw config::ConfigError(options.scenario_path + ": process_faults need processes: use a deployment manifest, not --deploy inprocess");
-  const std::string config_path = !o.scenario.config_path.empty() ? o.scenario.config_path : LCDR_DEFAULT_CONFIG;
-  o.config = config::loadConfig(config_path);
-  o.sim_config = options.sim_config_path.empty() ? o.config : config::loadConfig(options.sim_config_path);
-  if (o.scenario.encoder_fault) o.sim_config.sim.encoder_fault = o.scenario.encoder_fault;   // the simulator's alone
+  composition::CompositionOptions o =
+      composition::scenarioOptions(options.scenario_path, "", options.sim_config_path, LCDR_DEFAULT_CONFIG);
   std::filesystem::create_directories(options.out_dir);
   o.log_path = options.out_dir + "/run.lcmlog";
   const composition::CompositionResult r = composition::runComposition(o);

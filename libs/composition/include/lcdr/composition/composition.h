@@ -61,6 +61,15 @@ struct CompositionResult {
   std::int64_t messages_logged = 0;
 };
 
+/// The options of one in-process run of the scenario at `scenario_path`, the one rule for every
+/// tool that runs one (lcdr-run --deploy inprocess, lcdr-sweep): the chain's config is
+/// `chain_config_path`, else the scenario's `config`, else `default_config_path`; the simulated
+/// robot's is `sim_config_path`, else the chain's, with the scenario's encoder fault (the
+/// simulator's alone). Throws config::ConfigError for a scenario with process_faults (they need
+/// processes) and for an unusable file.
+CompositionOptions scenarioOptions(const std::string& scenario_path, const std::string& chain_config_path,
+                                   const std::string& sim_config_path, const std::string& default_config_path);
+
 /// Runs the scenario to its end (trajectory end + after_s). Throws config::ConfigError or
 /// std::invalid_argument for an unusable config or scenario, runlog::LogError-like
 /// std::runtime_error if the log cannot be written.
