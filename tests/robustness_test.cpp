@@ -2,7 +2,6 @@
 // disturbance) through lcdr-sweep --suite, two runs at a time: every run must complete, and
 // the targets the stack meets are asserted here; robustness.md names every figure that misses
 // its target (the report of the suite says which, and why).
-#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +10,7 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -43,6 +43,23 @@ std::vector<Row> readTsv(const std::string& path) {
     rows.push_back(r);
   }
   return rows;
+}
+
+// A suite of cases (name, the case's sim map) through lcdr-sweep on one scenario: its rows, its
+// exit code in *code.
+std::vector<Row> sweepCases(const testing::TempDir& dir, const std::string& scenario,
+                            const std::vector<std::pair<std::string, std::string>>& cases, int* code) {
+  const std::string case_dir = dir.path() + "/cases", out = dir.path() + "/out";
+  std::filesystem::create_directories(case_dir);
+  for (const auto& [name, sim] : cases) {
+    std::ofstream(case_dir + "/" + name + ".yaml") << "name: " << name << "\ndescription: " << name << "\nsim: " << sim << "\n";
+  }
+  testing::ChildProcess sweep({testing::binary("lcdr-sweep"), scenario, "--suite", case_dir, "--out", out, "--jobs", "2"},
+                              dir.path() + "/sweep.log");
+  *code = -1;
+  EXPECT_TRUE(sweep.wait(std::chrono::seconds(120), code)) << sweep.log();
+  std::printf("%s\n", testing::readFile(out + "/robustness.md").c_str());
+  return readTsv(out + "/robustness.tsv");
 }
 
 TEST(Robustness, SuiteRunsAndEveryCaseMeetsEveryTarget) {
@@ -175,22 +192,15 @@ TEST(Robustness, TheWeakestRobotsHoldForAVelocityFilterWalkFrom5To50) {
 // modelled and on one that differs from it (EA x 0.5 on the elastic circle).
 TEST(Robustness, ASweepRunsTheScenariosEncoderFault) {
   testing::TempDir dir;
-  const std::string cases = dir.path() + "/cases", out = dir.path() + "/out";
-  std::filesystem::create_directories(cases);
-  std::ofstream(cases + "/a.yaml") << "name: as_modelled\ndescription: the model\nsim: {}\n";
-  std::ofstream(cases + "/b.yaml") << "name: soft\ndescription: EA x 0.5\nsim: {ea_scale: 0.5}\n";
   std::string scenario = testing::readFile(kSourceDir + "/config/scenarios/fault_encoder_jump.yaml");
   const std::string ideal = "cable_model: ideal";
   ASSERT_NE(scenario.find(ideal), std::string::npos);
   scenario.replace(scenario.find(ideal), ideal.size(), "cable_model: elastic");
   std::ofstream(dir.path() + "/jump_elastic.yaml") << scenario;
-  testing::ChildProcess sweep({testing::binary("lcdr-sweep"), dir.path() + "/jump_elastic.yaml", "--suite", cases, "--out",
-                               out, "--jobs", "2"},
-                              dir.path() + "/sweep.log");
   int code = -1;
-  ASSERT_TRUE(sweep.wait(std::chrono::seconds(120), &code)) << sweep.log();
-  EXPECT_EQ(code, 0) << sweep.log();
-  const std::vector<Row> rows = readTsv(out + "/robustness.tsv");
+  const std::vector<Row> rows =
+      sweepCases(dir, dir.path() + "/jump_elastic.yaml", {{"as_modelled", "{}"}, {"soft", "{ea_scale: 0.5}"}}, &code);
+  EXPECT_EQ(code, 0);
   ASSERT_EQ(rows.size(), 2u);
   for (const Row& r : rows) {
     // 2.5 s of the 6 s run after the jump: ~3500 DEGRADED samples, none LOST.
@@ -205,20 +215,13 @@ TEST(Robustness, ASweepRunsTheScenariosEncoderFault) {
 // script or CI running a suite sees it.
 TEST(Robustness, ACaseThatMissesATargetFailsTheSweep) {
   testing::TempDir dir;
-  const std::string cases = dir.path() + "/cases", out = dir.path() + "/out";
-  std::filesystem::create_directories(cases);
-  std::ofstream(cases + "/a.yaml") << "name: as_modelled\ndescription: the model\nsim: {}\n";
-  std::ofstream(cases + "/b.yaml") << "name: late\ndescription: 14 ms of delay\nsim: {extra_delay_ms: 14}\n";
-  testing::ChildProcess sweep({testing::binary("lcdr-sweep"), kSourceDir + "/config/scenarios/paper_circle_elastic.yaml",
-                               "--suite", cases, "--out", out, "--jobs", "2"},
-                              dir.path() + "/sweep.log");
   int code = -1;
-  ASSERT_TRUE(sweep.wait(std::chrono::seconds(120), &code)) << sweep.log();
-  EXPECT_EQ(code, 1) << sweep.log();
-  const std::vector<Row> rows = readTsv(out + "/robustness.tsv");
+  const std::vector<Row> rows = sweepCases(dir, kSourceDir + "/config/scenarios/paper_circle_elastic.yaml",
+                                           {{"as_modelled", "{}"}, {"late", "{extra_delay_ms: 14}"}}, &code);
+  EXPECT_EQ(code, 1);
   ASSERT_EQ(rows.size(), 2u);
   for (const Row& r : rows) EXPECT_EQ(r.at("pass"), r.at("case") == "late" ? "0" : "1") << r.at("case");
-  EXPECT_NE(testing::readFile(out + "/robustness.md").find("FAIL"), std::string::npos);
+  EXPECT_NE(testing::readFile(dir.path() + "/out/robustness.md").find("FAIL"), std::string::npos);
 }
 
 }  // namespace
