@@ -179,7 +179,7 @@ estimator:
   # Online identification of the cable compliance (with compensate_stretch): the scale
   # c = EA_model / EA_true of the stretch T L / EA and of the tilt correction, estimated
   # from the length redundancy (6 winches, 3 coordinates) and the measured tensions by a
-  # scalar Kalman filter beside the fit (docs/model.md §10). A wrong EA otherwise biases the
+  # Kalman filter beside the fit (docs/model.md §10). A wrong EA otherwise biases the
   # position by up to ~0.2 mm and destabilises the elastic loop.
   identify_compliance: true
   compliance_scale_min: 0.3           # c is kept within [min, max] (min <= 1 <= max)

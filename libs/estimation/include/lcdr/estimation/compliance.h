@@ -14,7 +14,7 @@
 // the stretch pattern is not itself the length change of a translation. Per-winch scales are
 // not: six unknowns against three redundant directions.
 //
-// The scale is one state of a scalar Kalman filter: a random walk (EA drifts with temperature
+// The scale is a state of a small Kalman filter (its only one without the centre of mass): a random walk (EA drifts with temperature
 // and creep, it does not jump) updated by the vector measurement r with white noise of
 // noise_m per winch. A sample whose projected residual P r the filter does not expect (a
 // chi-square gate on its innovation, h = P g) is skipped: a stuck or jumping encoder that the
