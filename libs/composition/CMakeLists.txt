@@ -23,7 +23,8 @@ lcdr_add_test(composition SOURCES test/composition_test.cpp
         Composition.SimConfigChangesOnlyTheRobot
         Composition.AnEncoderFaultRepeatsBitForBit
         Composition.SurveyedGeometryTracksTheElasticCircleLikeTheNominal
+        Composition.ScenarioOptionsGiveTheFaultToTheSimulatorAlone
   TIMEOUT 240)
 
 lcdr_add_test(robustness_cases SOURCES test/robustness_cases_test.cpp
-  DEPS lcdr::composition yaml-cpp)
+  DEPS lcdr::composition lcdr::test_support yaml-cpp)

@@ -4,31 +4,21 @@
 
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <set>
 #include <string>
 
 #include <gtest/gtest.h>
-#include <unistd.h>
+
+#include "lcdr/testing/process.h"
 
 namespace lcdr::composition {
 namespace {
 
 // The case files of this process, removed when it ends.
-struct CaseDir {
-  std::filesystem::path path =
-      std::filesystem::temp_directory_path() / ("lcdr-robustness-cases-" + std::to_string(::getpid()));
-  ~CaseDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-};
-
 std::string writeTemp(const std::string& name, const std::string& text) {
-  static const CaseDir dir;
-  std::filesystem::create_directories(dir.path);
-  const std::string path = (dir.path / name).string();
+  static const testing::TempDir dir;
+  const std::string path = dir.path() + "/" + name;
   std::ofstream(path) << text;
   return path;
 }

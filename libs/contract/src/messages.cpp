@@ -121,7 +121,7 @@ CableStateCheck checkCableState(const cable_state_t& msg, const Bounds& b) {
       c.setpoint_usable = false;
       break;
     }
-    if (t == 0.0) c.setpoint_usable = false;
+    if (!usableWinchSetpoint(t, b.max_winch_tension_n[w])) c.setpoint_usable = false;
   }
   return c;
 }

@@ -146,7 +146,6 @@ Estimator::Estimator(const config::LcdrConfig& config)
   predicted_m_ = Eigen::VectorXd::Zero(n_w_);
   J_ = Eigen::MatrixX3d::Zero(n_w_, 3);
   regressors_m_ = Eigen::MatrixX3d::Zero(n_w_, 3);
-  tilt_dl_m_ = Eigen::VectorXd::Zero(n_w_);
   fault_sigma_m_ = sigma_m_;
   fit_sigma_m_ = sigma_m_;
   fit_weight_ = Eigen::VectorXd::Ones(n_w_);
@@ -306,8 +305,7 @@ void Estimator::predictWithTensions(std::int64_t utime, const Eigen::Ref<const E
     // contract::checkCableState's setpoint_usable: every winch's set, none implausible.
     bool setpoints_ok = tau > 0.0 && setpoint_tension_n.size() == n_w_;
     for (int w = 0; setpoints_ok && w < n_w_; ++w) {
-      const double t = setpoint_tension_n[w];
-      setpoints_ok = t > 0.0 && contract::plausibleWinchTension(t, max_tension_n_[w]);
+      setpoints_ok = contract::usableWinchSetpoint(setpoint_tension_n[w], max_tension_n_[w]);
     }
     if (setpoints_ok) {
       for (int k = 0; k < model_.numCables(); ++k) {
@@ -453,17 +451,15 @@ const Estimate& Estimator::update(std::int64_t utime, const Eigen::Ref<const Eig
     const bool tilted = tilt_.predict(model_, guess, tension_n, ea_n_ / c, r_g);
     com_ok = com_ok && tilted;   // without the prediction at r_g no difference can be taken
     if (tilted) {
-      tilt_dl_m_ = tilt_.lengthChange();
+      const Eigen::VectorXd& dl = tilt_.lengthChange();
       for (int w = 0; w < n_w_; ++w) {
-        z_m_[w] -= tilt_dl_m_[w];
-        regressors_m_(w, 0) -= tilt_dl_m_[w] / c;
+        z_m_[w] -= dl[w];
+        regressors_m_(w, 0) -= dl[w] / c;
         out_.length_m[w] = z_m_[w];
       }
       out_.tilt_rad = tilt_.tilt();
       if (com_ok) {
-        for (int axis = 0; axis < 2; ++axis) {
-          regressors_m_.col(1 + axis) = (tilt_dl_m_ - regressors_m_.col(1 + axis)) / kComStepM;
-        }
+        for (int axis = 0; axis < 2; ++axis) regressors_m_.col(1 + axis) = (dl - regressors_m_.col(1 + axis)) / kComStepM;
       }
     }
     if (!com_ok) regressors_m_.rightCols<2>().setZero();

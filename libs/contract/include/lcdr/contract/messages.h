@@ -57,6 +57,12 @@ inline bool plausibleWinchTension(double t_n, double max_winch_n) {
   return std::isfinite(t_n) && t_n >= 0.0 && t_n <= max_winch_n;
 }
 
+/// A winch's tension setpoint that can drive the velocity filter: plausible and > 0 (0 means
+/// nothing sets that winch's tension, a brake holds it).
+inline bool usableWinchSetpoint(double t_n, double max_winch_n) {
+  return t_n > 0.0 && plausibleWinchTension(t_n, max_winch_n);
+}
+
 /// Per-winch readings of a CABLE_STATE that cannot be used (bit w = winch w); the sample itself
 /// is usable (structure and enums are right, and at least one reading is; a sample with none is
 /// rejected whole). One policy for every reader: a bad reading

@@ -230,7 +230,6 @@ class Estimator {
   // Per winch dz_w/dc (stretch minus tilt change at the model's EA), dz_w/dr_x, dz_w/dr_y
   // (the tilt's length change per metre of centre-of-mass offset).
   Eigen::MatrixX3d regressors_m_;
-  Eigen::VectorXd tilt_dl_m_;       // the tilt's length change at the identified centre of mass
   Eigen::VectorXd fault_sigma_m_;   // s_w of the fault test (step 4)
   Eigen::VectorXd fit_sigma_m_;     // f_w, the fit's per-winch sigma (step 3)
   Eigen::VectorXd fit_weight_;      // sigma_w / f_w
